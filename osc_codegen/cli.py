@@ -1,0 +1,118 @@
+"""``osc-codegen``: parse the arguments, run the stages in order, write the folder last."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+import warnings
+from pathlib import Path
+
+from . import __version__
+from .examples import EXAMPLES
+from .functions import GenerationOptions, build_functions
+from .model import ModelError, RobotSpec, c_identifier, list_frames, load_robot
+from .output import OutputError, write_folder
+from .render import render_package
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="osc-codegen",
+        description="Generate dependency-free C99 for the operational-space inertia, Coriolis and "
+        "gravity forces and J^T F of one robot, by O(n) recursions.",
+    )
+    p.add_argument("urdf", nargs="?", type=Path, help="the robot's URDF file")
+    p.add_argument("--example", choices=sorted(EXAMPLES), help="use a robot from example-robot-data")
+    p.add_argument("--tip", help="the frame (link, joint or other frame) whose task space is computed")
+    p.add_argument("--list-frames", action="store_true", help="list the frames a tip can be, and exit")
+    p.add_argument("--out", type=Path, help="output folder (default: generated/NAME)")
+    p.add_argument("--name", help="C prefix of every symbol (default: the URDF's robot name)")
+    p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
+                   help="joints held rigid at 0 or at V (rad or m); joints off the chain are always locked")
+    p.add_argument("--frame", choices=("world", "local"), default="world",
+                   help="task frame: world = tip origin, root axes (Pinocchio's LOCAL_WORLD_ALIGNED); "
+                   "local = the tip frame (LOCAL)")
+    p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
+                   help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
+    p.add_argument("--pivot-threshold", type=float, default=1e-12,
+                   help="a Cholesky pivot of Omega below this times its largest diagonal entry makes the "
+                   "functions return 1 (default 1e-12)")
+    p.add_argument("--version", action="version", version=f"osc-codegen {__version__}")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = _run(args)
+        for w in caught:
+            print(f"osc-codegen: warning: {w.message}", file=sys.stderr)
+        return code
+    except (ModelError, OutputError, _UsageError) as err:
+        print(f"osc-codegen: error: {err}", file=sys.stderr)
+        return 1
+
+
+class _UsageError(ValueError):
+    pass
+
+
+def _run(args: argparse.Namespace) -> int:
+    spec = _spec(args)
+    if args.list_frames:
+        for frame in list_frames(spec.urdf):
+            print(frame)
+        return 0
+    if not args.tip and not args.example:
+        raise _UsageError("--tip FRAME is required (see --list-frames)")
+    if not 0.0 <= args.pivot_threshold < 1.0:
+        raise _UsageError(f"--pivot-threshold {args.pivot_threshold} must be in [0, 1)")
+    start = time.perf_counter()
+    robot = load_robot(spec)
+    name = args.name if args.name is not None else c_identifier(robot.chain.name)
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise _UsageError(f"--name '{name}' is not a C identifier")
+    options = GenerationOptions(frame=args.frame, pivot_threshold=args.pivot_threshold)
+    built = build_functions(robot.chain, options, name)
+    package = render_package(robot, built, options, name)
+    out = args.out if args.out is not None else Path("generated") / name
+    write_folder(out, package.files)
+    elapsed = time.perf_counter() - start
+    print(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip {robot.chain.tip}, "
+          f"frame {args.frame}, {elapsed:.1f} s)")
+    for b in built:
+        print(f"  {name}_{b.spec.key:<10} {b.ops:6d} operations")
+    return 0
+
+
+def _spec(args: argparse.Namespace) -> RobotSpec:
+    locks = tuple(_parse_lock(item) for item in args.lock)
+    gravity = tuple(float(g) for g in args.gravity)
+    if args.example:
+        if args.urdf is not None:
+            raise _UsageError("give either a URDF file or --example, not both")
+        example = EXAMPLES[args.example].spec()
+        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity)
+    if args.urdf is None:
+        raise _UsageError("a URDF file (or --example NAME) is required")
+    return RobotSpec(args.urdf, args.tip or "", locks, gravity)
+
+
+def _parse_lock(item: str) -> tuple[str, float | None]:
+    joint, sep, value = item.partition("=")
+    if not joint:
+        raise _UsageError(f"--lock '{item}': no joint name")
+    if not sep:
+        return joint, None
+    try:
+        return joint, float(value)
+    except ValueError as err:
+        raise _UsageError(f"--lock '{item}': '{value}' is not a number") from err
+
+
+if __name__ == "__main__":
+    sys.exit(main())

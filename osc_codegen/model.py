@@ -1,0 +1,380 @@
+"""Stage 1: load the robot model.
+
+The only module that talks to Pinocchio's URDF parser. It turns a URDF, a tip
+frame and the joints to lock into a :class:`Chain`: a frozen, plain
+description of the serial chain from the root to the tip (per link: the
+constant placement before the joint, the joint axis, the spatial inertia with
+locked and fixed bodies merged), in internal link frames whose joint axis is
+``+z``. Nothing here knows about CasADi.
+
+Validation of what the generator will use lives here too: every failure is a
+:class:`ModelError` whose message names the culprit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import warnings
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+Vector3 = tuple[float, float, float]
+
+#: Pinocchio joint kinds this version can put on the chain (one angle each).
+REVOLUTE_KINDS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+
+#: Joint kinds that are not supported on the chain yet, in words for the message.
+_KIND_WORDS = {
+    "JointModelPX": "prismatic",
+    "JointModelPY": "prismatic",
+    "JointModelPZ": "prismatic",
+    "JointModelPrismaticUnaligned": "prismatic",
+    "JointModelRUBX": "continuous",
+    "JointModelRUBY": "continuous",
+    "JointModelRUBZ": "continuous",
+    "JointModelRevoluteUnboundedUnaligned": "continuous",
+    "JointModelPlanar": "planar",
+    "JointModelFreeFlyer": "floating",
+    "JointModelSpherical": "spherical",
+}
+
+
+class ModelError(ValueError):
+    """A robot description, tip or lock that cannot be generated; the message names it."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    """A rigid placement ``(R, p)``: ``x_parent = R x_child + p`` (Pinocchio's SE3)."""
+
+    rotation: Matrix3
+    translation: Vector3
+
+    @staticmethod
+    def from_arrays(rotation: np.ndarray, translation: np.ndarray) -> "Placement":
+        return Placement(_mat3(rotation), _vec3(translation))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array(self.rotation, dtype=float), np.array(self.translation, dtype=float)
+
+
+@dataclass(frozen=True)
+class Link:
+    """One moving body of the chain, in its internal frame (joint axis on ``+z``).
+
+    ``placement`` locates the joint frame (before the joint's rotation) in the
+    parent body's internal frame. The body frame is that frame rotated by the
+    joint angle about ``z``. ``mass``, ``com`` and ``inertia_com`` are the
+    merged rigid-body inertia in the body frame (inertia about the centre of mass).
+    """
+
+    joint: str
+    placement: Placement
+    mass: float
+    com: Vector3
+    inertia_com: Matrix3
+    lower: float
+    upper: float
+
+
+@dataclass(frozen=True)
+class Chain:
+    """What the recursions need: links from base to tip, the tip, gravity."""
+
+    name: str
+    links: tuple[Link, ...]
+    tip: str
+    tip_placement: Placement  # tip frame in the last body's internal frame
+    gravity: Vector3  # in the root frame
+    locked: tuple[tuple[str, float], ...]  # (joint, value) for every rigid joint, URDF order
+
+    @property
+    def n(self) -> int:
+        return len(self.links)
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        return tuple(link.joint for link in self.links)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The user's request: which file, which tip, what to lock."""
+
+    urdf: Path
+    tip: str
+    locks: tuple[tuple[str, float | None], ...] = ()
+    gravity: Vector3 = (0.0, 0.0, -9.81)
+
+
+@dataclass(frozen=True)
+class LoadedRobot:
+    """A chain for the generator, plus the reduced Pinocchio model it came from.
+
+    ``reference`` is the reduced Pinocchio model (locked joints welded, same
+    tip frame, same gravity); only the verification stage uses it.
+    """
+
+    chain: Chain
+    reference: object
+    urdf_name: str
+    urdf_sha256: str
+
+
+def c_identifier(name: str) -> str:
+    """The robot name as a C identifier: lower case, ``[a-z0-9_]``, never a leading digit."""
+    ident = re.sub(r"[^a-z0-9_]", "_", name.lower())
+    if not ident:
+        ident = "robot"
+    if ident[0].isdigit():
+        ident = "robot_" + ident
+    return ident
+
+
+def load_robot(spec: RobotSpec) -> LoadedRobot:
+    """Read the URDF and reduce it to the chain from the root to ``spec.tip``."""
+    text = _read_urdf(spec.urdf)
+    mimic = _mimic_joints(text, spec.urdf)
+    model = _parse(text, spec.urdf)
+    model.gravity.linear = np.array(spec.gravity, dtype=float)
+
+    tip_frame = _find_frame(model, spec.tip, spec.urdf)
+    tip_joint = model.frames[tip_frame].parentJoint
+    chain_ids = [j for j in model.supports[tip_joint].tolist() if j != 0]
+    if not chain_ids:
+        raise ModelError(f"tip frame '{spec.tip}' is attached to the root: no moving joint between them")
+
+    locks = _resolve_locks(model, spec.locks)
+    locked_ids = [j for j in range(1, model.njoints) if j in locks or j not in chain_ids]
+    free_ids = [j for j in chain_ids if j not in locked_ids]
+    if not free_ids:
+        raise ModelError(f"every joint between the root and '{spec.tip}' is locked: nothing moves")
+    for j in free_ids:
+        _check_free_joint(model, j, mimic)
+
+    q_ref = _locked_configuration(model, locked_ids, locks)
+    reduced = _reduce(model, locked_ids, q_ref)
+    reduced.gravity.linear = np.array(spec.gravity, dtype=float)
+    locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
+    chain = _chain_from_reduced(reduced, spec.tip, spec.gravity, locked)
+    return LoadedRobot(
+        chain=chain,
+        reference=reduced,
+        urdf_name=spec.urdf.name,
+        urdf_sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+    )
+
+
+def list_frames(urdf: Path) -> list[str]:
+    """Every frame a tip can be (links, joints and other frames), in the model's order."""
+    model = _parse(_read_urdf(urdf), urdf)
+    return [f.name for f in model.frames if f.name != "universe"]
+
+
+# ---------------------------------------------------------------------------
+# Reading and checking
+
+
+def _read_urdf(path: Path) -> str:
+    if not path.is_file():
+        raise ModelError(f"{path}: no such file")
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ModelError(f"{path}: cannot be read ({err})") from err
+
+
+def _mimic_joints(text: str, path: Path) -> set[str]:
+    """Names of the joints that carry a ``<mimic>`` element (Pinocchio makes them independent)."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as err:
+        raise ModelError(f"{path}: not well-formed XML ({err})") from err
+    if root.tag != "robot":
+        raise ModelError(f"{path}: the top element is <{root.tag}>, not <robot>")
+    return {j.get("name", "") for j in root.findall("joint") if j.find("mimic") is not None}
+
+
+def _parse(text: str, path: Path):
+    import pinocchio as pin
+
+    try:
+        return pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ModelError(f"{path}: Pinocchio cannot parse it ({first})") from err
+
+
+def _find_frame(model, tip: str, path: Path) -> int:
+    if not model.existFrame(tip):
+        names = [f.name for f in model.frames]
+        close = [n for n in names if tip.lower() in n.lower() or n.lower() in tip.lower()]
+        hint = f"; similar: {', '.join(close[:5])}" if close else ""
+        raise ModelError(f"unknown tip frame '{tip}' in {path.name} (see --list-frames){hint}")
+    return model.getFrameId(tip)
+
+
+def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...]) -> dict[int, float]:
+    """Joint id → locked value, for the joints the user named."""
+    resolved: dict[int, float] = {}
+    for name, value in locks:
+        if not model.existJointName(name):
+            raise ModelError(f"unknown joint '{name}' in --lock")
+        j = model.getJointId(name)
+        resolved[j] = 0.0 if value is None else float(value)
+        if not math.isfinite(resolved[j]):
+            raise ModelError(f"locked value of joint '{name}' is not finite")
+    return resolved
+
+
+def _locked_value(model, j: int, locks: dict[int, float]) -> float:
+    return locks.get(j, 0.0)
+
+
+def _check_free_joint(model, j: int, mimic: set[str]) -> None:
+    name = model.names[j]
+    kind = model.joints[j].shortname()
+    if name in mimic:
+        raise ModelError(
+            f"joint '{name}' is a <mimic> joint on the chain: lock it with --lock {name}[=VALUE]"
+        )
+    if kind not in REVOLUTE_KINDS:
+        words = _KIND_WORDS.get(kind, kind)
+        raise ModelError(
+            f"joint '{name}' is {words} ({kind}); only revolute joints can be on the chain "
+            f"in this version: lock it with --lock {name}[=VALUE]"
+        )
+
+
+def _locked_configuration(model, locked_ids: list[int], locks: dict[int, float]) -> np.ndarray:
+    """Pinocchio's neutral configuration with the user's lock values, warning outside limits."""
+    import pinocchio as pin
+
+    q = pin.neutral(model)
+    for j in locked_ids:
+        if j not in locks:
+            continue
+        value = locks[j]
+        joint = model.joints[j]
+        iq = joint.idx_q
+        if joint.nq == 1:
+            q[iq] = value
+            lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+            if not lo <= value <= hi:
+                warnings.warn(
+                    f"locked value {value} of joint '{model.names[j]}' is outside its limits "
+                    f"[{lo}, {hi}]",
+                    stacklevel=3,
+                )
+        elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
+            q[iq], q[iq + 1] = math.cos(value), math.sin(value)
+        elif value != 0.0:
+            raise ModelError(
+                f"joint '{model.names[j]}' has {joint.nq} coordinates: it can only be locked at its "
+                "neutral configuration (no value)"
+            )
+    return q
+
+
+def _reduce(model, locked_ids: list[int], q_ref: np.ndarray):
+    import pinocchio as pin
+
+    if not locked_ids:
+        return model.copy()
+    return pin.buildReducedModel(model, locked_ids, q_ref)
+
+
+# ---------------------------------------------------------------------------
+# From the reduced model to internal frames with the joint axis on +z
+
+
+def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked) -> Chain:
+    import pinocchio as pin
+
+    n = reduced.njoints - 1
+    if list(reduced.parents[1:]) != list(range(n)):
+        raise ModelError("internal error: the reduced model is not a serial chain")
+    data = reduced.createData()
+    pin.forwardKinematics(reduced, data, pin.neutral(reduced))
+    links = []
+    previous_alignment = np.eye(3)
+    for j in range(1, n + 1):
+        axis = np.asarray(data.joints[j].S).reshape(6)[3:]  # Pinocchio's motion subspace is [linear; angular]
+        alignment = axis_alignment(axis)
+        placement = reduced.jointPlacements[j]
+        inertia = reduced.inertias[j]
+        lo = float(reduced.lowerPositionLimit[reduced.joints[j].idx_q])
+        hi = float(reduced.upperPositionLimit[reduced.joints[j].idx_q])
+        links.append(
+            Link(
+                joint=reduced.names[j],
+                placement=Placement.from_arrays(
+                    previous_alignment.T @ placement.rotation @ alignment,
+                    previous_alignment.T @ placement.translation,
+                ),
+                mass=float(inertia.mass),
+                com=_vec3(alignment.T @ inertia.lever),
+                inertia_com=_mat3(alignment.T @ inertia.inertia @ alignment),
+                lower=lo,
+                upper=hi,
+            )
+        )
+        previous_alignment = alignment
+    frame = reduced.frames[reduced.getFrameId(tip)]
+    tip_placement = Placement.from_arrays(
+        previous_alignment.T @ frame.placement.rotation,
+        previous_alignment.T @ frame.placement.translation,
+    )
+    return Chain(
+        name=reduced.name,
+        links=tuple(links),
+        tip=tip,
+        tip_placement=tip_placement,
+        gravity=tuple(float(g) for g in gravity),
+        locked=tuple(locked),
+    )
+
+
+def axis_alignment(axis: np.ndarray) -> np.ndarray:
+    """A rotation ``R`` with ``R @ e_z = axis``; exact (entries 0, ±1) for the coordinate axes."""
+    a = np.asarray(axis, dtype=float)
+    norm = np.linalg.norm(a)
+    if not np.isfinite(norm) or norm == 0.0:
+        raise ModelError(f"joint axis {a.tolist()} is zero or not finite")
+    a = a / norm
+    for k in range(3):
+        for sign in (1.0, -1.0):
+            if a[k] == sign:
+                return _signed_axis_rotation(k, sign)
+    # Rodrigues' rotation taking e_z onto a, about e_z × a.
+    z = np.array([0.0, 0.0, 1.0])
+    v = np.cross(z, a)
+    s, c = np.linalg.norm(v), float(a @ z)
+    k = v / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def _signed_axis_rotation(k: int, sign: float) -> np.ndarray:
+    """Columns (x', y', z') of a right-handed frame whose z' is ``sign * e_k``."""
+    e = np.eye(3)
+    z = sign * e[k]
+    x = e[(k + 1) % 3]
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+def _mat3(m) -> Matrix3:
+    a = np.asarray(m, dtype=float)
+    return tuple(tuple(float(v) for v in row) for row in a)  # type: ignore[return-value]
+
+
+def _vec3(v) -> Vector3:
+    a = np.asarray(v, dtype=float).reshape(3)
+    return (float(a[0]), float(a[1]), float(a[2]))

@@ -1,0 +1,303 @@
+"""Stage 2: the recursions of Kreutz-Delgado, Jain and Rodriguez (IJRR 1992).
+
+Bodies are numbered from the base (1..n) as in Featherstone; the paper numbers
+them from the tip. ``../shared/design/recursions.md`` maps one onto the other.
+Every function takes the :class:`~osc_codegen.model.Chain` and CasADi symbols
+and returns expressions; nothing else happens here.
+
+Inside the sweeps spatial vectors are ``[angular; linear]`` in each body's
+internal frame (joint axis on ``z``, so ``S_i = [e_z; 0]`` and ``S_iᵀ x`` picks
+one entry). The task-space results are reordered to ``[linear; angular]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .model import Chain, Placement
+from .spatial import (
+    Sym6,
+    Transform,
+    Vec6,
+    compliance_congruence,
+    compose,
+    cross_force,
+    cross_motion,
+    inertia_congruence,
+    rigid_body_inertia,
+    rotate_sym6,
+    rotation_z_transpose,
+    symmetric,
+    transform_force_back,
+    transform_motion,
+    unit_z_angular,
+    zero6,
+)
+
+#: ``S_i`` for every joint: internal frames put each axis on ``+z``.
+S = unit_z_angular()
+
+TASK_FRAMES = ("world", "local")
+
+
+def _constant_transform(placement: Placement) -> Transform:
+    """The Plücker transform for a Pinocchio placement ``(R, p)``: ``E = Rᵀ``, ``r = p``."""
+    R, p = placement.arrays()
+    return Transform(ca.SX(ca.DM(R.T)), ca.SX(ca.DM(p)))
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """``X_i = X_J(q_i) X_T,i`` (parent → body i), the tip transform, and the
+    rotation of the tip frame into root axes (only where the world frame needs it)."""
+
+    X: tuple[Transform, ...]
+    X_tip: Transform
+
+
+def link_transforms(chain: Chain, q: ca.SX) -> Kinematics:
+    """Base → tip: each body's transform from its parent; each sin and cos once."""
+    X = []
+    for i, link in enumerate(chain.links):
+        joint = Transform(rotation_z_transpose(ca.cos(q[i]), ca.sin(q[i])), ca.SX.zeros(3))
+        X.append(compose(joint, _constant_transform(link.placement)))
+    return Kinematics(tuple(X), _constant_transform(chain.tip_placement))
+
+
+def tip_rotation(kin: Kinematics) -> ca.SX:
+    """``⁰R_tip``: the tip frame's axes in root coordinates (product of the ``Eᵀ``)."""
+    R = ca.SX.eye(3)
+    for X in kin.X:
+        R = ca.mtimes(R, X.E.T)
+    return ca.mtimes(R, kin.X_tip.E.T)
+
+
+# --- articulated inertias, eq. 37 (tip → base) ------------------------------
+
+
+@dataclass(frozen=True)
+class ArticulatedBody:
+    """Per body: ``I^A_i``, ``U_i = I^A_i S_i``, ``D_i = S_iᵀ U_i``, ``1/D_i`` and
+    ``I^a_i = I^A_i − U_i D_i⁻¹ U_iᵀ`` (the paper's P(k), G(k) D(k), D(k), τ̄ P)."""
+
+    IA: tuple[Sym6, ...]
+    U: tuple[Vec6, ...]
+    D: tuple[ca.SX, ...]
+    D_inv: tuple[ca.SX, ...]
+    Ia: tuple[Sym6, ...]
+
+
+def articulated_inertias(chain: Chain, kin: Kinematics) -> ArticulatedBody:
+    """Eq. 37: ``I^A_{i−1} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the tip to the base."""
+    n = chain.n
+    IA: list[Sym6] = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
+    U: list[Vec6] = [zero6()] * n
+    D: list[ca.SX] = [ca.SX(0)] * n
+    D_inv: list[ca.SX] = [ca.SX(0)] * n
+    Ia: list[Sym6] = [IA[0]] * n
+    for i in reversed(range(n)):
+        U[i] = IA[i].apply(S)
+        D[i] = S.dot(U[i])
+        D_inv[i] = 1 / D[i]
+        Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
+        if i > 0:
+            IA[i - 1] = IA[i - 1] + inertia_congruence(kin.X[i], Ia[i])
+    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia))
+
+
+# --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
+
+
+def project_compliance(W: Sym6, U: Vec6, D_inv) -> Sym6:
+    """Eq. 58's step at one body: ``(1 − S D⁻¹ Uᵀ) W (1 − U D⁻¹ Sᵀ) + S D⁻¹ Sᵀ``.
+
+    With ``u = U / D`` and ``S = e_k``, only row and column ``k`` change:
+    ``N = W − e_k wᵀ − w e_kᵀ + (uᵀ w) e_k e_kᵀ`` with ``w = W u``."""
+    M = W.dense()
+    u = U.scaled(D_inv).stacked()
+    w = ca.mtimes(M, u)
+    k = 2  # S = e_z angular, entry 2 of [angular; linear]
+    s = ca.dot(u, w)
+
+    def entry(i: int, j: int):
+        value = M[i, j]
+        if i == k:
+            value = value - w[j]
+        if j == k:
+            value = value - w[i]
+        if i == k and j == k:
+            value = value + s + D_inv
+        return value
+
+    N = symmetric(entry, 6)
+    return Sym6(N[0:3, 0:3], N[0:3, 3:6], N[3:6, 3:6])
+
+
+def compliance_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> Sym6:
+    """Eq. 58 from ``Ω_0 = 0``: ``Ω_i = ψ_i* (X_i Ω_{i−1} X_iᵀ) ψ_i + S_i D_i⁻¹ S_iᵀ``;
+    returns the compliance at the tip frame in tip coordinates (eq. 60–61)."""
+    zero = ca.SX.zeros(3, 3)
+    W = Sym6(zero, zero, zero)
+    for i in range(chain.n):
+        W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i])
+    return compliance_congruence(kin.X_tip, W)
+
+
+# --- free tip acceleration, eqs. 62–68 and 69–72 ----------------------------
+
+
+@dataclass(frozen=True)
+class TipMotion:
+    """The tip's spatial acceleration with ``τ = 0`` and its spatial velocity, both in
+    tip coordinates, with the fictitious base acceleration already removed."""
+
+    acceleration: Vec6
+    velocity: Vec6
+
+
+def free_tip_acceleration(
+    chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool
+) -> TipMotion:
+    """Articulated-body forward dynamics at ``τ = 0`` (eqs. 62–68 tip → base for the
+    bias forces, eqs. 69–72 base → tip for the accelerations). Gravity enters as the
+    base acceleration ``a_0 = −g``; the result is the true tip acceleration."""
+    n = chain.n
+    g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
+
+    # Velocities and velocity-product accelerations, base → tip.
+    v: list[Vec6] = []
+    c: list[Vec6] = []
+    previous = zero6()
+    for i in range(n):
+        vJ = S.scaled(qd[i]) if qd is not None else zero6()
+        v_i = transform_motion(kin.X[i], previous) + vJ
+        v.append(v_i)
+        c.append(cross_motion(v_i, vJ))
+        previous = v_i
+
+    # Bias forces, tip → base (the paper's z(k), eq. 64-66).
+    pA = [cross_force(v[i], rigid_body_inertia(link.mass, link.com, link.inertia_com).apply(v[i]))
+          for i, link in enumerate(chain.links)]
+    u: list[ca.SX] = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        u[i] = -S.dot(pA[i])
+        pa = pA[i] + art.Ia[i].apply(c[i]) + art.U[i].scaled(art.D_inv[i] * u[i])
+        if i > 0:
+            pA[i - 1] = pA[i - 1] + transform_force_back(kin.X[i], pa)
+
+    # Accelerations, base → tip, from a_0 = −g; the true one adds X_{i,0} g back.
+    a = Vec6(ca.SX.zeros(3), -g)
+    g_body = g
+    for i in range(n):
+        a_prime = transform_motion(kin.X[i], a) + c[i]
+        qdd = art.D_inv[i] * (u[i] - art.U[i].dot(a_prime))
+        a = a_prime + S.scaled(qdd)
+        g_body = ca.mtimes(kin.X[i].E, g_body)
+    a_tip = transform_motion(kin.X_tip, a)
+    g_tip = ca.mtimes(kin.X_tip.E, g_body)
+    v_tip = transform_motion(kin.X_tip, v[-1])
+    return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
+
+
+def task_acceleration(motion: TipMotion, frame: str, R_tip: ca.SX | None) -> ca.SX:
+    """``β̇`` in the task frame, ``[linear; angular]``.
+
+    ``local``: the spatial acceleration in tip coordinates (Pinocchio's LOCAL).
+    ``world``: the classical acceleration ``[p̈; ω̇]`` in root axes
+    (LOCAL_WORLD_ALIGNED): linear part ``a + ω × v`` at the tip point, rotated."""
+    a, v = motion.acceleration, motion.velocity
+    if frame == "local":
+        return ca.vertcat(a.lin, a.ang)
+    classical = a.lin + ca.cross(v.ang, v.lin)
+    return ca.vertcat(ca.mtimes(R_tip, classical), ca.mtimes(R_tip, a.ang))
+
+
+def task_compliance(W_tip: Sym6, frame: str, R_tip: ca.SX | None) -> ca.SX:
+    """Ω in the task frame as a dense symmetric 6×6, ``[linear; angular]`` order."""
+    if frame == "world":
+        W_tip = rotate_sym6(R_tip, W_tip)
+    swapped = Sym6(W_tip.C, W_tip.B.T, W_tip.A)
+    return swapped.dense()
+
+
+# --- the 6×6 factorisation, the paper's flat cost (eqs. 12, 65) ---------------
+
+
+@dataclass(frozen=True)
+class Cholesky:
+    """``Ω = L Lᵀ``; ``pivots`` are the values under the square roots (for the check)."""
+
+    L: ca.SX
+    inv_diag: tuple[ca.SX, ...]
+    pivots: ca.SX
+
+
+def cholesky(W: ca.SX) -> Cholesky:
+    """Cholesky factor of a symmetric positive definite matrix; one reciprocal per pivot."""
+    m = W.shape[0]
+    L = ca.SX.zeros(m, m)
+    inv_diag = []
+    pivots = []
+    for j in range(m):
+        d = W[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
+        pivots.append(d)
+        L[j, j] = ca.sqrt(d)
+        inv = 1 / L[j, j]
+        inv_diag.append(inv)
+        for i in range(j + 1, m):
+            L[i, j] = (W[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) * inv
+    return Cholesky(L, tuple(inv_diag), ca.vertcat(*pivots))
+
+
+def forward_substitution(f: Cholesky, b: ca.SX) -> ca.SX:
+    """``y = L⁻¹ b``."""
+    m = b.shape[0]
+    y = ca.SX.zeros(m)
+    for i in range(m):
+        y[i] = (b[i] - sum((f.L[i, k] * y[k] for k in range(i)), ca.SX(0))) * f.inv_diag[i]
+    return y
+
+
+def back_substitution(f: Cholesky, y: ca.SX) -> ca.SX:
+    """``x = L⁻ᵀ y``."""
+    m = y.shape[0]
+    x = ca.SX.zeros(m)
+    for i in reversed(range(m)):
+        x[i] = (y[i] - sum((f.L[k, i] * x[k] for k in range(i + 1, m)), ca.SX(0))) * f.inv_diag[i]
+    return x
+
+
+def solve(f: Cholesky, b: ca.SX) -> ca.SX:
+    """``Ω⁻¹ b`` with the factor, by two triangular solves (eq. 65)."""
+    return back_substitution(f, forward_substitution(f, b))
+
+
+def inverse(f: Cholesky) -> ca.SX:
+    """``Λ = Ω⁻¹ = L⁻ᵀ L⁻¹`` (eq. 12), from the triangular inverse ``L⁻¹``."""
+    m = f.L.shape[0]
+    Linv = ca.SX.zeros(m, m)
+    for j in range(m):
+        Linv[j, j] = f.inv_diag[j]
+        for i in range(j + 1, m):
+            Linv[i, j] = -sum((f.L[i, k] * Linv[k, j] for k in range(j, i)), ca.SX(0)) * f.inv_diag[i]
+    return symmetric(lambda i, j: sum((Linv[k, i] * Linv[k, j] for k in range(max(i, j), m)), ca.SX(0)), m)
+
+
+# --- joint torques for a tip force, eq. 39 (tip → base) -----------------------
+
+
+def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str, R_tip: ca.SX | None) -> ca.SX:
+    """Eq. 39: ``f_n = X_tipᵀ F``, ``τ_i = S_iᵀ f_i``, ``f_{i−1} = X_iᵀ f_i``.
+    ``F`` is ``[force; moment]`` in the task frame, applied at the tip point."""
+    force, moment = F[0:3], F[3:6]
+    if frame == "world":
+        force, moment = ca.mtimes(R_tip.T, force), ca.mtimes(R_tip.T, moment)
+    f = transform_force_back(kin.X_tip, Vec6(moment, force))
+    tau = ca.SX.zeros(chain.n)
+    for i in reversed(range(chain.n)):
+        tau[i] = S.dot(f)
+        if i > 0:
+            f = transform_force_back(kin.X[i], f)
+    return tau

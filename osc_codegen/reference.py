@@ -1,0 +1,60 @@
+"""Pinocchio's numbers for the same quantities, the naive way (design note, section 6).
+
+``J = computeFrameJacobian``, ``M = crba`` (symmetrised), ``J̇`` from
+``computeJointJacobiansTimeVariation``, ``C q̇ = nonLinearEffects − gravity``,
+then the formulas of section 1. Used only to check the generated code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_FRAMES = {"world": "LOCAL_WORLD_ALIGNED", "local": "LOCAL"}
+
+
+@dataclass(frozen=True)
+class ReferenceValues:
+    omega: np.ndarray
+    lambda_: np.ndarray
+    mu: np.ndarray
+    p: np.ndarray
+    jacobian: np.ndarray
+
+
+class Reference:
+    """Pinocchio evaluated on the reduced model of a :class:`~osc_codegen.model.LoadedRobot`."""
+
+    def __init__(self, model, tip: str, frame: str):
+        import pinocchio as pin
+
+        self._pin = pin
+        self.model = model
+        self.data = model.createData()
+        self.frame_id = model.getFrameId(tip)
+        self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
+
+    def values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
+        pin, model, data = self._pin, self.model, self.data
+        J = pin.computeFrameJacobian(model, data, q, self.frame_id, self.rf)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        dJ = pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf)
+        h = pin.nonLinearEffects(model, data, q, qd)
+        g = pin.computeGeneralizedGravity(model, data, q)
+        Minv_JT = np.linalg.solve(M, J.T)
+        omega = J @ Minv_JT
+        lam = np.linalg.inv(omega)
+        lam = 0.5 * (lam + lam.T)
+        JMinv = Minv_JT.T
+        mu = lam @ (JMinv @ (h - g) - dJ @ qd)
+        p = lam @ (JMinv @ g)
+        return ReferenceValues(omega, lam, mu, p, J)
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """Uniform within the joint limits (clipped to ±π where a limit is wider or absent)."""
+        lo = np.maximum(self.model.lowerPositionLimit, -np.pi)
+        hi = np.minimum(self.model.upperPositionLimit, np.pi)
+        return rng.uniform(lo, hi)

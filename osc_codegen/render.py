@@ -1,0 +1,184 @@
+"""Stage 4: render C. CasADi's code generator plus thin jinja2 templates.
+
+Returns a mapping of file names to text and writes nothing. Every decision
+(names, sizes, which outputs a function fills, the manifest) is made here in
+Python; the templates only lay the text out.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import jinja2
+
+from . import __version__
+from .functions import FACTOR_OUTPUTS, TASK_DIM, BuiltFunction, GenerationOptions, argument_size
+from .model import LoadedRobot
+
+TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja")
+
+
+@dataclass(frozen=True)
+class Package:
+    """A generated folder: file name → text, and the manifest as data."""
+
+    name: str
+    files: dict[str, str]
+    manifest: dict
+
+
+def environment() -> jinja2.Environment:
+    """One jinja environment: strict about undefined names, no stray whitespace."""
+    return jinja2.Environment(
+        loader=jinja2.FunctionLoader(_load_template),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+
+
+def _load_template(name: str) -> str:
+    """From the repository's ``templates/`` (a source checkout or an editable install),
+    else from the installed package ``osc_codegen.templates`` (a wheel maps it there)."""
+    source_tree = Path(__file__).resolve().parent.parent / "templates" / name
+    if source_tree.is_file():
+        return source_tree.read_text(encoding="utf-8")
+    return resources.files("osc_codegen.templates").joinpath(name).read_text(encoding="utf-8")
+
+
+def render_package(
+    robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str
+) -> Package:
+    """The C header, the C source, the manifest and a CMakeLists.txt for one robot."""
+    chain = robot.chain
+    manifest = build_manifest(robot, built, options, name)
+    context = {
+        "name": name,
+        "NAME": name.upper(),
+        "robot": c_comment(chain.name),
+        "tip": c_comment(chain.tip),
+        "frame": options.frame,
+        "nq": chain.n,
+        "nv": chain.n,
+        "task_dim": TASK_DIM,
+        "pivot_threshold": repr(float(options.pivot_threshold)),
+        "joints": [c_comment(j) for j in chain.joints],
+        "gravity": " ".join(repr(g) for g in chain.gravity),
+        "functions": [_function_context(b, chain, name) for b in built],
+        "casadi_code": casadi_source(built, name),
+        "casadi_version": ca.__version__,
+        "version": __version__,
+    }
+    env = environment()
+    files = {
+        f"{name}.h": env.get_template("robot.h.jinja").render(context),
+        f"{name}.c": env.get_template("robot.c.jinja").render(context),
+        "CMakeLists.txt": env.get_template("CMakeLists.txt.jinja").render(context),
+        f"{name}.json": json.dumps(manifest, indent=2, sort_keys=True, ensure_ascii=True) + "\n",
+    }
+    return Package(name, files, manifest)
+
+
+def casadi_source(built: tuple[BuiltFunction, ...], name: str) -> str:
+    """CasADi's C for every function, as CasADi writes it (never edited as text)."""
+    generator = ca.CodeGenerator(
+        f"{name}_casadi.c",
+        {"prefix": f"{name}_", "with_header": False, "with_export": True, "casadi_real": "double",
+         "casadi_int": "int", "static_aux": True},
+    )
+    for b in built:
+        generator.add(b.function)
+    return generator.dump()
+
+
+def _function_context(b: BuiltFunction, chain, name: str) -> dict:
+    spec, f = b.spec, b.function
+    outputs = [(a.name, argument_size(a, chain)) for a in spec.outputs]
+    return {
+        "key": spec.key,
+        "c_name": f"{name}_{spec.key}",
+        "casadi_name": f.name(),
+        "summary": spec.summary,
+        "equations": spec.equations,
+        "factored": spec.factored,
+        "params": ", ".join(
+            [f"const double *{a.name}" for a in spec.inputs] + [f"double *{a.name}" for a in spec.outputs]
+        ),
+        "docs": [(a.name, _size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
+        "inputs": [a.name for a in spec.inputs],
+        "outputs": outputs,
+        "n_arg": max(1, int(f.sz_arg())),
+        "n_res": max(1, int(f.sz_res())),
+        "n_iw": max(1, int(f.sz_iw())),
+        "n_w": max(1, int(f.sz_w())),
+        "ops": b.ops,
+    }
+
+
+def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str) -> dict:
+    """What the folder holds, derived from the function list; deterministic."""
+    import pinocchio as pin
+
+    chain = robot.chain
+    return {
+        "name": name,
+        "robot": chain.name,
+        "nq": chain.n,
+        "nv": chain.n,
+        "task_dim": TASK_DIM,
+        "task_order": ["x", "y", "z", "rx", "ry", "rz"],
+        "joints": list(chain.joints),
+        "tip": chain.tip,
+        "frame": options.frame,
+        "gravity": list(chain.gravity),
+        "locked": [{"joint": j, "value": v} for j, v in chain.locked],
+        "pivot_threshold": options.pivot_threshold,
+        "functions": {
+            b.spec.key: {
+                "symbol": f"{name}_{b.spec.key}",
+                "arguments": [
+                    {"name": a.name, "direction": "in", "shape": [argument_size(a, chain)]}
+                    for a in b.spec.inputs
+                ]
+                + [
+                    {"name": a.name, "direction": "out", "shape": _shape(a.size, argument_size(a, chain))}
+                    for a in b.spec.outputs
+                ],
+                "returns": "0, or 1 where Ω is not safely positive definite (outputs set to NaN)"
+                if b.spec.factored
+                else "0",
+                "ops": b.ops,
+                "equations": b.spec.equations,
+            }
+            for b in built
+        },
+        "urdf": {"file": robot.urdf_name, "sha256": robot.urdf_sha256},
+        "versions": {"osc-codegen": __version__, "casadi": ca.__version__, "pinocchio": pin.__version__},
+    }
+
+
+def _size_words(size: str, name: str) -> str:
+    """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM`` for the header's comments."""
+    if size == "task_dim^2":
+        return f"{name.upper()}_TASK_DIM * {name.upper()}_TASK_DIM"
+    return f"{name.upper()}_{size.upper()}"
+
+
+def _shape(size: str, total: int) -> list[int]:
+    return [TASK_DIM, TASK_DIM] if size == "task_dim^2" else [total]
+
+
+def c_comment(text: str) -> str:
+    """A string from the robot file made safe inside a C comment or string: printable
+    ASCII only, no comment terminators, no backslashes or quotes."""
+    safe = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in text)
+    return safe.replace("*/", "*?").replace("/*", "?*").replace("\\", "?").replace('"', "?")
+
+
+__all__ = ["FACTOR_OUTPUTS", "Package", "render_package", "TEMPLATES"]

@@ -1,0 +1,188 @@
+"""Spatial algebra on CasADi SX, in Featherstone's notation, angular part first.
+
+Transforms are structured (a rotation ``E`` and a translation ``r``), never
+dense 6×6 matrices; symmetric 6×6 operators (inertias, compliances) are built
+from their upper triangle so that the mirrored entries are one expression.
+CasADi folds ``x*0``, ``x*1`` and ``x+0`` as it goes, so the zeros of a unit
+joint axis or an exact rotation cost nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+
+@dataclass(frozen=True)
+class Transform:
+    """Plücker transform ``ᵇX_a``: ``E`` rotates a-coordinates into b-coordinates,
+    ``r`` is b's origin in a-coordinates. ``X = [[E, 0], [-E r×, E]]`` on motions."""
+
+    E: ca.SX
+    r: ca.SX
+
+
+@dataclass(frozen=True)
+class Vec6:
+    """A spatial vector ``[angular; linear]`` (motion ``[ω; v]`` or force ``[n; f]``)."""
+
+    ang: ca.SX
+    lin: ca.SX
+
+    def __add__(self, other: "Vec6") -> "Vec6":
+        return Vec6(self.ang + other.ang, self.lin + other.lin)
+
+    def __sub__(self, other: "Vec6") -> "Vec6":
+        return Vec6(self.ang - other.ang, self.lin - other.lin)
+
+    def scaled(self, k) -> "Vec6":
+        return Vec6(self.ang * k, self.lin * k)
+
+    def dot(self, other: "Vec6") -> ca.SX:
+        return ca.dot(self.ang, other.ang) + ca.dot(self.lin, other.lin)
+
+    def stacked(self) -> ca.SX:
+        return ca.vertcat(self.ang, self.lin)
+
+
+def zero6() -> Vec6:
+    return Vec6(ca.SX.zeros(3), ca.SX.zeros(3))
+
+
+def vec6(v: ca.SX) -> Vec6:
+    return Vec6(v[0:3], v[3:6])
+
+
+def unit_z_angular(k=1) -> Vec6:
+    """``S = [e_z; 0]`` times ``k``: a revolute joint about ``z``."""
+    return Vec6(ca.vertcat(0, 0, k), ca.SX.zeros(3))
+
+
+def rotation_z_transpose(c, s) -> ca.SX:
+    """``Rz(q)ᵀ``: rotates coordinates of the joint frame into the body frame."""
+    return ca.vertcat(ca.horzcat(c, s, 0), ca.horzcat(-s, c, 0), ca.horzcat(0, 0, 1))
+
+
+def symmetric(entry, size: int) -> ca.SX:
+    """A symmetric matrix from ``entry(i, j)`` evaluated on the upper triangle only."""
+    m = ca.SX.zeros(size, size)
+    for i in range(size):
+        for j in range(i, size):
+            m[i, j] = entry(i, j)
+            m[j, i] = m[i, j]
+    return m
+
+
+def rotate_symmetric(E: ca.SX, A: ca.SX) -> ca.SX:
+    """``E A Eᵀ`` for a symmetric ``A``."""
+    EA = ca.mtimes(E, A)
+    return symmetric(lambda i, j: ca.dot(EA[i, :].T, E[j, :].T), 3)
+
+
+# --- transforms -------------------------------------------------------------
+
+
+def compose(second: Transform, first: Transform) -> Transform:
+    """``second · first`` (apply ``first``, then ``second``)."""
+    return Transform(ca.mtimes(second.E, first.E), first.r + ca.mtimes(first.E.T, second.r))
+
+
+def transform_motion(X: Transform, m: Vec6) -> Vec6:
+    """``X m = [E ω; E (v − r × ω)]``."""
+    return Vec6(ca.mtimes(X.E, m.ang), ca.mtimes(X.E, m.lin - ca.cross(X.r, m.ang)))
+
+
+def transform_force_back(X: Transform, f: Vec6) -> Vec6:
+    """``Xᵀ f = [Eᵀ n + r × Eᵀ f; Eᵀ f]``: a force in b-coordinates moved to a."""
+    lin = ca.mtimes(X.E.T, f.lin)
+    return Vec6(ca.mtimes(X.E.T, f.ang) + ca.cross(X.r, lin), lin)
+
+
+# --- cross products -----------------------------------------------------------
+
+
+def cross_motion(v: Vec6, m: Vec6) -> Vec6:
+    """``v × m`` on motions."""
+    return Vec6(ca.cross(v.ang, m.ang), ca.cross(v.ang, m.lin) + ca.cross(v.lin, m.ang))
+
+
+def cross_force(v: Vec6, f: Vec6) -> Vec6:
+    """``v ×* f`` on forces."""
+    return Vec6(ca.cross(v.ang, f.ang) + ca.cross(v.lin, f.lin), ca.cross(v.ang, f.lin))
+
+
+# --- symmetric 6×6 operators ----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Sym6:
+    """A symmetric 6×6 operator ``[[A, B], [Bᵀ, C]]`` (inertia: motion → force;
+    compliance: force → motion)."""
+
+    A: ca.SX
+    B: ca.SX
+    C: ca.SX
+
+    def apply(self, v: Vec6) -> Vec6:
+        return Vec6(
+            ca.mtimes(self.A, v.ang) + ca.mtimes(self.B, v.lin),
+            ca.mtimes(self.B.T, v.ang) + ca.mtimes(self.C, v.lin),
+        )
+
+    def __add__(self, other: "Sym6") -> "Sym6":
+        return Sym6(self.A + other.A, self.B + other.B, self.C + other.C)
+
+    def minus_outer(self, u: Vec6, k) -> "Sym6":
+        """``self − k u uᵀ`` (a rank-one update)."""
+        return Sym6(
+            symmetric(lambda i, j: self.A[i, j] - k * u.ang[i] * u.ang[j], 3),
+            self.B - k * ca.mtimes(u.ang, u.lin.T),
+            symmetric(lambda i, j: self.C[i, j] - k * u.lin[i] * u.lin[j], 3),
+        )
+
+    def dense(self) -> ca.SX:
+        return ca.vertcat(ca.horzcat(self.A, self.B), ca.horzcat(self.B.T, self.C))
+
+
+def sym6(M: ca.SX) -> Sym6:
+    return Sym6(M[0:3, 0:3], M[0:3, 3:6], M[3:6, 3:6])
+
+
+def rigid_body_inertia(mass: float, com, inertia_com) -> Sym6:
+    """Spatial inertia at the body origin: ``[[Ī_c + m c× c×ᵀ, m c×], [m c×ᵀ, m 1]]``."""
+    c = ca.SX(ca.DM(com))
+    cx = ca.skew(c)
+    A = ca.SX(ca.DM(inertia_com)) - mass * ca.mtimes(cx, cx)
+    return Sym6(symmetric(lambda i, j: A[i, j], 3), mass * cx, mass * ca.SX.eye(3))
+
+
+def inertia_congruence(X: Transform, I: Sym6) -> Sym6:
+    """``Xᵀ I X``: an inertia in b-coordinates expressed in a-coordinates (eq. 37's
+    ``φ P φ*``). Rotate, then shift by ``r``."""
+    Et = X.E.T
+    A = rotate_symmetric(Et, I.A)
+    B = ca.mtimes(ca.mtimes(Et, I.B), X.E)
+    C = rotate_symmetric(Et, I.C)
+    rx = ca.skew(X.r)
+    rxC = ca.mtimes(rx, C)
+    rxBt = ca.mtimes(rx, B.T)
+    A2 = symmetric(lambda i, j: A[i, j] + rxBt[i, j] + rxBt[j, i] - ca.dot(rxC[i, :].T, rx[:, j]), 3)
+    return Sym6(A2, B + rxC, C)
+
+
+def compliance_congruence(X: Transform, W: Sym6) -> Sym6:
+    """``X Ω Xᵀ``: a compliance in a-coordinates expressed in b-coordinates (eq. 58's
+    ``ψ* Ω ψ`` before the projection). Shift by ``r``, then rotate."""
+    rx = ca.skew(X.r)
+    Prx = ca.mtimes(W.A, rx)
+    Q = Prx + W.B  # P r× + Q
+    rxQ = ca.mtimes(rx, W.B)
+    rxPrx = ca.mtimes(rx, Prx)
+    C = symmetric(lambda i, j: W.C[i, j] - rxQ[i, j] - rxQ[j, i] - rxPrx[i, j], 3)
+    return Sym6(rotate_symmetric(X.E, W.A), ca.mtimes(ca.mtimes(X.E, Q), X.E.T), rotate_symmetric(X.E, C))
+
+
+def rotate_sym6(E: ca.SX, W: Sym6) -> Sym6:
+    """``diag(E, E) W diag(E, E)ᵀ``: the same operator in rotated axes."""
+    return Sym6(rotate_symmetric(E, W.A), ca.mtimes(ca.mtimes(E, W.B), E.T), rotate_symmetric(E, W.C))

@@ -1,0 +1,133 @@
+"""Stage 5: compile the rendered C, load it, compare it with Pinocchio.
+
+Used by the test suite and by anyone who wants to re-check a generated folder.
+The comparison follows the issue's measure: for one call, the Frobenius norm of
+the difference over the Frobenius norm of Pinocchio's value (2-norms for
+vectors); poses where cond(Ω) exceeds ``cond_max`` are counted apart, since
+there even two ways of computing Λ in Pinocchio disagree at that level.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .reference import Reference
+
+#: The flags the generated C must be clean under, with either compiler.
+STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+class CompileError(RuntimeError):
+    """The compiler rejected the generated C; the message holds its output."""
+
+
+def compile_shared(folder: Path, name: str, build_dir: Path, compiler: str = "cc",
+                   flags: tuple[str, ...] = STRICT_FLAGS, optimisation: str = "-O2") -> Path:
+    """Compile ``folder/NAME.c`` into a shared library in ``build_dir``."""
+    build_dir.mkdir(parents=True, exist_ok=True)
+    library = build_dir / f"lib{name}_{Path(compiler).name}.so"
+    command = [compiler, *flags, optimisation, "-fPIC", "-shared", "-I", str(folder),
+               str(folder / f"{name}.c"), "-o", str(library), "-lm"]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise CompileError(f"{' '.join(command)}\n{done.stdout}{done.stderr}")
+    return library
+
+
+class GeneratedLibrary:
+    """The generated functions of one folder, called through ctypes on numpy arrays."""
+
+    def __init__(self, library: Path, manifest: dict):
+        self.manifest = manifest
+        self.name = manifest["name"]
+        self.nq, self.nv, self.task_dim = manifest["nq"], manifest["nv"], manifest["task_dim"]
+        self._lib = ctypes.CDLL(str(library))
+        self._functions = {}
+        for key, entry in manifest["functions"].items():
+            f = getattr(self._lib, entry["symbol"])
+            f.restype = ctypes.c_int
+            f.argtypes = [_DOUBLE_P] * len(entry["arguments"])
+            self._functions[key] = (f, entry["arguments"])
+
+    def call(self, key: str, *inputs: np.ndarray) -> tuple[int, list[np.ndarray]]:
+        """Call ``NAME_<key>``; returns the return code and the outputs, shaped as the manifest says."""
+        f, arguments = self._functions[key]
+        ins = [a for a in arguments if a["direction"] == "in"]
+        outs = [a for a in arguments if a["direction"] == "out"]
+        if len(inputs) != len(ins):
+            raise TypeError(f"{key} takes {len(ins)} arrays, got {len(inputs)}")
+        buffers = []
+        for value, a in zip(inputs, ins):
+            array = np.ascontiguousarray(value, dtype=float).reshape(-1)
+            if array.size != int(np.prod(a["shape"])):
+                raise ValueError(f"{key}: {a['name']} needs {int(np.prod(a['shape']))} entries, got {array.size}")
+            buffers.append(array)
+        results = [np.full(int(np.prod(a["shape"])), -12345.0) for a in outs]
+        rc = f(*[b.ctypes.data_as(_DOUBLE_P) for b in buffers + results])
+        shaped = [r.reshape(a["shape"], order="F") for r, a in zip(results, outs)]
+        return rc, shaped
+
+
+def load_folder(folder: Path, build_dir: Path, compiler: str = "cc") -> GeneratedLibrary:
+    """Compile a generated folder with the strict flags and load it."""
+    manifest = json.loads(next(folder.glob("*.json")).read_text())
+    return GeneratedLibrary(compile_shared(folder, manifest["name"], build_dir, compiler), manifest)
+
+
+@dataclass
+class Comparison:
+    """Largest relative error of each function against Pinocchio, over the well-conditioned poses."""
+
+    samples: int = 0
+    ill_conditioned: int = 0
+    max_error: dict[str, float] = field(default_factory=dict)
+    failed_calls: dict[str, int] = field(default_factory=dict)
+
+    def record(self, key: str, error: float) -> None:
+        self.max_error[key] = max(self.max_error.get(key, 0.0), error)
+
+    def fail(self, key: str) -> None:
+        self.failed_calls[key] = self.failed_calls.get(key, 0) + 1
+
+
+def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
+    return float(np.linalg.norm(value - reference) / np.linalg.norm(reference))
+
+
+def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples: int, seed: int = 0,
+                           cond_max: float = 1e6) -> Comparison:
+    """Every function of ``lib`` against Pinocchio at ``samples`` random configurations,
+    velocities and tip forces."""
+    rng = np.random.default_rng(seed)
+    result = Comparison()
+    for _ in range(samples):
+        q = reference.random_configuration(rng)
+        qd = rng.uniform(-2.0, 2.0, lib.nv)
+        f = rng.normal(size=lib.task_dim) * 10.0
+        ref = reference.values(q, qd)
+        result.samples += 1
+        rc, (tau,) = lib.call("jtf", q, f)
+        result.record("jtf", relative_error(tau, ref.jacobian.T @ f) if rc == 0 else np.inf)
+        if np.linalg.cond(ref.omega) > cond_max:
+            result.ill_conditioned += 1
+            continue
+        expected = {"lambda": (ref.lambda_,), "coriolis": (ref.mu,), "gravity": (ref.p,),
+                    "dynamics": (ref.lambda_, ref.mu, ref.p)}
+        inputs = {"lambda": (q,), "coriolis": (q, qd), "gravity": (q,), "dynamics": (q, qd)}
+        for key, wanted in expected.items():
+            rc, outputs = lib.call(key, *inputs[key])
+            if rc != 0:
+                result.fail(key)
+                result.record(key, np.inf)
+                continue
+            for value, target in zip(outputs, wanted):
+                result.record(key, relative_error(value, target))
+    return result
