@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from . import recursions as rec
-from .model import Chain
+from .model import Chain, ModelError
 
 TASK_DIM = 6
 
@@ -91,6 +91,11 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     if options.frame not in rec.TASK_FRAMES:
         raise ValueError(f"unknown task frame '{options.frame}' (choose from {', '.join(rec.TASK_FRAMES)})")
     n = chain.n
+    if n < TASK_DIM:
+        raise ModelError(
+            f"the chain to '{chain.tip}' has {n} moving joints: a {TASK_DIM}-D task needs at least "
+            f"{TASK_DIM} (task subspaces such as a position-only task are not supported yet)"
+        )
     symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", TASK_DIM)}
     traced = _trace(chain, options.frame, symbols)
     built = []

@@ -35,9 +35,13 @@ class Reference:
         self.frame_id = model.getFrameId(tip)
         self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
 
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The tip frame's Jacobian in the task frame, ``[linear; angular]`` rows."""
+        return self._pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, self.rf)
+
     def values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
         pin, model, data = self._pin, self.model, self.data
-        J = pin.computeFrameJacobian(model, data, q, self.frame_id, self.rf)
+        J = self.jacobian(q)
         M = pin.crba(model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         pin.computeJointJacobiansTimeVariation(model, data, q, qd)

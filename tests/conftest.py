@@ -1,0 +1,58 @@
+"""Shared fixtures: each robot is generated and compiled once per test run."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.functions import GenerationOptions, build_functions
+from osc_codegen.model import LoadedRobot, RobotSpec, c_identifier, load_robot
+from osc_codegen.output import write_folder
+from osc_codegen.reference import Reference
+from osc_codegen.render import Package, render_package
+from osc_codegen.verify import GeneratedLibrary, compile_shared
+
+REPO = Path(__file__).resolve().parent.parent
+ROBOTS = tuple(EXAMPLES)
+FRAMES = ("world", "local")
+
+
+@dataclass(frozen=True)
+class Generated:
+    robot: LoadedRobot
+    package: Package
+    folder: Path
+    library: GeneratedLibrary
+    reference: Reference
+
+
+class Generator:
+    """Generates, writes and compiles (with gcc, strict flags) a robot once per run."""
+
+    def __init__(self, root: Path):
+        self.root = root
+
+    @functools.lru_cache(maxsize=None)
+    def example(self, robot: str, frame: str = "world") -> Generated:
+        return self.spec(EXAMPLES[robot].spec(), frame, f"{robot}_{frame}")
+
+    @functools.lru_cache(maxsize=None)
+    def spec(self, spec: RobotSpec, frame: str, label: str) -> Generated:
+        robot = load_robot(spec)
+        options = GenerationOptions(frame=frame)
+        name = c_identifier(robot.chain.name)
+        package = render_package(robot, build_functions(robot.chain, options, name), options, name)
+        folder = self.root / label
+        write_folder(folder, package.files)
+        library = GeneratedLibrary(compile_shared(folder, name, self.root / f"{label}_build", "gcc"),
+                                   package.manifest)
+        return Generated(robot, package, folder, library, Reference(robot.reference, spec.tip, frame))
+
+
+@pytest.fixture(scope="session")
+def generator(tmp_path_factory) -> Generator:
+    return Generator(tmp_path_factory.mktemp("generated"))

@@ -1,0 +1,142 @@
+"""The generated C as a product: strict compilers, symbols, a plain-C caller, CMake."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import ROBOTS
+from osc_codegen.verify import STRICT_FLAGS, GeneratedLibrary, compile_shared
+
+COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
+LIBM = {"sin", "cos", "sqrt", "sincos"}
+
+
+def _object(generator, robot, compiler, tmp_path):
+    g = generator.example(robot)
+    obj = tmp_path / f"{robot}_{compiler}.o"
+    subprocess.run([compiler, *STRICT_FLAGS, "-O2", "-c", str(g.folder / f"{g.package.name}.c"),
+                    "-o", str(obj)], check=True, capture_output=True, text=True)
+    return g, obj
+
+
+def _symbols(obj, *flags):
+    out = subprocess.run(["nm", *flags, str(obj)], check=True, capture_output=True, text=True).stdout
+    return [line.split() for line in out.splitlines() if line.strip()]
+
+
+def test_both_compilers_are_available():
+    assert COMPILERS == ["gcc", "clang"], "the README's set-up installs clang; the suite needs both"
+
+
+@pytest.mark.parametrize("compiler", COMPILERS)
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_compiles_cleanly_under_strict_flags(generator, robot, compiler, tmp_path):
+    _object(generator, robot, compiler, tmp_path)  # -Werror: any warning fails
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_only_the_api_functions_are_external(generator, robot, tmp_path):
+    g, obj = _object(generator, robot, "gcc", tmp_path)
+    defined = {s[-1] for s in _symbols(obj, "-g", "--defined-only")}
+    assert defined == {f"{g.package.name}_{k}" for k in g.package.manifest["functions"]}
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_only_sin_cos_sqrt_are_needed_from_outside(generator, robot, tmp_path):
+    _, obj = _object(generator, robot, "gcc", tmp_path)
+    undefined = {s[-1] for s in _symbols(obj, "-u")}
+    assert undefined <= LIBM, undefined - LIBM
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_no_writable_static_data(generator, robot, tmp_path):
+    _, obj = _object(generator, robot, "gcc", tmp_path)
+    writable = [s for s in _symbols(obj) if len(s) >= 2 and s[-2] in "bBdDgGsSC"]
+    assert writable == []
+
+
+CALLER = r"""
+#include <stdio.h>
+#include "{name}.h"
+int main(void) {{
+  double q[{NAME}_NQ], qd[{NAME}_NV], f[{NAME}_TASK_DIM], tau[{NAME}_NV];
+  double lambda[{NAME}_TASK_DIM * {NAME}_TASK_DIM], mu[{NAME}_TASK_DIM], p[{NAME}_TASK_DIM];
+  int k, rc = 0;
+  for (k = 0; k < {NAME}_NQ; ++k) q[k] = 0.1 * (k + 1) - 0.35;
+  for (k = 0; k < {NAME}_NV; ++k) qd[k] = 0.2 * k - 0.5;
+  for (k = 0; k < {NAME}_TASK_DIM; ++k) f[k] = k + 1.0;
+  rc |= {name}_dynamics(q, qd, lambda, mu, p);
+  rc |= {name}_jtf(q, f, tau);
+  for (k = 0; k < {NAME}_TASK_DIM * {NAME}_TASK_DIM; ++k) printf("%.17g\n", lambda[k]);
+  for (k = 0; k < {NAME}_TASK_DIM; ++k) printf("%.17g\n", mu[k]);
+  for (k = 0; k < {NAME}_TASK_DIM; ++k) printf("%.17g\n", p[k]);
+  for (k = 0; k < {NAME}_NV; ++k) printf("%.17g\n", tau[k]);
+  return rc;
+}}
+"""
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_plain_c_caller_needs_only_the_two_files(generator, robot, tmp_path):
+    g = generator.example(robot)
+    name = g.package.name
+    for suffix in (".h", ".c"):
+        shutil.copy(g.folder / f"{name}{suffix}", tmp_path)
+    (tmp_path / "main.c").write_text(CALLER.format(name=name, NAME=name.upper()))
+    exe = tmp_path / "caller"
+    subprocess.run(["gcc", *STRICT_FLAGS, "-O2", "main.c", f"{name}.c", "-o", str(exe), "-lm"],
+                   cwd=tmp_path, check=True, capture_output=True, text=True)
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0
+    printed = np.array([float(v) for v in run.stdout.split()])
+    n = g.library.nq
+    q = 0.1 * (np.arange(n) + 1) - 0.35
+    qd = 0.2 * np.arange(n) - 0.5
+    ref = g.reference.values(q, qd)
+    tau = g.reference.jacobian(q).T @ (np.arange(6) + 1.0)
+    expected = np.concatenate([ref.lambda_.ravel(order="F"), ref.mu, ref.p, tau])
+    np.testing.assert_allclose(printed, expected, rtol=1e-8, atol=1e-8 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_clang_build_gives_the_same_numbers(generator, robot, tmp_path):
+    g = generator.example(robot)
+    assert "clang" in COMPILERS
+    clang = GeneratedLibrary(compile_shared(g.folder, g.package.name, tmp_path, "clang"), g.package.manifest)
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        q = g.reference.random_configuration(rng)
+        qd = rng.normal(size=g.library.nv)
+        rc_gcc, out_gcc = g.library.call("dynamics", q, qd)
+        rc_clang, out_clang = clang.call("dynamics", q, qd)
+        assert rc_gcc == rc_clang
+        for a, b in zip(out_gcc, out_clang):
+            np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-11 * np.abs(a).max())
+
+
+def test_cmake_builds_the_static_library(generator, tmp_path):
+    g = generator.example("ur5")
+    build = tmp_path / "build"
+    subprocess.run(["cmake", "-S", str(g.folder), "-B", str(build), "-DCMAKE_C_FLAGS=-Wall -Wextra -Werror"],
+                   check=True, capture_output=True, text=True)
+    subprocess.run(["cmake", "--build", str(build)], check=True, capture_output=True, text=True)
+    assert (build / f"lib{g.package.name}.a").is_file()
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_manifest_lists_every_function_with_its_operation_count(generator, robot):
+    g = generator.example(robot)
+    manifest = json.loads((g.folder / f"{g.package.name}.json").read_text())
+    assert set(manifest["functions"]) == {"lambda", "coriolis", "gravity", "jtf", "dynamics"}
+    for key, entry in manifest["functions"].items():
+        assert entry["symbol"] == f"{g.package.name}_{key}"
+        assert entry["ops"] > 0
+    assert manifest["joints"] == list(g.robot.chain.joints)
+    assert manifest["nq"] == manifest["nv"] == len(manifest["joints"])
+    assert set(manifest["versions"]) == {"osc-codegen", "casadi", "pinocchio"}
+    assert len(manifest["urdf"]["sha256"]) == 64

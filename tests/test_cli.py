@@ -1,0 +1,127 @@
+"""The command line: what it prints, and how it refuses bad input (one line, exit 1, nothing written)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from osc_codegen.cli import main
+from osc_codegen.examples import EXAMPLES, example_urdf
+from urdfs import random_chain
+
+PANDA = str(example_urdf(EXAMPLES["panda"].urdf))
+FINGERS = ["--lock", "panda_finger_joint1", "panda_finger_joint2"]
+
+
+def _refused(capsys, argv, out, *words):
+    code = main(argv + ["--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 1
+    assert len(err.splitlines()) == 1 and err.startswith("osc-codegen: error:")
+    for word in words:
+        assert word in err, err
+    assert not out.exists()
+    assert not list(out.parent.glob(f".{out.name}*"))  # no staging folder left behind
+    return err
+
+
+def test_example_writes_the_folder_and_reports_operations(capsys, tmp_path):
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["CMakeLists.txt", "ur5.c", "ur5.h", "ur5.json"]
+    manifest = json.loads((out / "ur5.json").read_text())
+    for key, entry in manifest["functions"].items():
+        assert f"ur5_{key}" in printed and str(entry["ops"]) in printed
+
+
+def test_issue_command_line_for_panda(capsys, tmp_path):
+    out = tmp_path / "panda"
+    assert main([PANDA, "--tip", "panda_hand_tcp", *FINGERS, "--out", str(out)]) == 0
+    manifest = json.loads((out / "panda.json").read_text())
+    assert manifest["nq"] == 7 and manifest["tip"] == "panda_hand_tcp"
+    assert {"joint": "panda_finger_joint1", "value": 0.0} in manifest["locked"]
+
+
+def test_default_output_folder_is_generated_name(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["--example", "ur5"]) == 0
+    assert (tmp_path / "generated" / "ur5" / "ur5.h").is_file()
+
+
+def test_name_option_prefixes_every_symbol(capsys, tmp_path):
+    out = tmp_path / "arm"
+    assert main(["--example", "ur5", "--name", "arm", "--out", str(out)]) == 0
+    header = (out / "arm.h").read_text()
+    assert "int arm_lambda(const double *q, double *lambda);" in header and "#define ARM_NQ 6" in header
+
+
+def test_list_frames_names_tip_candidates(capsys):
+    assert main([PANDA, "--list-frames"]) == 0
+    frames = capsys.readouterr().out.split()
+    assert "panda_hand_tcp" in frames and "panda_link7" in frames
+
+
+def test_lock_outside_limits_warns_naming_the_joint(capsys, tmp_path):
+    assert main([PANDA, "--tip", "panda_hand_tcp", *FINGERS, "--lock", "panda_joint4=1.0",
+                 "--out", str(tmp_path / "p")]) == 0
+    err = capsys.readouterr().err
+    assert "warning" in err and "panda_joint4" in err
+
+
+def test_missing_file_is_refused(capsys, tmp_path):
+    _refused(capsys, [str(tmp_path / "nope.urdf"), "--tip", "x"], tmp_path / "o", "nope.urdf")
+
+
+def test_unknown_tip_frame_is_refused(capsys, tmp_path):
+    _refused(capsys, [PANDA, "--tip", "panda_hand_tc"], tmp_path / "o", "panda_hand_tc", "--list-frames")
+
+
+def test_unknown_locked_joint_is_refused(capsys, tmp_path):
+    _refused(capsys, [PANDA, "--tip", "panda_hand_tcp", "--lock", "elbow"], tmp_path / "o", "'elbow'")
+
+
+def test_prismatic_joint_on_the_chain_is_refused(capsys, tmp_path):
+    _refused(capsys, [PANDA, "--tip", "panda_leftfinger"], tmp_path / "o", "panda_finger_joint1",
+             "prismatic", "--lock")
+
+
+def test_mimic_joint_on_the_chain_is_refused(capsys, tmp_path):
+    _refused(capsys, [PANDA, "--tip", "panda_rightfinger", "--lock", "panda_finger_joint1"], tmp_path / "o",
+             "panda_finger_joint2", "mimic")
+
+
+def test_continuous_joint_on_the_chain_is_refused(capsys, tmp_path):
+    urdf = tmp_path / "c.urdf"
+    urdf.write_text(random_chain(6, seed=1, kinds=("revolute", "continuous")))
+    _refused(capsys, [str(urdf), "--tip", "tip"], tmp_path / "o", "joint2", "continuous")
+
+
+def test_too_few_joints_for_a_six_d_task_is_refused(capsys, tmp_path):
+    urdf = tmp_path / "short.urdf"
+    urdf.write_text(random_chain(4, seed=1))
+    _refused(capsys, [str(urdf), "--tip", "tip"], tmp_path / "o", "4 moving joints")
+
+
+def test_malformed_xml_is_refused(capsys, tmp_path):
+    urdf = tmp_path / "broken.urdf"
+    urdf.write_text('<robot name="r"><link name="a"></robot>')
+    _refused(capsys, [str(urdf), "--tip", "a"], tmp_path / "o", "broken.urdf", "XML")
+
+
+def test_bad_lock_value_is_refused(capsys, tmp_path):
+    _refused(capsys, [PANDA, "--tip", "panda_hand_tcp", "--lock", "panda_joint1=abc"], tmp_path / "o", "abc")
+
+
+def test_failed_run_leaves_previous_output_intact(capsys, tmp_path):
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert main(["--example", "ur5", "--tip", "no_such_frame", "--out", str(out)]) == 1
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("name", ["1arm", "a-b", ""])
+def test_name_that_is_not_a_c_identifier_is_refused(capsys, tmp_path, name):
+    _refused(capsys, ["--example", "ur5", "--name", name], tmp_path / "o", "C identifier")

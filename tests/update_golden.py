@@ -1,0 +1,17 @@
+"""Regenerate generated/ for every reference robot: ``python tests/update_golden.py``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from osc_codegen.cli import main
+from osc_codegen.examples import EXAMPLES
+
+REPO = Path(__file__).resolve().parent.parent
+
+if __name__ == "__main__":
+    for robot in EXAMPLES:
+        code = main(["--example", robot, "--out", str(REPO / "generated" / robot)])
+        if code:
+            sys.exit(code)

@@ -1,0 +1,65 @@
+"""Small URDFs written by the tests: random chains and deliberately odd robots."""
+
+from __future__ import annotations
+
+import numpy as np
+
+_INERTIAL = """    <inertial>
+      <origin xyz="{c}" rpy="0 0 0"/>
+      <mass value="{m}"/>
+      <inertia ixx="{ixx}" ixy="{ixy}" ixz="{ixz}" iyy="{iyy}" iyz="{iyz}" izz="{izz}"/>
+    </inertial>
+"""
+
+
+def _fmt(values) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+def _inertial(rng: np.random.Generator) -> str:
+    # A physical inertia: principal moments obeying the triangle inequality, rotated.
+    a, b = rng.uniform(0.01, 0.1, 2)
+    moments = np.array([a, b, rng.uniform(abs(a - b) + 1e-3, a + b)])
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    I = Q @ np.diag(moments) @ Q.T
+    return _INERTIAL.format(c=_fmt(rng.uniform(-0.1, 0.1, 3)), m=repr(float(rng.uniform(0.5, 3.0))),
+                            ixx=I[0, 0], ixy=I[0, 1], ixz=I[0, 2], iyy=I[1, 1], iyz=I[1, 2], izz=I[2, 2])
+
+
+def random_chain(n: int, seed: int, kinds: tuple[str, ...] = ("revolute",), name: str = "random_chain") -> str:
+    """A serial chain ``base → link1 … linkN → tip`` with random axes (aligned, negative
+    and unaligned), placements, inertias and a fixed tip link; joints cycle through ``kinds``."""
+    rng = np.random.default_rng(seed)
+    parts = [f'<?xml version="1.0"?>\n<robot name="{name}">\n  <link name="base"/>\n']
+    axes = [np.eye(3)[k % 3] * (1 if k % 2 == 0 else -1) for k in range(3)]
+    for i in range(1, n + 1):
+        axis = axes[i % 3] if i % 2 else rng.normal(size=3)
+        axis = axis / np.linalg.norm(axis)
+        kind = kinds[(i - 1) % len(kinds)]
+        limit = '    <limit lower="-2.5" upper="2.5" effort="100" velocity="2"/>\n' if kind != "continuous" else ""
+        parts.append(f'  <link name="link{i}">\n{_inertial(rng)}  </link>\n')
+        parts.append(
+            f'  <joint name="joint{i}" type="{kind}">\n'
+            f'    <parent link="{"base" if i == 1 else f"link{i - 1}"}"/>\n    <child link="link{i}"/>\n'
+            f'    <origin xyz="{_fmt(rng.uniform(-0.3, 0.3, 3))}" rpy="{_fmt(rng.uniform(-np.pi, np.pi, 3))}"/>\n'
+            f'    <axis xyz="{_fmt(axis)}"/>\n{limit}  </joint>\n'
+        )
+    parts.append(f'  <link name="tip">\n{_inertial(rng)}  </link>\n')
+    parts.append(
+        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{n}"/>\n    <child link="tip"/>\n'
+        f'    <origin xyz="0.05 0.02 0.1" rpy="0.3 -0.2 0.1"/>\n  </joint>\n'
+    )
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+def with_branch(chain: str, kind: str = "continuous") -> str:
+    """``chain`` plus a side link on link1 through a joint of ``kind`` (off the chain to the tip)."""
+    branch = (
+        '  <link name="side"><inertial><origin xyz="0.1 0 0" rpy="0 0 0"/><mass value="2.0"/>'
+        '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/></inertial></link>\n'
+        f'  <joint name="side_joint" type="{kind}"><parent link="link1"/><child link="side"/>'
+        '<origin xyz="0 0.2 0" rpy="0 0 0"/><axis xyz="1 0 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>\n'
+    )
+    return chain.replace("</robot>\n", branch + "</robot>\n")
