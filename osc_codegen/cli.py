@@ -39,6 +39,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--pivot-threshold", type=float, default=1e-12,
                    help="a Cholesky pivot of Omega below this times its largest diagonal entry makes the "
                    "functions return 1 (default 1e-12)")
+    p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=0.0, metavar="TOL",
+                   help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
+                   "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
+                   "saves operations where a URDF writes right angles with a truncated pi; changes the "
+                   "model by at most TOL (off by default)")
     p.add_argument("--version", action="version", version=f"osc-codegen {__version__}")
     return p
 
@@ -92,14 +97,17 @@ def _run(args: argparse.Namespace) -> int:
 def _spec(args: argparse.Namespace) -> RobotSpec:
     locks = tuple(_parse_lock(item) for item in args.lock)
     gravity = tuple(float(g) for g in args.gravity)
+    snap = float(args.snap_angles)
+    if not 0.0 <= snap < 1e-3:
+        raise _UsageError(f"--snap-angles {snap}: the tolerance must be in [0, 1e-3)")
     if args.example:
         if args.urdf is not None:
             raise _UsageError("give either a URDF file or --example, not both")
         example = EXAMPLES[args.example].spec()
-        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity)
+        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap)
     if args.urdf is None:
         raise _UsageError("a URDF file (or --example NAME) is required")
-    return RobotSpec(args.urdf, args.tip or "", locks, gravity)
+    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap)
 
 
 def _parse_lock(item: str) -> tuple[str, float | None]:

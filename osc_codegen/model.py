@@ -111,6 +111,7 @@ class RobotSpec:
     tip: str
     locks: tuple[tuple[str, float | None], ...] = ()
     gravity: Vector3 = (0.0, 0.0, -9.81)
+    snap_tolerance: float = 0.0  # 0: off; else snap near-exact constant rotations (see snap_rotation)
 
 
 @dataclass(frozen=True)
@@ -123,6 +124,7 @@ class LoadedRobot:
 
     chain: Chain
     reference: object
+    spec: RobotSpec
     urdf_name: str
     urdf_sha256: str
 
@@ -162,10 +164,11 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     reduced = _reduce(model, locked_ids, q_ref)
     reduced.gravity.linear = np.array(spec.gravity, dtype=float)
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
-    chain = _chain_from_reduced(reduced, spec.tip, spec.gravity, locked)
+    chain = _chain_from_reduced(reduced, spec.tip, spec.gravity, locked, spec.snap_tolerance)
     return LoadedRobot(
         chain=chain,
         reference=reduced,
+        spec=spec,
         urdf_name=spec.urdf.name,
         urdf_sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
     )
@@ -294,7 +297,7 @@ def _reduce(model, locked_ids: list[int], q_ref: np.ndarray):
 # From the reduced model to internal frames with the joint axis on +z
 
 
-def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked) -> Chain:
+def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolerance: float) -> Chain:
     import pinocchio as pin
 
     n = reduced.njoints - 1
@@ -314,9 +317,10 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked) -> Chain:
         links.append(
             Link(
                 joint=reduced.names[j],
-                placement=Placement.from_arrays(
+                placement=_placement(
                     previous_alignment.T @ placement.rotation @ alignment,
                     previous_alignment.T @ placement.translation,
+                    snap_tolerance,
                 ),
                 mass=float(inertia.mass),
                 com=_vec3(alignment.T @ inertia.lever),
@@ -327,9 +331,10 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked) -> Chain:
         )
         previous_alignment = alignment
     frame = reduced.frames[reduced.getFrameId(tip)]
-    tip_placement = Placement.from_arrays(
+    tip_placement = _placement(
         previous_alignment.T @ frame.placement.rotation,
         previous_alignment.T @ frame.placement.translation,
+        snap_tolerance,
     )
     return Chain(
         name=reduced.name,
@@ -339,6 +344,46 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked) -> Chain:
         gravity=tuple(float(g) for g in gravity),
         locked=tuple(locked),
     )
+
+
+def _placement(rotation: np.ndarray, translation: np.ndarray, snap_tolerance: float) -> Placement:
+    if snap_tolerance > 0.0:
+        rotation = snap_rotation(rotation, snap_tolerance)
+        translation = np.where(np.abs(translation) < snap_tolerance, 0.0, translation)
+    return Placement.from_arrays(rotation, translation)
+
+
+def _exact_candidates():
+    import sympy
+
+    values = [sympy.Integer(0), sympy.Rational(1, 2), sympy.sqrt(2) / 2, sympy.sqrt(3) / 2, sympy.Integer(1)]
+    return [(float(v), v) for v in values] + [(-float(v), -v) for v in values[1:]]
+
+
+def snap_rotation(rotation: np.ndarray, tolerance: float) -> np.ndarray:
+    """A constant rotation with every entry within ``tolerance`` of 0, ±1/2, ±√2/2, ±√3/2
+    or ±1 (a multiple of 30° or 45° about the axes, as URDFs write it with a
+    truncated π) replaced by that exact rotation.
+
+    sympy keeps the candidate exact and proves, in exact arithmetic, that it is a
+    proper rotation (``R Rᵀ = 1``, ``det R = 1``); only then is it used, rounded
+    once to the nearest doubles, so a structural zero is a true zero and costs no
+    operation. Any other rotation is returned unchanged. This changes the model
+    by at most ``tolerance`` per entry: an option, never a default.
+    """
+    import sympy
+
+    candidates = _exact_candidates()
+    exact = []
+    for value in np.asarray(rotation, dtype=float).ravel():
+        match = [e for f, e in candidates if abs(value - f) <= tolerance]
+        if not match:
+            return rotation
+        exact.append(match[0])
+    R = sympy.Matrix(3, 3, exact)
+    if sympy.simplify(R * R.T - sympy.eye(3)) != sympy.zeros(3, 3) or sympy.simplify(R.det() - 1) != 0:
+        return rotation
+    return np.array([[float(R[i, j]) for j in range(3)] for i in range(3)])
 
 
 def axis_alignment(axis: np.ndarray) -> np.ndarray:

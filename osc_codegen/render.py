@@ -139,6 +139,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "gravity": list(chain.gravity),
         "locked": [{"joint": j, "value": v} for j, v in chain.locked],
         "pivot_threshold": options.pivot_threshold,
+        "snap_tolerance": robot.spec.snap_tolerance,
         "functions": {
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",

@@ -122,3 +122,21 @@ def test_zero_gravity_gives_zero_gravity_force(generator):
     for _ in range(20):
         rc, (p,) = g.library.call("gravity", g.reference.random_configuration(rng))
         assert rc == 0 and np.all(p == 0.0)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_snapped_angles_save_operations_and_stay_within_tolerance(generator, robot):
+    from dataclasses import replace
+
+    from osc_codegen.examples import EXAMPLES
+
+    exact = generator.example(robot)
+    snapped = generator.spec(replace(EXAMPLES[robot].spec(), snap_tolerance=1e-9), "world", f"{robot}_snapped")
+    ops = {k: e["ops"] for k, e in snapped.package.manifest["functions"].items()}
+    assert all(ops[k] < e["ops"] for k, e in exact.package.manifest["functions"].items()), ops
+    # The reference is Pinocchio's unsnapped model: this measures what snapping changes, which
+    # grows as cond(Ω) times the change (UR5's truncated pi moves entries by 4.9e-12: up to
+    # 1e-9 relative at cond 1e6), hence the tighter conditioning bound here.
+    result = compare_with_pinocchio(snapped.library, snapped.reference, 200, seed=10, cond_max=1e5)
+    assert not result.failed_calls
+    assert max(result.max_error.values()) <= TOLERANCE, result.max_error
