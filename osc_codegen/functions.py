@@ -80,6 +80,7 @@ class BuiltFunction:
     spec: FunctionSpec
     function: ca.Function
     ops: int
+    variant: str  # the transform variant traced (see recursions.TRANSFORM_VARIANTS)
 
 
 def argument_size(arg: Argument, chain: Chain) -> int:
@@ -87,7 +88,9 @@ def argument_size(arg: Argument, chain: Chain) -> int:
 
 
 def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tuple[BuiltFunction, ...]:
-    """Trace the recursions for ``chain`` and build one CasADi function per public function."""
+    """Trace the recursions for ``chain`` and build one CasADi function per public function.
+
+    Every transform variant is traced; the one with the fewest operations in all is kept."""
     if options.frame not in rec.TASK_FRAMES:
         raise ValueError(f"unknown task frame '{options.frame}' (choose from {', '.join(rec.TASK_FRAMES)})")
     n = chain.n
@@ -97,7 +100,13 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
             f"{TASK_DIM} (task subspaces such as a position-only task are not supported yet)"
         )
     symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", TASK_DIM)}
-    traced = _trace(chain, options.frame, symbols)
+    candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
+    return min(candidates, key=lambda built: sum(b.ops for b in built))
+
+
+def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
+           variant: str) -> tuple[BuiltFunction, ...]:
+    traced = _trace(chain, options.frame, symbols, variant)
     built = []
     for spec in FUNCTIONS:
         outputs = [traced[a.name] for a in spec.outputs]
@@ -113,14 +122,14 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
             names,
             {"cse": True},
         )
-        built.append(BuiltFunction(spec, function, count_operations(function)))
+        built.append(BuiltFunction(spec, function, count_operations(function), variant))
     return tuple(built)
 
 
-def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX]) -> dict[str, ca.SX]:
+def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str) -> dict[str, ca.SX]:
     """Every output expression, traced once (common subexpressions are shared)."""
     q, qd = symbols["q"], symbols["qd"]
-    kin = rec.link_transforms(chain, q)
+    kin = rec.link_transforms(chain, q, variant)
     R_tip = rec.tip_rotation(kin) if frame == "world" else None
     art = rec.articulated_inertias(chain, kin)
     omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_tip)

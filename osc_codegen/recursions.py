@@ -22,6 +22,7 @@ from .spatial import (
     Transform,
     Vec6,
     compliance_congruence,
+    Composite,
     compose,
     cross_force,
     cross_motion,
@@ -53,16 +54,23 @@ class Kinematics:
     """``X_i = X_J(q_i) X_T,i`` (parent → body i), the tip transform, and the
     rotation of the tip frame into root axes (only where the world frame needs it)."""
 
-    X: tuple[Transform, ...]
+    X: tuple[Composite, ...]
     X_tip: Transform
 
 
-def link_transforms(chain: Chain, q: ca.SX) -> Kinematics:
+#: How each body's transform ``X_i = X_J(q_i) X_T,i`` is applied: ``composed`` forms the
+#: product (one symbolic rotation), ``factored`` applies the constant part and the
+#: joint rotation in turn (each keeps its zeros). Neither wins everywhere.
+TRANSFORM_VARIANTS = ("composed", "factored")
+
+
+def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed") -> Kinematics:
     """Base → tip: each body's transform from its parent; each sin and cos once."""
     X = []
     for i, link in enumerate(chain.links):
         joint = Transform(rotation_z_transpose(ca.cos(q[i]), ca.sin(q[i])), ca.SX.zeros(3))
-        X.append(compose(joint, _constant_transform(link.placement)))
+        fixed = _constant_transform(link.placement)
+        X.append(Composite((compose(joint, fixed),) if variant == "composed" else (fixed, joint)))
     return Kinematics(tuple(X), _constant_transform(chain.tip_placement))
 
 

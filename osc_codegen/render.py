@@ -140,6 +140,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "locked": [{"joint": j, "value": v} for j, v in chain.locked],
         "pivot_threshold": options.pivot_threshold,
         "snap_tolerance": robot.spec.snap_tolerance,
+        "transform_variant": built[0].variant,
         "functions": {
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",

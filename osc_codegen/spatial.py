@@ -24,6 +24,24 @@ class Transform:
 
 
 @dataclass(frozen=True)
+class Composite:
+    """``X = X_k ⋯ X_1`` kept as its factors (``factors[0]`` applied first), so that a
+    constant transform and a joint rotation each keep their zeros."""
+
+    factors: tuple[Transform, ...]
+
+    @property
+    def E(self) -> ca.SX:
+        E = ca.SX.eye(3)
+        for X in self.factors:
+            E = ca.mtimes(X.E, E)
+        return E
+
+
+AnyTransform = Transform | Composite
+
+
+@dataclass(frozen=True)
 class Vec6:
     """A spatial vector ``[angular; linear]`` (motion ``[ω; v]`` or force ``[n; f]``)."""
 
@@ -88,13 +106,21 @@ def compose(second: Transform, first: Transform) -> Transform:
     return Transform(ca.mtimes(second.E, first.E), first.r + ca.mtimes(first.E.T, second.r))
 
 
-def transform_motion(X: Transform, m: Vec6) -> Vec6:
+def transform_motion(X: AnyTransform, m: Vec6) -> Vec6:
     """``X m = [E ω; E (v − r × ω)]``."""
+    if isinstance(X, Composite):
+        for factor in X.factors:
+            m = transform_motion(factor, m)
+        return m
     return Vec6(ca.mtimes(X.E, m.ang), ca.mtimes(X.E, m.lin - ca.cross(X.r, m.ang)))
 
 
-def transform_force_back(X: Transform, f: Vec6) -> Vec6:
+def transform_force_back(X: AnyTransform, f: Vec6) -> Vec6:
     """``Xᵀ f = [Eᵀ n + r × Eᵀ f; Eᵀ f]``: a force in b-coordinates moved to a."""
+    if isinstance(X, Composite):
+        for factor in reversed(X.factors):
+            f = transform_force_back(factor, f)
+        return f
     lin = ca.mtimes(X.E.T, f.lin)
     return Vec6(ca.mtimes(X.E.T, f.ang) + ca.cross(X.r, lin), lin)
 
@@ -157,9 +183,13 @@ def rigid_body_inertia(mass: float, com, inertia_com) -> Sym6:
     return Sym6(symmetric(lambda i, j: A[i, j], 3), mass * cx, mass * ca.SX.eye(3))
 
 
-def inertia_congruence(X: Transform, I: Sym6) -> Sym6:
+def inertia_congruence(X: AnyTransform, I: Sym6) -> Sym6:
     """``Xᵀ I X``: an inertia in b-coordinates expressed in a-coordinates (eq. 37's
     ``φ P φ*``). Rotate, then shift by ``r``."""
+    if isinstance(X, Composite):
+        for factor in reversed(X.factors):
+            I = inertia_congruence(factor, I)
+        return I
     Et = X.E.T
     A = rotate_symmetric(Et, I.A)
     B = ca.mtimes(ca.mtimes(Et, I.B), X.E)
@@ -171,9 +201,13 @@ def inertia_congruence(X: Transform, I: Sym6) -> Sym6:
     return Sym6(A2, B + rxC, C)
 
 
-def compliance_congruence(X: Transform, W: Sym6) -> Sym6:
+def compliance_congruence(X: AnyTransform, W: Sym6) -> Sym6:
     """``X Ω Xᵀ``: a compliance in a-coordinates expressed in b-coordinates (eq. 58's
     ``ψ* Ω ψ`` before the projection). Shift by ``r``, then rotate."""
+    if isinstance(X, Composite):
+        for factor in X.factors:
+            W = compliance_congruence(factor, W)
+        return W
     rx = ca.skew(X.r)
     Prx = ca.mtimes(W.A, rx)
     Q = Prx + W.B  # P r× + Q
