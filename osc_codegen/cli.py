@@ -13,7 +13,7 @@ from . import __version__
 from .examples import EXAMPLES
 from .functions import GenerationOptions, build_functions
 from .model import ModelError, RobotSpec, c_identifier, list_frames, load_robot
-from .output import OutputError, write_folder
+from .output import OutputError, diff_folder, write_folder
 from .render import render_package
 
 
@@ -44,6 +44,9 @@ def parser() -> argparse.ArgumentParser:
                    "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
                    "saves operations where a URDF writes right angles with a truncated pi; changes the "
                    "model by at most TOL (off by default)")
+    p.add_argument("--check", action="store_true",
+                   help="regenerate in memory and compare with the output folder instead of writing: "
+                   "print a unified diff and exit 1 when they differ, 0 when not")
     p.add_argument("--version", action="version", version=f"osc-codegen {__version__}")
     return p
 
@@ -85,6 +88,14 @@ def _run(args: argparse.Namespace) -> int:
     built = build_functions(robot.chain, options, name)
     package = render_package(robot, built, options, name)
     out = args.out if args.out is not None else Path("generated") / name
+    if args.check:
+        diff = diff_folder(out, package.files)
+        if diff:
+            sys.stdout.write(diff)
+            print(f"osc-codegen: {out} differs from what the generator makes now", file=sys.stderr)
+            return 1
+        print(f"{out}/: up to date")
+        return 0
     write_folder(out, package.files)
     elapsed = time.perf_counter() - start
     print(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip {robot.chain.tip}, "

@@ -24,11 +24,17 @@ FACTOR_OUTPUTS = ("pivots", "omega_diag")
 
 @dataclass(frozen=True)
 class Argument:
-    """One array argument of a C function: its name and its size in terms of the robot."""
+    """One argument of a C function: its name and its size in terms of the robot."""
 
     name: str
-    size: str  # "nq", "nv", "task_dim" or "task_dim^2"
-    doc: str
+    size: str  # "nq", "nv", "task_dim", "task_dim^2", or "scalar" (passed by value)
+    doc: str  # ASCII: it goes into the generated C
+
+
+#: How a function's C wrapper decides its return code.
+#: ``none``: always 0. ``factor``: Ω's Cholesky pivots against the relative threshold.
+#: ``damped``: ``damping`` must be finite and > 0; the pivots then only need to be finite.
+CHECKS = ("none", "factor", "damped")
 
 
 @dataclass(frozen=True)
@@ -38,31 +44,48 @@ class FunctionSpec:
     key: str
     inputs: tuple[Argument, ...]
     outputs: tuple[Argument, ...]
-    factored: bool  # it factors Ω, so it checks the pivots and may return non-zero
+    check: str  # one of CHECKS
     summary: str  # ASCII: it goes into the generated C
     equations: str
+
+    @property
+    def factored(self) -> bool:
+        """It factors Ω, so CasADi also returns the pivots and Ω's diagonal."""
+        return self.check != "none"
 
 
 _Q = Argument("q", "nq", "joint angles [rad], base to tip")
 _QD = Argument("qd", "nv", "joint velocities [rad/s]")
 _F = Argument("f", "task_dim", "tip force [force; moment] in the task frame [N, N m]")
+_DAMPING = Argument("damping", "scalar", "added to Omega's diagonal before inverting; finite, > 0")
 _LAMBDA = Argument("lambda", "task_dim^2", "operational-space inertia, column-major")
+_LAMBDA_DAMPED = Argument("lambda", "task_dim^2", "(Omega + damping 1)^-1, column-major")
+_OMEGA = Argument("omega", "task_dim^2", "operational-space compliance J M^-1 J^T, column-major")
 _MU = Argument("mu", "task_dim", "Coriolis/centrifugal force (the paper's c(0))")
 _P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
 _TAU = Argument("tau", "nv", "joint torques [N m]")
 
 FUNCTIONS: tuple[FunctionSpec, ...] = (
-    FunctionSpec("lambda", (_Q,), (_LAMBDA,), True,
+    FunctionSpec("lambda", (_Q,), (_LAMBDA,), "factor",
                  "Lambda(q) = (J M^-1 J^T)^-1, the operational-space inertia", "eqs. 37, 58, 12"),
-    FunctionSpec("coriolis", (_Q, _QD), (_MU,), True,
+    FunctionSpec("coriolis", (_Q, _QD), (_MU,), "factor",
                  "mu(q, qd) = Lambda (J M^-1 C qd - Jdot qd), the Coriolis/centrifugal force",
                  "eqs. 37, 58, 62-72, 65"),
-    FunctionSpec("gravity", (_Q,), (_P,), True,
+    FunctionSpec("gravity", (_Q,), (_P,), "factor",
                  "p(q) = Lambda J M^-1 g, the gravity force", "eqs. 37, 58, 69-72, 65"),
-    FunctionSpec("jtf", (_Q, _F), (_TAU,), False,
+    FunctionSpec("jtf", (_Q, _F), (_TAU,), "none",
                  "tau = J^T f, the joint torques that produce a tip force", "eq. 39"),
-    FunctionSpec("dynamics", (_Q, _QD), (_LAMBDA, _MU, _P), True,
+    FunctionSpec("dynamics", (_Q, _QD), (_LAMBDA, _MU, _P), "factor",
                  "Lambda, mu and p at once, sharing the sweeps and the factor",
+                 "eqs. 37, 58, 62-72, 12, 65"),
+    FunctionSpec("omega", (_Q,), (_OMEGA,), "none",
+                 "Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)",
+                 "eqs. 37, 58, 60-61"),
+    FunctionSpec("lambda_damped", (_Q, _DAMPING), (_LAMBDA_DAMPED,), "damped",
+                 "(Omega + damping 1)^-1: a damped Lambda, finite through singular poses",
+                 "eqs. 37, 58, 12"),
+    FunctionSpec("dynamics_damped", (_Q, _QD, _DAMPING), (_LAMBDA_DAMPED, _MU, _P), "damped",
+                 "Lambda, mu and p with (Omega + damping 1) in place of Omega",
                  "eqs. 37, 58, 62-72, 12, 65"),
 )
 
@@ -84,7 +107,8 @@ class BuiltFunction:
 
 
 def argument_size(arg: Argument, chain: Chain) -> int:
-    return {"nq": chain.n, "nv": chain.n, "task_dim": TASK_DIM, "task_dim^2": TASK_DIM * TASK_DIM}[arg.size]
+    sizes = {"nq": chain.n, "nv": chain.n, "task_dim": TASK_DIM, "task_dim^2": TASK_DIM * TASK_DIM, "scalar": 1}
+    return sizes[arg.size]
 
 
 def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tuple[BuiltFunction, ...]:
@@ -99,7 +123,9 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
             f"the chain to '{chain.tip}' has {n} moving joints: a {TASK_DIM}-D task needs at least "
             f"{TASK_DIM} (task subspaces such as a position-only task are not supported yet)"
         )
-    symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", TASK_DIM)}
+    check_joint_inertias(chain)
+    symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", TASK_DIM),
+               "damping": ca.SX.sym("damping")}
     candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
     return min(candidates, key=lambda built: sum(b.ops for b in built))
 
@@ -109,10 +135,11 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     traced = _trace(chain, options.frame, symbols, variant)
     built = []
     for spec in FUNCTIONS:
-        outputs = [traced[a.name] for a in spec.outputs]
+        results = traced[spec.check == "damped"]
+        outputs = [results[a.name] for a in spec.outputs]
         names = [a.name for a in spec.outputs]
         if spec.factored:
-            outputs += [traced[name] for name in FACTOR_OUTPUTS]
+            outputs += [results[name] for name in FACTOR_OUTPUTS]
             names += list(FACTOR_OUTPUTS)
         function = ca.Function(
             f"{prefix}_cg_{spec.key}",
@@ -126,24 +153,54 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     return tuple(built)
 
 
-def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str) -> dict[str, ca.SX]:
-    """Every output expression, traced once (common subexpressions are shared)."""
+def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str) -> dict[bool, dict[str, ca.SX]]:
+    """Every output expression, traced once (common subexpressions are shared);
+    ``[False]`` with Ω itself, ``[True]`` with ``Ω + damping·1``."""
     q, qd = symbols["q"], symbols["qd"]
     kin = rec.link_transforms(chain, q, variant)
     R_tip = rec.tip_rotation(kin) if frame == "world" else None
     art = rec.articulated_inertias(chain, kin)
     omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_tip)
-    factor = rec.cholesky(omega)
     velocity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False), frame, R_tip)
     gravity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True), frame, R_tip)
-    return {
-        "lambda": ca.reshape(rec.inverse(factor), TASK_DIM * TASK_DIM, 1),
-        "mu": -rec.solve(factor, velocity_part),
-        "p": -rec.solve(factor, gravity_part),
-        "tau": rec.joint_torques(chain, kin, symbols["f"], frame, R_tip),
-        "pivots": factor.pivots,
-        "omega_diag": ca.diag(omega),
-    }
+    tau = rec.joint_torques(chain, kin, symbols["f"], frame, R_tip)
+    damping = symbols["damping"]
+    traced = {}
+    for damped in (False, True):
+        factor = rec.cholesky(omega + damping * ca.SX.eye(TASK_DIM), min_pivot=damping) if damped \
+            else rec.cholesky(omega)
+        traced[damped] = {
+            "lambda": ca.reshape(rec.inverse(factor), TASK_DIM * TASK_DIM, 1),
+            "omega": ca.reshape(omega, TASK_DIM * TASK_DIM, 1),
+            "mu": -rec.solve(factor, velocity_part),
+            "p": -rec.solve(factor, gravity_part),
+            "tau": tau,
+            "pivots": factor.pivots,
+            "omega_diag": ca.diag(omega),
+        }
+    return traced
+
+
+def check_joint_inertias(chain: Chain, samples: int = 8) -> None:
+    """Refuse a joint whose ``D_i = S_iᵀ I^A_i S_i`` (eq. 37) is zero or negative: its body
+    and everything it carries have no inertia about its axis, so M is singular.
+    ``D_i`` depends on q; it is evaluated at q = 0 and at ``samples`` seeded random poses."""
+    import numpy as np
+
+    q = ca.SX.sym("q", chain.n)
+    D = ca.Function("D", [q], [ca.vertcat(*rec.articulated_inertias(chain, rec.link_transforms(chain, q)).D)])
+    rng = np.random.default_rng(0)
+    lo = np.array([max(link.lower, -np.pi) for link in chain.links])
+    hi = np.array([min(link.upper, np.pi) for link in chain.links])
+    for sample in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(samples)]:
+        values = np.array(D(sample)).ravel()
+        scale = max(float(np.nanmax(np.abs(values))), 1e-300)
+        for link, value in zip(chain.links, values):
+            if not value > 1e-12 * scale:
+                raise ModelError(
+                    f"joint '{link.joint}': D = S^T I^A S is {value:.3g} at q = {np.round(sample, 3).tolist()}: "
+                    "the bodies it moves have no inertia about its axis, so the mass matrix is singular"
+                )
 
 
 def count_operations(function: ca.Function) -> int:

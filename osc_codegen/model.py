@@ -17,11 +17,12 @@ import hashlib
 import math
 import re
 import warnings
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from . import validate
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 Vector3 = tuple[float, float, float]
@@ -141,8 +142,10 @@ def c_identifier(name: str) -> str:
 
 def load_robot(spec: RobotSpec) -> LoadedRobot:
     """Read the URDF and reduce it to the chain from the root to ``spec.tip``."""
-    text = _read_urdf(spec.urdf)
-    mimic = _mimic_joints(text, spec.urdf)
+    text = validate.read_urdf(spec.urdf)
+    root = validate.parse_xml(text, spec.urdf)
+    validate.check_structure(root, spec.urdf)
+    mimic = validate.mimic_joints(root)
     model = _parse(text, spec.urdf)
     model.gravity.linear = np.array(spec.gravity, dtype=float)
 
@@ -157,6 +160,8 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     free_ids = [j for j in chain_ids if j not in locked_ids]
     if not free_ids:
         raise ModelError(f"every joint between the root and '{spec.tip}' is locked: nothing moves")
+    validate.check_axes(root, spec.urdf, {model.names[j] for j in chain_ids}
+                        | {model.names[j] for j, v in locks.items() if v != 0.0})
     for j in free_ids:
         _check_free_joint(model, j, mimic)
 
@@ -165,6 +170,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     reduced.gravity.linear = np.array(spec.gravity, dtype=float)
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
     chain = _chain_from_reduced(reduced, spec.tip, spec.gravity, locked, spec.snap_tolerance)
+    validate.check_bodies(chain, spec.urdf)
     return LoadedRobot(
         chain=chain,
         reference=reduced,
@@ -176,32 +182,14 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
 
 def list_frames(urdf: Path) -> list[str]:
     """Every frame a tip can be (links, joints and other frames), in the model's order."""
-    model = _parse(_read_urdf(urdf), urdf)
+    text = validate.read_urdf(urdf)
+    validate.check_structure(validate.parse_xml(text, urdf), urdf)
+    model = _parse(text, urdf)
     return [f.name for f in model.frames if f.name != "universe"]
 
 
 # ---------------------------------------------------------------------------
 # Reading and checking
-
-
-def _read_urdf(path: Path) -> str:
-    if not path.is_file():
-        raise ModelError(f"{path}: no such file")
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ModelError(f"{path}: cannot be read ({err})") from err
-
-
-def _mimic_joints(text: str, path: Path) -> set[str]:
-    """Names of the joints that carry a ``<mimic>`` element (Pinocchio makes them independent)."""
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as err:
-        raise ModelError(f"{path}: not well-formed XML ({err})") from err
-    if root.tag != "robot":
-        raise ModelError(f"{path}: the top element is <{root.tag}>, not <robot>")
-    return {j.get("name", "") for j in root.findall("joint") if j.find("mimic") is not None}
 
 
 def _parse(text: str, path: Path):

@@ -7,6 +7,7 @@ leaves the previous output as it was.
 
 from __future__ import annotations
 
+import difflib
 import os
 import shutil
 import tempfile
@@ -44,3 +45,21 @@ def write_folder(target: Path, files: dict[str, str]) -> None:
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+
+
+def diff_folder(target: Path, files: dict[str, str]) -> str:
+    """A unified diff from the folder on disk to ``files``; empty when they are the same."""
+    on_disk = {}
+    if target.is_dir():
+        on_disk = {p.name: p for p in sorted(target.iterdir()) if p.is_file() and not p.name.startswith(".")}
+    chunks = []
+    for name in sorted(set(on_disk) | set(files)):
+        old = on_disk[name].read_text(encoding="utf-8", errors="replace") if name in on_disk else ""
+        new = files.get(name, "")
+        if old != new:
+            chunks.extend(difflib.unified_diff(
+                old.splitlines(keepends=True), new.splitlines(keepends=True),
+                f"{target}/{name}" if name in on_disk else "/dev/null",
+                f"{target}/{name} (regenerated)" if name in files else "/dev/null",
+            ))
+    return "".join(chunks)

@@ -242,14 +242,27 @@ class Cholesky:
     pivots: ca.SX
 
 
-def cholesky(W: ca.SX) -> Cholesky:
-    """Cholesky factor of a symmetric positive definite matrix; one reciprocal per pivot."""
+def branch_free_max(a, b):
+    """``max(a, b) = (a + b + |a − b|) / 2`` with ``|x| = sqrt(x²)``, exact in IEEE
+    arithmetic short of under- or overflow: no branch, and no libm call but ``sqrt``."""
+    return 0.5 * (a + b + ca.sqrt((a - b) * (a - b)))
+
+
+def cholesky(W: ca.SX, min_pivot=None) -> Cholesky:
+    """Cholesky factor of a symmetric positive definite matrix; one reciprocal per pivot.
+
+    ``min_pivot`` (for ``Ω + d·1`` with ``d > 0``): every pivot of that matrix is at
+    least ``d`` in exact arithmetic, so raising a pivot that rounding left below ``d``
+    back to ``d`` changes nothing but keeps the factor finite at singular poses."""
+
     m = W.shape[0]
     L = ca.SX.zeros(m, m)
     inv_diag = []
     pivots = []
     for j in range(m):
         d = W[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
+        if min_pivot is not None:
+            d = branch_free_max(d, min_pivot)
         pivots.append(d)
         L[j, j] = ca.sqrt(d)
         inv = 1 / L[j, j]

@@ -21,6 +21,14 @@ class ReferenceValues:
     mu: np.ndarray
     p: np.ndarray
     jacobian: np.ndarray
+    velocity_bias: np.ndarray  # J M⁻¹ C q̇ − J̇ q̇, so that μ = Λ velocity_bias
+    gravity_bias: np.ndarray  # J M⁻¹ g, so that p = Λ gravity_bias
+
+    def damped(self, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ω + damping·1)⁻¹`` and the μ and p it gives."""
+        lam = np.linalg.inv(self.omega + damping * np.eye(self.omega.shape[0]))
+        lam = 0.5 * (lam + lam.T)
+        return lam, lam @ self.velocity_bias, lam @ self.gravity_bias
 
 
 class Reference:
@@ -50,12 +58,13 @@ class Reference:
         g = pin.computeGeneralizedGravity(model, data, q)
         Minv_JT = np.linalg.solve(M, J.T)
         omega = J @ Minv_JT
-        lam = np.linalg.inv(omega)
+        omega = 0.5 * (omega + omega.T)
+        lam = np.linalg.pinv(omega, hermitian=True)
         lam = 0.5 * (lam + lam.T)
         JMinv = Minv_JT.T
-        mu = lam @ (JMinv @ (h - g) - dJ @ qd)
-        p = lam @ (JMinv @ g)
-        return ReferenceValues(omega, lam, mu, p, J)
+        velocity_bias = JMinv @ (h - g) - dJ @ qd
+        gravity_bias = JMinv @ g
+        return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias)
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """Uniform within the joint limits (clipped to ±π where a limit is wider or absent)."""

@@ -99,25 +99,33 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str) -> str:
 
 def _function_context(b: BuiltFunction, chain, name: str) -> dict:
     spec, f = b.spec, b.function
-    outputs = [(a.name, argument_size(a, chain)) for a in spec.outputs]
+    NAME = name.upper()
+    params = [f"double {a.name}" if a.size == "scalar" else f"const double *{a.name}" for a in spec.inputs]
+    params += [f"double *{a.name}" for a in spec.outputs]
+    results = [a.name for a in spec.outputs] + (list(FACTOR_OUTPUTS) if spec.factored else [])
     return {
         "key": spec.key,
         "c_name": f"{name}_{spec.key}",
         "casadi_name": f.name(),
         "summary": spec.summary,
         "equations": spec.equations,
-        "factored": spec.factored,
-        "params": ", ".join(
-            [f"const double *{a.name}" for a in spec.inputs] + [f"double *{a.name}" for a in spec.outputs]
-        ),
+        "check": spec.check,
+        "params": ", ".join(params),
         "docs": [(a.name, _size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
-        "inputs": [a.name for a in spec.inputs],
-        "outputs": outputs,
+        "arg_pointers": [f"&{a.name}" if a.size == "scalar" else a.name for a in spec.inputs],
+        "res_pointers": results,
+        "outputs": [(a.name, argument_size(a, chain)) for a in spec.outputs],
+        # The C condition under which the inputs are refused before any work.
+        "refuse_if": "!(damping > 0.0) || !(damping <= DBL_MAX)" if spec.check == "damped" else None,
+        # The relative pivot threshold the wrapper applies after the call.
+        "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check == "factor" else "0.0",
         "n_arg": max(1, int(f.sz_arg())),
         "n_res": max(1, int(f.sz_res())),
-        "n_iw": max(1, int(f.sz_iw())),
-        "n_w": max(1, int(f.sz_w())),
-        "ops": b.ops,
+        # CasADi's generated code for SX functions keeps its work in local variables:
+        # its own *_work() reports sz_iw = sz_w = 0 (sz_w() is its interpreter's size).
+        # The sanitizer test would catch a write past these one-element arrays.
+        "n_iw": 1,
+        "n_w": 1,
     }
 
 
@@ -145,16 +153,14 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
                 "arguments": [
-                    {"name": a.name, "direction": "in", "shape": [argument_size(a, chain)]}
+                    {"name": a.name, "direction": "in", "shape": [] if a.size == "scalar" else [argument_size(a, chain)]}
                     for a in b.spec.inputs
                 ]
                 + [
                     {"name": a.name, "direction": "out", "shape": _shape(a.size, argument_size(a, chain))}
                     for a in b.spec.outputs
                 ],
-                "returns": "0, or 1 where Ω is not safely positive definite (outputs set to NaN)"
-                if b.spec.factored
-                else "0",
+                "returns": _RETURNS[b.spec.check],
                 "ops": b.ops,
                 "equations": b.spec.equations,
             }
@@ -165,10 +171,19 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
     }
 
 
+_RETURNS = {
+    "none": "0",
+    "factor": "0, or 1 where Omega is not safely positive definite (every output set to NaN)",
+    "damped": "0, or 1 where damping is not finite and > 0 or q is not finite (every output set to NaN)",
+}
+
+
 def _size_words(size: str, name: str) -> str:
     """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM`` for the header's comments."""
     if size == "task_dim^2":
         return f"{name.upper()}_TASK_DIM * {name.upper()}_TASK_DIM"
+    if size == "scalar":
+        return "by value"
     return f"{name.upper()}_{size.upper()}"
 
 

@@ -54,7 +54,7 @@ class GeneratedLibrary:
         for key, entry in manifest["functions"].items():
             f = getattr(self._lib, entry["symbol"])
             f.restype = ctypes.c_int
-            f.argtypes = [_DOUBLE_P] * len(entry["arguments"])
+            f.argtypes = [ctypes.c_double if a["shape"] == [] else _DOUBLE_P for a in entry["arguments"]]
             self._functions[key] = (f, entry["arguments"])
 
     def call(self, key: str, *inputs: np.ndarray) -> tuple[int, list[np.ndarray]]:
@@ -64,14 +64,17 @@ class GeneratedLibrary:
         outs = [a for a in arguments if a["direction"] == "out"]
         if len(inputs) != len(ins):
             raise TypeError(f"{key} takes {len(ins)} arrays, got {len(inputs)}")
-        buffers = []
+        c_args = []
         for value, a in zip(inputs, ins):
+            if a["shape"] == []:
+                c_args.append(float(value))
+                continue
             array = np.ascontiguousarray(value, dtype=float).reshape(-1)
             if array.size != int(np.prod(a["shape"])):
                 raise ValueError(f"{key}: {a['name']} needs {int(np.prod(a['shape']))} entries, got {array.size}")
-            buffers.append(array)
+            c_args.append(array)
         results = [np.full(int(np.prod(a["shape"])), -12345.0) for a in outs]
-        rc = f(*[b.ctypes.data_as(_DOUBLE_P) for b in buffers + results])
+        rc = f(*[x if isinstance(x, float) else x.ctypes.data_as(_DOUBLE_P) for x in c_args + results])
         shaped = [r.reshape(a["shape"], order="F") for r, a in zip(results, outs)]
         return rc, shaped
 
@@ -103,9 +106,11 @@ def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
 
 
 def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples: int, seed: int = 0,
-                           cond_max: float = 1e6) -> Comparison:
+                           cond_max: float = 1e6, damping: float = 1e-4) -> Comparison:
     """Every function of ``lib`` against Pinocchio at ``samples`` random configurations,
-    velocities and tip forces."""
+    velocities and tip forces. The undamped factoring functions are compared where
+    cond(Ω) ≤ ``cond_max``, the damped ones where cond(Ω + damping·1) ≤ ``cond_max``,
+    the others everywhere."""
     rng = np.random.default_rng(seed)
     result = Comparison()
     for _ in range(samples):
@@ -114,16 +119,27 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
         f = rng.normal(size=lib.task_dim) * 10.0
         ref = reference.values(q, qd)
         result.samples += 1
-        rc, (tau,) = lib.call("jtf", q, f)
-        result.record("jtf", relative_error(tau, ref.jacobian.T @ f) if rc == 0 else np.inf)
-        if np.linalg.cond(ref.omega) > cond_max:
-            result.ill_conditioned += 1
-            continue
-        expected = {"lambda": (ref.lambda_,), "coriolis": (ref.mu,), "gravity": (ref.p,),
-                    "dynamics": (ref.lambda_, ref.mu, ref.p)}
-        inputs = {"lambda": (q,), "coriolis": (q, qd), "gravity": (q,), "dynamics": (q, qd)}
-        for key, wanted in expected.items():
-            rc, outputs = lib.call(key, *inputs[key])
+        eye = np.eye(lib.task_dim)
+        well_conditioned = np.linalg.cond(ref.omega) <= cond_max
+        result.ill_conditioned += not well_conditioned
+        checks = {
+            "jtf": ((q, f), (ref.jacobian.T @ f,), True),
+            "omega": ((q,), (ref.omega,), True),
+            "lambda": ((q,), (ref.lambda_,), well_conditioned),
+            "coriolis": ((q, qd), (ref.mu,), well_conditioned),
+            "gravity": ((q,), (ref.p,), well_conditioned),
+            "dynamics": ((q, qd), (ref.lambda_, ref.mu, ref.p), well_conditioned),
+            "lambda_damped": ((q, damping), ref.damped(damping)[:1], None),
+            "dynamics_damped": ((q, qd, damping), ref.damped(damping), None),
+        }
+        for key, (inputs, wanted, compare) in checks.items():
+            if key not in lib.manifest["functions"]:
+                continue
+            if compare is None:
+                compare = np.linalg.cond(ref.omega + damping * eye) <= cond_max
+            if not compare:
+                continue
+            rc, outputs = lib.call(key, *inputs)
             if rc != 0:
                 result.fail(key)
                 result.record(key, np.inf)

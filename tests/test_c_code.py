@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import ROBOTS
+from osc_codegen.functions import FUNCTIONS
 from osc_codegen.verify import STRICT_FLAGS, GeneratedLibrary, compile_shared
 
 COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
@@ -132,7 +133,7 @@ def test_cmake_builds_the_static_library(generator, tmp_path):
 def test_manifest_lists_every_function_with_its_operation_count(generator, robot):
     g = generator.example(robot)
     manifest = json.loads((g.folder / f"{g.package.name}.json").read_text())
-    assert set(manifest["functions"]) == {"lambda", "coriolis", "gravity", "jtf", "dynamics"}
+    assert list(manifest["functions"]) == sorted(f.key for f in FUNCTIONS)
     for key, entry in manifest["functions"].items():
         assert entry["symbol"] == f"{g.package.name}_{key}"
         assert entry["ops"] > 0

@@ -73,6 +73,29 @@ int panda_jtf(const double *q, const double *f, double *tau);
  */
 int panda_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p);
 
+/* Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)  [eqs. 37, 58, 60-61]
+ *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   omega [PANDA_TASK_DIM * PANDA_TASK_DIM]: operational-space compliance J M^-1 J^T, column-major
+ */
+int panda_omega(const double *q, double *omega);
+
+/* (Omega + damping 1)^-1: a damped Lambda, finite through singular poses  [eqs. 37, 58, 12]
+ *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
+ *   lambda [PANDA_TASK_DIM * PANDA_TASK_DIM]: (Omega + damping 1)^-1, column-major
+ */
+int panda_lambda_damped(const double *q, double damping, double *lambda);
+
+/* Lambda, mu and p with (Omega + damping 1) in place of Omega  [eqs. 37, 58, 62-72, 12, 65]
+ *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   qd [PANDA_NV]: joint velocities [rad/s]
+ *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
+ *   lambda [PANDA_TASK_DIM * PANDA_TASK_DIM]: (Omega + damping 1)^-1, column-major
+ *   mu [PANDA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
+ *   p [PANDA_TASK_DIM]: gravity force (the paper's g(0))
+ */
+int panda_dynamics_damped(const double *q, const double *qd, double damping, double *lambda, double *mu, double *p);
+
 #ifdef __cplusplus
 }
 #endif

@@ -72,6 +72,29 @@ int ur5_jtf(const double *q, const double *f, double *tau);
  */
 int ur5_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p);
 
+/* Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)  [eqs. 37, 58, 60-61]
+ *   q [UR5_NQ]: joint angles [rad], base to tip
+ *   omega [UR5_TASK_DIM * UR5_TASK_DIM]: operational-space compliance J M^-1 J^T, column-major
+ */
+int ur5_omega(const double *q, double *omega);
+
+/* (Omega + damping 1)^-1: a damped Lambda, finite through singular poses  [eqs. 37, 58, 12]
+ *   q [UR5_NQ]: joint angles [rad], base to tip
+ *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
+ *   lambda [UR5_TASK_DIM * UR5_TASK_DIM]: (Omega + damping 1)^-1, column-major
+ */
+int ur5_lambda_damped(const double *q, double damping, double *lambda);
+
+/* Lambda, mu and p with (Omega + damping 1) in place of Omega  [eqs. 37, 58, 62-72, 12, 65]
+ *   q [UR5_NQ]: joint angles [rad], base to tip
+ *   qd [UR5_NV]: joint velocities [rad/s]
+ *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
+ *   lambda [UR5_TASK_DIM * UR5_TASK_DIM]: (Omega + damping 1)^-1, column-major
+ *   mu [UR5_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
+ *   p [UR5_TASK_DIM]: gravity force (the paper's g(0))
+ */
+int ur5_dynamics_damped(const double *q, const double *qd, double damping, double *lambda, double *mu, double *p);
+
 #ifdef __cplusplus
 }
 #endif
