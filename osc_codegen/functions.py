@@ -142,7 +142,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
             outputs += [results[name] for name in FACTOR_OUTPUTS]
             names += list(FACTOR_OUTPUTS)
         function = ca.Function(
-            f"{prefix}_cg_{spec.key}",
+            casadi_name(prefix, spec.key),
             [symbols[a.name] for a in spec.inputs],
             outputs,
             [a.name for a in spec.inputs],
@@ -179,6 +179,13 @@ def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str) ->
             "omega_diag": ca.diag(omega),
         }
     return traced
+
+
+def casadi_name(prefix: str, key: str) -> str:
+    """CasADi's name for a function: a letter first, no consecutive underscores (CasADi's
+    rule, stricter than C's). It is static in the generated C, so only needs to be unique there."""
+    words = [w for w in prefix.split("_") if w]
+    return "_".join(["osc", *words, key])
 
 
 def check_joint_inertias(chain: Chain, samples: int = 8) -> None:

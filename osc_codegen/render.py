@@ -16,7 +16,7 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .functions import FACTOR_OUTPUTS, TASK_DIM, BuiltFunction, GenerationOptions, argument_size
+from .functions import FACTOR_OUTPUTS, casadi_name, TASK_DIM, BuiltFunction, GenerationOptions, argument_size
 from .model import LoadedRobot
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja")
@@ -88,7 +88,7 @@ def render_package(
 def casadi_source(built: tuple[BuiltFunction, ...], name: str) -> str:
     """CasADi's C for every function, as CasADi writes it (never edited as text)."""
     generator = ca.CodeGenerator(
-        f"{name}_casadi.c",
+        casadi_name(name, "casadi") + ".c",
         {"prefix": f"{name}_", "with_header": False, "with_export": True, "casadi_real": "double",
          "casadi_int": "int", "static_aux": True},
     )

@@ -99,7 +99,7 @@ static const casadi_int casadi_s1[3] = {36, 1, 1};
 static const casadi_int casadi_s2[3] = {6, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
 
-/* panda_cg_lambda:(q[7])->(lambda[36],pivots[6],omega_diag[6]) */
+/* osc_panda_lambda:(q[7])->(lambda[36],pivots[6],omega_diag[6]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -3316,41 +3316,41 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_lambda_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_lambda_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_lambda_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_lambda_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_lambda_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_lambda_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_lambda_n_in(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_lambda_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_lambda_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_lambda_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_lambda_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_lambda_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_lambda_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_lambda_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "pivots";
@@ -3359,14 +3359,14 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_lambda_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_lambda_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s2;
@@ -3375,7 +3375,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_sparsity_out(casadi_int i
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -3383,7 +3383,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_lambda_work(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -3391,7 +3391,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_lambda_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* panda_cg_coriolis:(q[7],qd[7])->(mu[6],pivots[6],omega_diag[6]) */
+/* osc_panda_coriolis:(q[7],qd[7])->(mu[6],pivots[6],omega_diag[6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -7736,34 +7736,34 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_coriolis(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_coriolis(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_coriolis_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_coriolis_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_coriolis_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_coriolis_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_coriolis_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_coriolis_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_coriolis_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_coriolis_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_coriolis_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_coriolis_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_coriolis_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_coriolis_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_coriolis_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_coriolis_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_coriolis_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_coriolis_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -7771,7 +7771,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_coriolis_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_coriolis_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_coriolis_name_out(casadi_int i) {
   switch (i) {
     case 0: return "mu";
     case 1: return "pivots";
@@ -7780,7 +7780,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_coriolis_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_coriolis_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_coriolis_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -7788,7 +7788,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_coriolis_sparsity_in(casadi_int 
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_coriolis_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_coriolis_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s2;
@@ -7797,7 +7797,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_coriolis_sparsity_out(casadi_int
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_coriolis_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_coriolis_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -7805,7 +7805,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_coriolis_work(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_coriolis_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_coriolis_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -7813,7 +7813,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_coriolis_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* panda_cg_gravity:(q[7])->(p[6],pivots[6],omega_diag[6]) */
+/* osc_panda_gravity:(q[7])->(p[6],pivots[6],omega_diag[6]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -11304,41 +11304,41 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_gravity_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_gravity_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_gravity_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_gravity_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_gravity_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_gravity_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_gravity_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_gravity_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_gravity_n_in(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_gravity_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_gravity_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_gravity_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_gravity_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_gravity_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_gravity_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_gravity_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_gravity_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_gravity_name_out(casadi_int i) {
   switch (i) {
     case 0: return "p";
     case 1: return "pivots";
@@ -11347,14 +11347,14 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_gravity_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_gravity_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_gravity_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_gravity_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_gravity_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s2;
@@ -11363,7 +11363,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_gravity_sparsity_out(casadi_int 
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -11371,7 +11371,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_gravity_work(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -11379,7 +11379,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_gravity_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* panda_cg_jtf:(q[7],f[6])->(tau[7]) */
+/* osc_panda_jtf:(q[7],f[6])->(tau[7]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -11821,34 +11821,34 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_jtf(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_jtf(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_jtf_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_jtf_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_jtf_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_jtf_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_jtf_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_jtf_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_jtf_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_jtf_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_jtf_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_jtf_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_jtf_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_jtf_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_jtf_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_jtf_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_jtf_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_jtf_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "f";
@@ -11856,14 +11856,14 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_jtf_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_jtf_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_jtf_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_jtf_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_jtf_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s2;
@@ -11871,14 +11871,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_jtf_sparsity_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_jtf_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_jtf_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_jtf_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_jtf_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -11886,7 +11886,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_jtf_work(casadi_int *sz_arg, casadi_int* sz_re
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_jtf_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_jtf_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -11894,7 +11894,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_jtf_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* panda_cg_dynamics:(q[7],qd[7])->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
+/* osc_panda_dynamics:(q[7],qd[7])->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -16931,34 +16931,34 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_dynamics_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_dynamics_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_dynamics_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_dynamics_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_dynamics_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_dynamics_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_dynamics_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_dynamics_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_dynamics_n_out(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_dynamics_n_out(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_dynamics_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_dynamics_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_dynamics_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -16966,7 +16966,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_dynamics_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "mu";
@@ -16977,7 +16977,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_dynamics_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -16985,7 +16985,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_sparsity_in(casadi_int 
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_dynamics_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s2;
@@ -16996,7 +16996,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_sparsity_out(casadi_int
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
@@ -17004,7 +17004,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_dynamics_work(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -17012,7 +17012,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_dynamics_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* panda_cg_omega:(q[7])->(omega[36]) */
+/* osc_panda_omega:(q[7])->(omega[36]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -19954,62 +19954,62 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_omega(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_omega(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_omega_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_omega_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_omega_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_omega_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_omega_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_omega_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_omega_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_omega_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_omega_n_in(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_omega_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_omega_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_omega_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_omega_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_omega_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_omega_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_omega_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_omega_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_omega_name_out(casadi_int i) {
   switch (i) {
     case 0: return "omega";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_omega_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_omega_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_omega_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_omega_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_omega_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_omega_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -20017,7 +20017,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_omega_work(casadi_int *sz_arg, casadi_int* sz_
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_omega_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_omega_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -20025,7 +20025,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_omega_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* panda_cg_lambda_damped:(q[7],damping)->(lambda[36],pivots[6],omega_diag[6]) */
+/* osc_panda_lambda_damped:(q[7],damping)->(lambda[36],pivots[6],omega_diag[6]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -23279,34 +23279,34 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_damped_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_damped_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_lambda_damped_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_lambda_damped_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_lambda_damped_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_lambda_damped_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_lambda_damped_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_lambda_damped_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_lambda_damped_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_lambda_damped_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_lambda_damped_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_lambda_damped_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_lambda_damped_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_lambda_damped_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_damped_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_lambda_damped_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "damping";
@@ -23314,7 +23314,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_damped_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_damped_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_lambda_damped_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "pivots";
@@ -23323,7 +23323,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_lambda_damped_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_damped_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_lambda_damped_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s3;
@@ -23331,7 +23331,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_damped_sparsity_in(casadi
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_damped_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_lambda_damped_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s2;
@@ -23340,7 +23340,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_lambda_damped_sparsity_out(casad
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -23348,7 +23348,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_lambda_damped_work(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_lambda_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_lambda_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -23356,7 +23356,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_lambda_damped_work_bytes(casadi_int *sz_arg, c
   return 0;
 }
 
-/* panda_cg_dynamics_damped:(q[7],qd[7],damping)->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
+/* osc_panda_dynamics_damped:(q[7],qd[7],damping)->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -28430,34 +28430,34 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_damped_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_damped_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_dynamics_damped_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_panda_dynamics_damped_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_dynamics_damped_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_dynamics_damped_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void panda_cg_dynamics_damped_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_panda_dynamics_damped_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_dynamics_damped_n_in(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_dynamics_damped_n_in(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_int panda_cg_dynamics_damped_n_out(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int osc_panda_dynamics_damped_n_out(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_real panda_cg_dynamics_damped_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_panda_dynamics_damped_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_damped_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_dynamics_damped_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -28466,7 +28466,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_damped_name_in(casadi_int i) 
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_damped_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_panda_dynamics_damped_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "mu";
@@ -28477,7 +28477,7 @@ CASADI_SYMBOL_EXPORT const char* panda_cg_dynamics_damped_name_out(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_damped_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_dynamics_damped_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -28486,7 +28486,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_damped_sparsity_in(casa
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_damped_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_panda_dynamics_damped_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s2;
@@ -28497,7 +28497,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* panda_cg_dynamics_damped_sparsity_out(cas
   }
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
@@ -28505,7 +28505,7 @@ CASADI_SYMBOL_EXPORT int panda_cg_dynamics_damped_work(casadi_int *sz_arg, casad
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int panda_cg_dynamics_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_panda_dynamics_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -28553,7 +28553,7 @@ int panda_lambda(const double *q, double *lambda)
   res[0] = lambda;
   res[1] = pivots;
   res[2] = omega_diag;
-  panda_cg_lambda(arg, res, iw, w, 0);
+  osc_panda_lambda(arg, res, iw, w, 0);
   if (!panda_factor_ok(pivots, omega_diag, PANDA_PIVOT_THRESHOLD)) {
     panda_fill_nan(lambda, 36);
     return 1;
@@ -28573,7 +28573,7 @@ int panda_coriolis(const double *q, const double *qd, double *mu)
   res[0] = mu;
   res[1] = pivots;
   res[2] = omega_diag;
-  panda_cg_coriolis(arg, res, iw, w, 0);
+  osc_panda_coriolis(arg, res, iw, w, 0);
   if (!panda_factor_ok(pivots, omega_diag, PANDA_PIVOT_THRESHOLD)) {
     panda_fill_nan(mu, 6);
     return 1;
@@ -28592,7 +28592,7 @@ int panda_gravity(const double *q, double *p)
   res[0] = p;
   res[1] = pivots;
   res[2] = omega_diag;
-  panda_cg_gravity(arg, res, iw, w, 0);
+  osc_panda_gravity(arg, res, iw, w, 0);
   if (!panda_factor_ok(pivots, omega_diag, PANDA_PIVOT_THRESHOLD)) {
     panda_fill_nan(p, 6);
     return 1;
@@ -28609,7 +28609,7 @@ int panda_jtf(const double *q, const double *f, double *tau)
   arg[0] = q;
   arg[1] = f;
   res[0] = tau;
-  return panda_cg_jtf(arg, res, iw, w, 0);
+  return osc_panda_jtf(arg, res, iw, w, 0);
 }
 
 int panda_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p)
@@ -28626,7 +28626,7 @@ int panda_dynamics(const double *q, const double *qd, double *lambda, double *mu
   res[2] = p;
   res[3] = pivots;
   res[4] = omega_diag;
-  panda_cg_dynamics(arg, res, iw, w, 0);
+  osc_panda_dynamics(arg, res, iw, w, 0);
   if (!panda_factor_ok(pivots, omega_diag, PANDA_PIVOT_THRESHOLD)) {
     panda_fill_nan(lambda, 36);
     panda_fill_nan(mu, 6);
@@ -28644,7 +28644,7 @@ int panda_omega(const double *q, double *omega)
   double w[1];
   arg[0] = q;
   res[0] = omega;
-  return panda_cg_omega(arg, res, iw, w, 0);
+  return osc_panda_omega(arg, res, iw, w, 0);
 }
 
 int panda_lambda_damped(const double *q, double damping, double *lambda)
@@ -28663,7 +28663,7 @@ int panda_lambda_damped(const double *q, double damping, double *lambda)
   res[0] = lambda;
   res[1] = pivots;
   res[2] = omega_diag;
-  panda_cg_lambda_damped(arg, res, iw, w, 0);
+  osc_panda_lambda_damped(arg, res, iw, w, 0);
   if (!panda_factor_ok(pivots, omega_diag, 0.0)) {
     panda_fill_nan(lambda, 36);
     return 1;
@@ -28692,7 +28692,7 @@ int panda_dynamics_damped(const double *q, const double *qd, double damping, dou
   res[2] = p;
   res[3] = pivots;
   res[4] = omega_diag;
-  panda_cg_dynamics_damped(arg, res, iw, w, 0);
+  osc_panda_dynamics_damped(arg, res, iw, w, 0);
   if (!panda_factor_ok(pivots, omega_diag, 0.0)) {
     panda_fill_nan(lambda, 36);
     panda_fill_nan(mu, 6);

@@ -97,7 +97,7 @@ static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {36, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 
-/* ur5_cg_lambda:(q[6])->(lambda[36],pivots[6],omega_diag[6]) */
+/* osc_ur5_lambda:(q[6])->(lambda[36],pivots[6],omega_diag[6]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -2067,41 +2067,41 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_lambda_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_lambda_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_lambda_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_lambda_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_lambda_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_lambda_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_lambda_n_in(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_lambda_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_lambda_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_lambda_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_lambda_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_lambda_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_lambda_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_lambda_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "pivots";
@@ -2110,14 +2110,14 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_lambda_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_lambda_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s0;
@@ -2126,7 +2126,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_sparsity_out(casadi_int i) 
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -2134,7 +2134,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_lambda_work(casadi_int *sz_arg, casadi_int* sz_r
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -2142,7 +2142,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_lambda_work_bytes(casadi_int *sz_arg, casadi_int
   return 0;
 }
 
-/* ur5_cg_coriolis:(q[6],qd[6])->(mu[6],pivots[6],omega_diag[6]) */
+/* osc_ur5_coriolis:(q[6],qd[6])->(mu[6],pivots[6],omega_diag[6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -4758,34 +4758,34 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_coriolis(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_coriolis(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_coriolis_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_coriolis_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_coriolis_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_coriolis_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_coriolis_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_coriolis_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_coriolis_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_coriolis_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_coriolis_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_coriolis_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_coriolis_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_coriolis_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_coriolis_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_coriolis_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_coriolis_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_coriolis_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -4793,7 +4793,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_coriolis_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_coriolis_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_coriolis_name_out(casadi_int i) {
   switch (i) {
     case 0: return "mu";
     case 1: return "pivots";
@@ -4802,7 +4802,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_coriolis_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_coriolis_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_coriolis_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -4810,7 +4810,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_coriolis_sparsity_in(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_coriolis_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_coriolis_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -4819,7 +4819,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_coriolis_sparsity_out(casadi_int i
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_coriolis_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_coriolis_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -4827,7 +4827,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_coriolis_work(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_coriolis_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_coriolis_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -4835,7 +4835,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_coriolis_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* ur5_cg_gravity:(q[6])->(p[6],pivots[6],omega_diag[6]) */
+/* osc_ur5_gravity:(q[6])->(p[6],pivots[6],omega_diag[6]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -6877,41 +6877,41 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_gravity_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_gravity_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_gravity_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_gravity_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_gravity_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_gravity_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_gravity_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_gravity_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_gravity_n_in(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_gravity_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_gravity_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_gravity_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_gravity_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_gravity_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_gravity_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_gravity_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_gravity_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_gravity_name_out(casadi_int i) {
   switch (i) {
     case 0: return "p";
     case 1: return "pivots";
@@ -6920,14 +6920,14 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_gravity_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_gravity_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_gravity_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_gravity_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_gravity_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -6936,7 +6936,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_gravity_sparsity_out(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -6944,7 +6944,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_gravity_work(casadi_int *sz_arg, casadi_int* sz_
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -6952,7 +6952,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_gravity_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* ur5_cg_jtf:(q[6],f[6])->(tau[6]) */
+/* osc_ur5_jtf:(q[6],f[6])->(tau[6]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -7210,34 +7210,34 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_jtf(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_jtf(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_jtf_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_jtf_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_jtf_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_jtf_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_jtf_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_jtf_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_jtf_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_jtf_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_jtf_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_jtf_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_jtf_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_jtf_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_jtf_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_jtf_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_jtf_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_jtf_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "f";
@@ -7245,14 +7245,14 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_jtf_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_jtf_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_jtf_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_jtf_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_jtf_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -7260,14 +7260,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_jtf_sparsity_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_jtf_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_jtf_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_jtf_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_jtf_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -7275,7 +7275,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_jtf_work(casadi_int *sz_arg, casadi_int* sz_res,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_jtf_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_jtf_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -7283,7 +7283,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_jtf_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* ur5_cg_dynamics:(q[6],qd[6])->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
+/* osc_ur5_dynamics:(q[6],qd[6])->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -10391,34 +10391,34 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_dynamics_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_dynamics_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_dynamics_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_dynamics_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_dynamics_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_dynamics_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_dynamics_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_dynamics_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_dynamics_n_out(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_dynamics_n_out(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_dynamics_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_dynamics_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_dynamics_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -10426,7 +10426,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_dynamics_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "mu";
@@ -10437,7 +10437,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_dynamics_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -10445,7 +10445,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_sparsity_in(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_dynamics_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s0;
@@ -10456,7 +10456,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_sparsity_out(casadi_int i
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
@@ -10464,7 +10464,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_work(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -10472,7 +10472,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* ur5_cg_omega:(q[6])->(omega[36]) */
+/* osc_ur5_omega:(q[6])->(omega[36]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -12167,62 +12167,62 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_omega(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_omega(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_omega_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_omega_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_omega_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_omega_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_omega_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_omega_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_omega_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_omega_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_omega_n_in(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_omega_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_omega_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_omega_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_omega_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_omega_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_omega_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_omega_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_omega_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_omega_name_out(casadi_int i) {
   switch (i) {
     case 0: return "omega";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_omega_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_omega_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_omega_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_omega_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_omega_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_omega_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -12230,7 +12230,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_omega_work(casadi_int *sz_arg, casadi_int* sz_re
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_omega_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_omega_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -12238,7 +12238,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_omega_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* ur5_cg_lambda_damped:(q[6],damping)->(lambda[36],pivots[6],omega_diag[6]) */
+/* osc_ur5_lambda_damped:(q[6],damping)->(lambda[36],pivots[6],omega_diag[6]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -14246,34 +14246,34 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_damped_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_damped_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_lambda_damped_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_lambda_damped_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_lambda_damped_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_lambda_damped_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_lambda_damped_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_lambda_damped_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_lambda_damped_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_lambda_damped_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_lambda_damped_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_lambda_damped_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_lambda_damped_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_lambda_damped_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_damped_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_lambda_damped_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "damping";
@@ -14281,7 +14281,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_damped_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_damped_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_lambda_damped_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "pivots";
@@ -14290,7 +14290,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_lambda_damped_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_damped_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_lambda_damped_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s2;
@@ -14298,7 +14298,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_damped_sparsity_in(casadi_i
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_damped_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_lambda_damped_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s0;
@@ -14307,7 +14307,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_lambda_damped_sparsity_out(casadi_
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -14315,7 +14315,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_lambda_damped_work(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_lambda_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_lambda_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -14323,7 +14323,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_lambda_damped_work_bytes(casadi_int *sz_arg, cas
   return 0;
 }
 
-/* ur5_cg_dynamics_damped:(q[6],qd[6],damping)->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
+/* osc_ur5_dynamics_damped:(q[6],qd[6],damping)->(lambda[36],mu[6],p[6],pivots[6],omega_diag[6]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -17469,34 +17469,34 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_damped(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_damped_checkout(void) {
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_damped_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_dynamics_damped_release(int mem) {
+CASADI_SYMBOL_EXPORT void osc_ur5_dynamics_damped_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_dynamics_damped_incref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_dynamics_damped_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void ur5_cg_dynamics_damped_decref(void) {
+CASADI_SYMBOL_EXPORT void osc_ur5_dynamics_damped_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_dynamics_damped_n_in(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_dynamics_damped_n_in(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_int ur5_cg_dynamics_damped_n_out(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int osc_ur5_dynamics_damped_n_out(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_real ur5_cg_dynamics_damped_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real osc_ur5_dynamics_damped_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_damped_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_dynamics_damped_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -17505,7 +17505,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_damped_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_damped_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* osc_ur5_dynamics_damped_name_out(casadi_int i) {
   switch (i) {
     case 0: return "lambda";
     case 1: return "mu";
@@ -17516,7 +17516,7 @@ CASADI_SYMBOL_EXPORT const char* ur5_cg_dynamics_damped_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_damped_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_dynamics_damped_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -17525,7 +17525,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_damped_sparsity_in(casadi
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_damped_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* osc_ur5_dynamics_damped_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s0;
@@ -17536,7 +17536,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* ur5_cg_dynamics_damped_sparsity_out(casad
   }
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_damped_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 5;
   if (sz_iw) *sz_iw = 0;
@@ -17544,7 +17544,7 @@ CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_damped_work(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int ur5_cg_dynamics_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int osc_ur5_dynamics_damped_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -17592,7 +17592,7 @@ int ur5_lambda(const double *q, double *lambda)
   res[0] = lambda;
   res[1] = pivots;
   res[2] = omega_diag;
-  ur5_cg_lambda(arg, res, iw, w, 0);
+  osc_ur5_lambda(arg, res, iw, w, 0);
   if (!ur5_factor_ok(pivots, omega_diag, UR5_PIVOT_THRESHOLD)) {
     ur5_fill_nan(lambda, 36);
     return 1;
@@ -17612,7 +17612,7 @@ int ur5_coriolis(const double *q, const double *qd, double *mu)
   res[0] = mu;
   res[1] = pivots;
   res[2] = omega_diag;
-  ur5_cg_coriolis(arg, res, iw, w, 0);
+  osc_ur5_coriolis(arg, res, iw, w, 0);
   if (!ur5_factor_ok(pivots, omega_diag, UR5_PIVOT_THRESHOLD)) {
     ur5_fill_nan(mu, 6);
     return 1;
@@ -17631,7 +17631,7 @@ int ur5_gravity(const double *q, double *p)
   res[0] = p;
   res[1] = pivots;
   res[2] = omega_diag;
-  ur5_cg_gravity(arg, res, iw, w, 0);
+  osc_ur5_gravity(arg, res, iw, w, 0);
   if (!ur5_factor_ok(pivots, omega_diag, UR5_PIVOT_THRESHOLD)) {
     ur5_fill_nan(p, 6);
     return 1;
@@ -17648,7 +17648,7 @@ int ur5_jtf(const double *q, const double *f, double *tau)
   arg[0] = q;
   arg[1] = f;
   res[0] = tau;
-  return ur5_cg_jtf(arg, res, iw, w, 0);
+  return osc_ur5_jtf(arg, res, iw, w, 0);
 }
 
 int ur5_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p)
@@ -17665,7 +17665,7 @@ int ur5_dynamics(const double *q, const double *qd, double *lambda, double *mu, 
   res[2] = p;
   res[3] = pivots;
   res[4] = omega_diag;
-  ur5_cg_dynamics(arg, res, iw, w, 0);
+  osc_ur5_dynamics(arg, res, iw, w, 0);
   if (!ur5_factor_ok(pivots, omega_diag, UR5_PIVOT_THRESHOLD)) {
     ur5_fill_nan(lambda, 36);
     ur5_fill_nan(mu, 6);
@@ -17683,7 +17683,7 @@ int ur5_omega(const double *q, double *omega)
   double w[1];
   arg[0] = q;
   res[0] = omega;
-  return ur5_cg_omega(arg, res, iw, w, 0);
+  return osc_ur5_omega(arg, res, iw, w, 0);
 }
 
 int ur5_lambda_damped(const double *q, double damping, double *lambda)
@@ -17702,7 +17702,7 @@ int ur5_lambda_damped(const double *q, double damping, double *lambda)
   res[0] = lambda;
   res[1] = pivots;
   res[2] = omega_diag;
-  ur5_cg_lambda_damped(arg, res, iw, w, 0);
+  osc_ur5_lambda_damped(arg, res, iw, w, 0);
   if (!ur5_factor_ok(pivots, omega_diag, 0.0)) {
     ur5_fill_nan(lambda, 36);
     return 1;
@@ -17731,7 +17731,7 @@ int ur5_dynamics_damped(const double *q, const double *qd, double damping, doubl
   res[2] = p;
   res[3] = pivots;
   res[4] = omega_diag;
-  ur5_cg_dynamics_damped(arg, res, iw, w, 0);
+  osc_ur5_dynamics_damped(arg, res, iw, w, 0);
   if (!ur5_factor_ok(pivots, omega_diag, 0.0)) {
     ur5_fill_nan(lambda, 36);
     ur5_fill_nan(mu, 6);
