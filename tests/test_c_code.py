@@ -141,3 +141,44 @@ def test_manifest_lists_every_function_with_its_operation_count(generator, robot
     assert manifest["nq"] == manifest["nv"] == len(manifest["joints"])
     assert set(manifest["versions"]) == {"osc-codegen", "casadi", "pinocchio"}
     assert len(manifest["urdf"]["sha256"]) == 64
+
+
+EXTRA_STRICT = ("-Wconversion", "-Wdouble-promotion", "-Wshadow")
+
+
+@pytest.mark.parametrize("compiler", COMPILERS)
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_compiles_cleanly_under_conversion_and_shadow_warnings(generator, robot, compiler, tmp_path):
+    g = generator.example(robot)
+    subprocess.run([compiler, *STRICT_FLAGS, *EXTRA_STRICT, "-O1", "-c", str(g.folder / f"{g.package.name}.c"),
+                    "-o", str(tmp_path / "x.o")], check=True, capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(generator, robot, tmp_path):
+    from osc_codegen.verify import harness_input, harness_source, parse_harness_output
+
+    g = generator.example(robot)
+    manifest = g.package.manifest
+    (tmp_path / "harness.c").write_text(harness_source(manifest))
+    exe = tmp_path / "harness"
+    subprocess.run(["gcc", "-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                    "-fno-omit-frame-pointer", "-I", str(g.folder), str(tmp_path / "harness.c"),
+                    str(g.folder / f"{g.package.name}.c"), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True, text=True)
+    rng = np.random.default_rng(13)
+    n = g.library.nq
+    calls = [{"q": g.reference.random_configuration(rng), "qd": rng.normal(size=n), "f": rng.normal(size=6),
+              "damping": 1e-3} for _ in range(20)]
+    calls.append({"q": np.zeros(n), "qd": np.ones(n), "f": np.ones(6), "damping": 1e-3})  # UR5: singular
+    calls.append({"q": np.full(n, np.nan), "qd": np.ones(n), "f": np.ones(6), "damping": -1.0})
+    run = subprocess.run([str(exe)], input=harness_input(manifest, calls), capture_output=True, text=True,
+                         env={"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0", "UBSAN_OPTIONS": "print_stacktrace=1"})
+    assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
+    for values, printed in zip(calls, parse_harness_output(manifest, run.stdout, len(calls))):
+        for key, (rc, outputs) in printed.items():
+            args = [values[a["name"]] for a in manifest["functions"][key]["arguments"] if a["direction"] == "in"]
+            rc_ref, expected = g.library.call(key, *args)
+            assert rc == rc_ref, key
+            for out, ref in zip(outputs, expected):
+                np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-9 * max(1.0, np.nanmax(np.abs(ref), initial=0)))

@@ -125,3 +125,29 @@ def test_failed_run_leaves_previous_output_intact(capsys, tmp_path):
 @pytest.mark.parametrize("name", ["1arm", "a-b", ""])
 def test_name_that_is_not_a_c_identifier_is_refused(capsys, tmp_path, name):
     _refused(capsys, ["--example", "ur5", "--name", name], tmp_path / "o", "C identifier")
+
+
+def test_check_is_quiet_and_zero_when_the_folder_is_up_to_date(capsys, tmp_path):
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["--example", "ur5", "--out", str(out), "--check"]) == 0
+    assert "up to date" in capsys.readouterr().out
+
+
+def test_check_prints_a_diff_and_exits_one_on_drift_without_writing(capsys, tmp_path):
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out)]) == 0
+    header = out / "ur5.h"
+    header.write_text(header.read_text().replace("#define UR5_NQ 6", "#define UR5_NQ 7"))
+    (out / "stray.txt").write_text("x\n")
+    capsys.readouterr()
+    assert main(["--example", "ur5", "--out", str(out), "--check"]) == 1
+    printed = capsys.readouterr().out
+    assert "-#define UR5_NQ 7" in printed and "+#define UR5_NQ 6" in printed and "stray.txt" in printed
+    assert "#define UR5_NQ 7" in header.read_text()  # --check never writes
+
+
+def test_check_of_a_missing_folder_fails(capsys, tmp_path):
+    assert main(["--example", "ur5", "--out", str(tmp_path / "none"), "--check"]) == 1
+    assert not (tmp_path / "none").exists()
