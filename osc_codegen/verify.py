@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .functions import FUNCTIONS, casadi_name
 from .reference import Reference
 
 #: The flags the generated C must be clean under, with either compiler.
@@ -223,3 +224,31 @@ def parse_harness_output(manifest: dict, text: str, calls: int) -> list[dict[str
             per_call[key] = (rc, outputs)
         results.append(per_call)
     return results
+
+
+def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "gcc",
+                optimisation: str = "-O2") -> dict[str, int]:
+    """Bytes of stack each public function needs, from ``-fstack-usage`` with inlining off:
+    the wrapper plus CasADi's entry point plus the CasADi function it calls (the whole
+    static call chain). Raises if any frame is dynamic (a VLA or alloca)."""
+    name = manifest["name"]
+    build_dir.mkdir(parents=True, exist_ok=True)
+    obj = build_dir / f"{name}_stack.o"
+    subprocess.run([compiler, "-std=c99", optimisation, "-fno-inline", "-fstack-usage", "-c",
+                    str(folder / f"{name}.c"), "-o", str(obj)], check=True, capture_output=True, text=True)
+    frames: dict[str, int] = {}
+    for line in obj.with_suffix(".su").read_text().splitlines():
+        location, size, kind = line.split("\t")
+        if kind.strip() != "static":
+            raise RuntimeError(f"{location}: stack frame is {kind.strip()}")
+        function = location.rsplit(":", 1)[-1].split(".")[0]
+        frames[function] = max(frames.get(function, 0), int(size))
+    helpers = max((frames[f] for f in frames if f.endswith(("_factor_ok", "_fill_nan"))), default=0)
+    usage = {}
+    for index, spec in enumerate(FUNCTIONS):  # CasADi numbers its bodies f0, f1, ... in this order
+        chain = [f"{name}_{spec.key}", casadi_name(name, spec.key), f"{name}__f{index}"]
+        missing = [f for f in chain[1:] if f not in frames]
+        if missing:
+            raise RuntimeError(f"no stack frame for {', '.join(missing)} in {obj.with_suffix('.su')}")
+        usage[spec.key] = sum(frames.get(f, 0) for f in chain) + helpers
+    return usage

@@ -182,3 +182,13 @@ def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(gener
             assert rc == rc_ref, key
             for out, ref in zip(outputs, expected):
                 np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-9 * max(1.0, np.nanmax(np.abs(ref), initial=0)))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_stack_use_is_static_and_small(generator, robot, tmp_path):
+    from osc_codegen.verify import stack_usage
+
+    g = generator.example(robot)
+    usage = stack_usage(g.folder, g.package.manifest, tmp_path)  # raises on a dynamic frame
+    assert set(usage) == set(g.package.manifest["functions"])
+    assert max(usage.values()) <= 8 * 1024, usage  # the README's table: about 2 KiB at most
