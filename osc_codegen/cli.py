@@ -17,6 +17,11 @@ from .output import OutputError, diff_folder, write_folder
 from .render import render_package
 
 
+#: Pivot thresholds relative to Ω's largest diagonal entry: well above rounding
+#: (1e-16 in double, 6e-8 in float), well below any usable pose.
+DEFAULT_PIVOT_THRESHOLD = {"double": 1e-12, "float": 1e-6}
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="osc-codegen",
@@ -36,9 +41,12 @@ def parser() -> argparse.ArgumentParser:
                    "local = the tip frame (LOCAL)")
     p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
                    help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
-    p.add_argument("--pivot-threshold", type=float, default=1e-12,
+    p.add_argument("--pivot-threshold", type=float, default=None,
                    help="a Cholesky pivot of Omega below this times its largest diagonal entry makes the "
-                   "functions return 1 (default 1e-12)")
+                   "functions return 1 (default 1e-12; 1e-6 with --real float)")
+    p.add_argument("--real", choices=("double", "float"), default="double",
+                   help="the C type of every number: float for single-precision targets such as "
+                   "microcontrollers (default double)")
     p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=0.0, metavar="TOL",
                    help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
                    "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
@@ -77,14 +85,17 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if not args.tip and not args.example:
         raise _UsageError("--tip FRAME is required (see --list-frames)")
-    if not 0.0 <= args.pivot_threshold < 1.0:
-        raise _UsageError(f"--pivot-threshold {args.pivot_threshold} must be in [0, 1)")
+    threshold = args.pivot_threshold
+    if threshold is None:
+        threshold = DEFAULT_PIVOT_THRESHOLD[args.real]
+    if not 0.0 <= threshold < 1.0:
+        raise _UsageError(f"--pivot-threshold {threshold} must be in [0, 1)")
     start = time.perf_counter()
     robot = load_robot(spec)
     name = args.name if args.name is not None else c_identifier(robot.chain.name)
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise _UsageError(f"--name '{name}' is not a C identifier")
-    options = GenerationOptions(frame=args.frame, pivot_threshold=args.pivot_threshold)
+    options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real)
     built = build_functions(robot.chain, options, name)
     package = render_package(robot, built, options, name)
     out = args.out if args.out is not None else Path("generated") / name

@@ -96,6 +96,7 @@ class GenerationOptions:
 
     frame: str = "world"  # "world" (LOCAL_WORLD_ALIGNED) or "local" (LOCAL)
     pivot_threshold: float = 1e-12  # relative to the largest diagonal entry of Ω
+    real: str = "double"  # the C type of every number: "double" or "float"
 
 
 @dataclass(frozen=True)
@@ -125,14 +126,18 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
         )
     check_joint_inertias(chain)
     symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", TASK_DIM),
-               "damping": ca.SX.sym("damping")}
+               "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
     return min(candidates, key=lambda built: sum(b.ops for b in built))
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
            variant: str) -> tuple[BuiltFunction, ...]:
-    traced = _trace(chain, options.frame, symbols, variant)
+    # CasADi prints a reciprocal as `1./x`, a double literal, so in a float build C would
+    # divide in double precision. There the numerator is a float input that the C wrapper
+    # sets to 1, and every operation stays in single precision.
+    one = symbols["one"] if options.real == "float" else 1.0
+    traced = _trace(chain, options.frame, symbols, variant, one)
     built = []
     for spec in FUNCTIONS:
         results = traced[spec.check == "damped"]
@@ -141,11 +146,12 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
         if spec.factored:
             outputs += [results[name] for name in FACTOR_OUTPUTS]
             names += list(FACTOR_OUTPUTS)
+        inputs = [a.name for a in spec.inputs] + (["one"] if options.real == "float" else [])
         function = ca.Function(
             casadi_name(prefix, spec.key),
-            [symbols[a.name] for a in spec.inputs],
+            [symbols[name] for name in inputs],
             outputs,
-            [a.name for a in spec.inputs],
+            inputs,
             names,
             {"cse": True},
         )
@@ -153,13 +159,15 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     return tuple(built)
 
 
-def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str) -> dict[bool, dict[str, ca.SX]]:
+def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str,
+           one=1.0) -> dict[bool, dict[str, ca.SX]]:
     """Every output expression, traced once (common subexpressions are shared);
-    ``[False]`` with Ω itself, ``[True]`` with ``Ω + damping·1``."""
+    ``[False]`` with Ω itself, ``[True]`` with ``Ω + damping·1``. ``one`` is the
+    numerator of every reciprocal: 1, or in a float build the input ``one``."""
     q, qd = symbols["q"], symbols["qd"]
     kin = rec.link_transforms(chain, q, variant)
     R_tip = rec.tip_rotation(kin) if frame == "world" else None
-    art = rec.articulated_inertias(chain, kin)
+    art = rec.articulated_inertias(chain, kin, one)
     omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_tip)
     velocity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False), frame, R_tip)
     gravity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True), frame, R_tip)
@@ -167,8 +175,8 @@ def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str) ->
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
-        factor = rec.cholesky(omega + damping * ca.SX.eye(TASK_DIM), min_pivot=damping) if damped \
-            else rec.cholesky(omega)
+        factor = rec.cholesky(omega + damping * ca.SX.eye(TASK_DIM), min_pivot=damping, one=one) if damped \
+            else rec.cholesky(omega, one=one)
         traced[damped] = {
             "lambda": ca.reshape(rec.inverse(factor), TASK_DIM * TASK_DIM, 1),
             "omega": ca.reshape(omega, TASK_DIM * TASK_DIM, 1),

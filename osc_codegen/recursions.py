@@ -97,8 +97,11 @@ class ArticulatedBody:
     Ia: tuple[Sym6, ...]
 
 
-def articulated_inertias(chain: Chain, kin: Kinematics) -> ArticulatedBody:
-    """Eq. 37: ``I^A_{i−1} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the tip to the base."""
+def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0) -> ArticulatedBody:
+    """Eq. 37: ``I^A_{i−1} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the tip to the base.
+
+    ``one`` is the numerator of the reciprocals: 1, or a symbol in a float build (see
+    ``functions._build``)."""
     n = chain.n
     IA: list[Sym6] = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
     U: list[Vec6] = [zero6()] * n
@@ -108,7 +111,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics) -> ArticulatedBody:
     for i in reversed(range(n)):
         U[i] = IA[i].apply(S)
         D[i] = S.dot(U[i])
-        D_inv[i] = 1 / D[i]
+        D_inv[i] = one / D[i]
         Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
         if i > 0:
             IA[i - 1] = IA[i - 1] + inertia_congruence(kin.X[i], Ia[i])
@@ -248,7 +251,7 @@ def branch_free_max(a, b):
     return 0.5 * (a + b + ca.sqrt((a - b) * (a - b)))
 
 
-def cholesky(W: ca.SX, min_pivot=None) -> Cholesky:
+def cholesky(W: ca.SX, min_pivot=None, one=1.0) -> Cholesky:
     """Cholesky factor of a symmetric positive definite matrix; one reciprocal per pivot.
 
     ``min_pivot`` (for ``Ω + d·1`` with ``d > 0``): every pivot of that matrix is at
@@ -265,7 +268,7 @@ def cholesky(W: ca.SX, min_pivot=None) -> Cholesky:
             d = branch_free_max(d, min_pivot)
         pivots.append(d)
         L[j, j] = ca.sqrt(d)
-        inv = 1 / L[j, j]
+        inv = one / L[j, j]
         inv_diag.append(inv)
         for i in range(j + 1, m):
             L[i, j] = (W[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) * inv

@@ -67,11 +67,14 @@ def render_package(
         "nq": chain.n,
         "nv": chain.n,
         "task_dim": TASK_DIM,
-        "pivot_threshold": repr(float(options.pivot_threshold)),
+        "pivot_threshold": c_literal(options.pivot_threshold, options.real),
         "joints": [c_comment(j) for j in chain.joints],
         "gravity": " ".join(repr(g) for g in chain.gravity),
-        "functions": [_function_context(b, chain, name) for b in built],
-        "casadi_code": casadi_source(built, name),
+        "functions": [_function_context(b, chain, name, options.real) for b in built],
+        "casadi_code": casadi_source(built, name, options.real),
+        "real": options.real,
+        "real_max": "FLT_MAX" if options.real == "float" else "DBL_MAX",
+        "zero": c_literal(0.0, options.real),
         "casadi_version": ca.__version__,
         "version": __version__,
     }
@@ -85,11 +88,11 @@ def render_package(
     return Package(name, files, manifest)
 
 
-def casadi_source(built: tuple[BuiltFunction, ...], name: str) -> str:
+def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "double") -> str:
     """CasADi's C for every function, as CasADi writes it (never edited as text)."""
     generator = ca.CodeGenerator(
         casadi_name(name, "casadi") + ".c",
-        {"prefix": f"{name}_", "with_header": False, "with_export": True, "casadi_real": "double",
+        {"prefix": f"{name}_", "with_header": False, "with_export": True, "casadi_real": real,
          "casadi_int": "int", "static_aux": True},
     )
     for b in built:
@@ -97,11 +100,11 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str) -> str:
     return generator.dump()
 
 
-def _function_context(b: BuiltFunction, chain, name: str) -> dict:
+def _function_context(b: BuiltFunction, chain, name: str, real: str) -> dict:
     spec, f = b.spec, b.function
     NAME = name.upper()
-    params = [f"double {a.name}" if a.size == "scalar" else f"const double *{a.name}" for a in spec.inputs]
-    params += [f"double *{a.name}" for a in spec.outputs]
+    params = [f"{real} {a.name}" if a.size == "scalar" else f"const {real} *{a.name}" for a in spec.inputs]
+    params += [f"{real} *{a.name}" for a in spec.outputs]
     results = [a.name for a in spec.outputs] + (list(FACTOR_OUTPUTS) if spec.factored else [])
     return {
         "key": spec.key,
@@ -112,13 +115,16 @@ def _function_context(b: BuiltFunction, chain, name: str) -> dict:
         "check": spec.check,
         "params": ", ".join(params),
         "docs": [(a.name, _size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
-        "arg_pointers": [f"&{a.name}" if a.size == "scalar" else a.name for a in spec.inputs],
+        "arg_pointers": [f"&{a.name}" if a.size == "scalar" else a.name for a in spec.inputs]
+        + (["&one"] if real == "float" else []),
+        "one": real == "float",
         "res_pointers": results,
         "outputs": [(a.name, argument_size(a, chain)) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
-        "refuse_if": "!(damping > 0.0) || !(damping <= DBL_MAX)" if spec.check == "damped" else None,
+        "refuse_if": f"!(damping > {c_literal(0.0, real)}) || !(damping <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
+        if spec.check == "damped" else None,
         # The relative pivot threshold the wrapper applies after the call.
-        "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check == "factor" else "0.0",
+        "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check == "factor" else c_literal(0.0, real),
         "n_arg": max(1, int(f.sz_arg())),
         "n_res": max(1, int(f.sz_res())),
         # CasADi's generated code for SX functions keeps its work in local variables:
@@ -147,6 +153,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "gravity": list(chain.gravity),
         "locked": [{"joint": j, "value": v} for j, v in chain.locked],
         "pivot_threshold": options.pivot_threshold,
+        "real": options.real,
         "snap_tolerance": robot.spec.snap_tolerance,
         "transform_variant": built[0].variant,
         "functions": {
@@ -189,6 +196,12 @@ def _size_words(size: str, name: str) -> str:
 
 def _shape(size: str, total: int) -> list[int]:
     return [TASK_DIM, TASK_DIM] if size == "task_dim^2" else [total]
+
+
+def c_literal(value: float, real: str) -> str:
+    """A C literal of the generated code's real type (``1e-12`` or ``1e-06f``)."""
+    text = repr(float(value))
+    return text + "f" if real == "float" else text
 
 
 def c_comment(text: str) -> str:

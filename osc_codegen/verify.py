@@ -23,8 +23,6 @@ from .reference import Reference
 #: The flags the generated C must be clean under, with either compiler.
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
-
 
 class CompileError(RuntimeError):
     """The compiler rejected the generated C; the message holds its output."""
@@ -51,11 +49,15 @@ class GeneratedLibrary:
         self.name = manifest["name"]
         self.nq, self.nv, self.task_dim = manifest["nq"], manifest["nv"], manifest["task_dim"]
         self._lib = ctypes.CDLL(str(library))
+        single = manifest.get("real") == "float"
+        self._scalar = ctypes.c_float if single else ctypes.c_double
+        self._pointer = ctypes.POINTER(self._scalar)
+        self._dtype = np.float32 if single else np.float64
         self._functions = {}
         for key, entry in manifest["functions"].items():
             f = getattr(self._lib, entry["symbol"])
             f.restype = ctypes.c_int
-            f.argtypes = [ctypes.c_double if a["shape"] == [] else _DOUBLE_P for a in entry["arguments"]]
+            f.argtypes = [self._scalar if a["shape"] == [] else self._pointer for a in entry["arguments"]]
             self._functions[key] = (f, entry["arguments"])
 
     def call(self, key: str, *inputs: np.ndarray) -> tuple[int, list[np.ndarray]]:
@@ -70,13 +72,13 @@ class GeneratedLibrary:
             if a["shape"] == []:
                 c_args.append(float(value))
                 continue
-            array = np.ascontiguousarray(value, dtype=float).reshape(-1)
+            array = np.ascontiguousarray(value, dtype=self._dtype).reshape(-1)
             if array.size != int(np.prod(a["shape"])):
                 raise ValueError(f"{key}: {a['name']} needs {int(np.prod(a['shape']))} entries, got {array.size}")
             c_args.append(array)
-        results = [np.full(int(np.prod(a["shape"])), -12345.0) for a in outs]
-        rc = f(*[x if isinstance(x, float) else x.ctypes.data_as(_DOUBLE_P) for x in c_args + results])
-        shaped = [r.reshape(a["shape"], order="F") for r, a in zip(results, outs)]
+        results = [np.full(int(np.prod(a["shape"])), -12345.0, dtype=self._dtype) for a in outs]
+        rc = f(*[x if isinstance(x, float) else x.ctypes.data_as(self._pointer) for x in c_args + results])
+        shaped = [r.astype(np.float64).reshape(a["shape"], order="F") for r, a in zip(results, outs)]
         return rc, shaped
 
 

@@ -19,7 +19,7 @@
  *         (world: origin at the tip, axes of the root frame, Pinocchio's LOCAL_WORLD_ALIGNED;
  *          local: the tip frame's own axes, Pinocchio's LOCAL).
  *   gravity 0.0 0.0 -9.81 [m/s^2] in the root frame.
- *   Matrices are column-major.
+ *   Matrices are column-major. Every number is a double.
  *
  * Every function is reentrant: no heap, no global or static mutable state.
  * Return value: 0 on success. The functions that factor the operational-space
