@@ -151,3 +151,21 @@ def test_check_prints_a_diff_and_exits_one_on_drift_without_writing(capsys, tmp_
 def test_check_of_a_missing_folder_fails(capsys, tmp_path):
     assert main(["--example", "ur5", "--out", str(tmp_path / "none"), "--check"]) == 1
     assert not (tmp_path / "none").exists()
+
+
+def test_output_folder_that_is_a_symlink_is_refused(capsys, tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    (real / "keep.txt").write_text("kept")
+    link = tmp_path / "link"
+    link.symlink_to(real, target_is_directory=True)
+    assert main(["--example", "ur5", "--out", str(link)]) == 1
+    assert "symbolic link" in capsys.readouterr().err
+    assert [p.name for p in real.iterdir()] == ["keep.txt"] and link.is_symlink()
+
+
+def test_output_path_that_is_a_file_is_refused(capsys, tmp_path):
+    target = tmp_path / "file"
+    target.write_text("x")
+    assert main(["--example", "ur5", "--out", str(target)]) == 1
+    assert "not a folder" in capsys.readouterr().err and target.read_text() == "x"
