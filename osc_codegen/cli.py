@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import sys
 import time
@@ -11,7 +12,7 @@ from pathlib import Path
 
 from . import __version__
 from .examples import EXAMPLES
-from .functions import GenerationOptions, build_functions
+from .functions import GenerationOptions, build_functions, parse_task
 from .model import ModelError, RobotSpec, c_identifier, list_frames, load_robot
 from .output import OutputError, diff_folder, write_folder
 from .render import render_package
@@ -52,6 +53,15 @@ def parser() -> argparse.ArgumentParser:
                    "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
                    "saves operations where a URDF writes right angles with a truncated pi; changes the "
                    "model by at most TOL (off by default)")
+    p.add_argument("--tip-offset", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
+                   "in the tip frame (a tool centre point not in the URDF)")
+    p.add_argument("--task", default=None,
+                   help="task axes: a comma-separated subset of x,y,z,rx,ry,rz (kept in that order), or "
+                   "position, orientation, all (default all, or the example's)")
+    p.add_argument("--armature", nargs="+", action="extend", default=[], metavar="J=V|FILE.json",
+                   help="reflected rotor inertia [kg m^2, or kg for a prismatic joint] added to each "
+                   "named joint (Pinocchio's model.armature); or a JSON file {joint: value}")
     p.add_argument("--check", action="store_true",
                    help="regenerate in memory and compare with the output folder instead of writing: "
                    "print a unified diff and exit 1 when they differ, 0 when not")
@@ -95,7 +105,8 @@ def _run(args: argparse.Namespace) -> int:
     name = args.name if args.name is not None else c_identifier(robot.chain.name)
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise _UsageError(f"--name '{name}' is not a C identifier")
-    options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real)
+    options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real,
+                                task=parse_task(_task(args)))
     built = build_functions(robot.chain, options, name)
     package = render_package(robot, built, options, name)
     out = args.out if args.out is not None else Path("generated") / name
@@ -116,9 +127,17 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _task(args: argparse.Namespace) -> str:
+    if args.task is not None:
+        return args.task
+    return EXAMPLES[args.example].task if args.example else "all"
+
+
 def _spec(args: argparse.Namespace) -> RobotSpec:
     locks = tuple(_parse_lock(item) for item in args.lock)
     gravity = tuple(float(g) for g in args.gravity)
+    offset = tuple(args.tip_offset) if args.tip_offset else ()
+    armature = _parse_armature(args.armature)
     snap = float(args.snap_angles)
     if not 0.0 <= snap < 1e-3:
         raise _UsageError(f"--snap-angles {snap}: the tolerance must be in [0, 1e-3)")
@@ -126,10 +145,34 @@ def _spec(args: argparse.Namespace) -> RobotSpec:
         if args.urdf is not None:
             raise _UsageError("give either a URDF file or --example, not both")
         example = EXAMPLES[args.example].spec()
-        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap)
+        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap,
+                         offset, armature)
     if args.urdf is None:
         raise _UsageError("a URDF file (or --example NAME) is required")
-    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap)
+    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap, offset, armature)
+
+
+def _parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:
+    """``J=V`` pairs and JSON files ``{"joint": value}``, in the order given."""
+    pairs: list[tuple[str, float]] = []
+    for item in items:
+        if "=" not in item:
+            path = Path(item)
+            try:
+                table = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as err:
+                raise _UsageError(f"--armature {item}: not J=VALUE and not a readable JSON file ({err})") from err
+            if not isinstance(table, dict):
+                raise _UsageError(f"--armature {item}: the JSON file must hold an object {{joint: value}}")
+            entries = list(table.items())
+        else:
+            entries = [tuple(item.split("=", 1))]
+        for joint, value in entries:
+            try:
+                pairs.append((str(joint), float(value)))
+            except (TypeError, ValueError) as err:
+                raise _UsageError(f"--armature {joint}: '{value}' is not a number") from err
+    return tuple(pairs)
 
 
 def _parse_lock(item: str) -> tuple[str, float | None]:

@@ -20,17 +20,41 @@ class Example:
     urdf: str  # path inside the package's robots/ folder
     tip: str
     locks: tuple[str, ...] = ()
+    task: str = "all"  # see functions.parse_task
+    golden: bool = False  # its generated folder is checked into generated/
+    kind: str = ""  # what it exercises, for the README's table
 
     def spec(self) -> RobotSpec:
         return RobotSpec(urdf=example_urdf(self.urdf), tip=self.tip, locks=tuple((j, None) for j in self.locks))
 
 
-#: The robots whose generated code is checked into generated/ (golden files).
+#: The robots the tests cover; ``--example NAME`` generates any of them.
 EXAMPLES: dict[str, Example] = {
     "panda": Example("panda_description/urdf/panda.urdf", "panda_hand_tcp",
-                     ("panda_finger_joint1", "panda_finger_joint2")),
-    "ur5": Example("ur_description/urdf/ur5_robot.urdf", "tool0"),
+                     ("panda_finger_joint1", "panda_finger_joint2"), golden=True, kind="7-DOF arm, mimic finger locked"),
+    "ur5": Example("ur_description/urdf/ur5_robot.urdf", "tool0", golden=True, kind="6-DOF arm"),
+    "ur3": Example("ur_description/urdf/ur3_robot.urdf", "tool0", kind="6-DOF arm"),
+    "ur10": Example("ur_description/urdf/ur10_robot.urdf", "tool0", kind="6-DOF arm"),
+    "kinova": Example("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector", golden=True,
+                      kind="continuous joints"),
+    "xarm7": Example("xarm_description/urdf/xarm7.urdf", "link_eef", kind="7-DOF arm"),
+    "z1": Example("z1_description/urdf/z1.urdf", "link06", kind="6-DOF arm"),
+    "talos_left_arm": Example("talos_data/robots/talos_left_arm.urdf", "gripper_left_base_link", kind="humanoid arm"),
+    "so101": Example("so_arm_description/urdf/so101.urdf", "gripper_frame_link", task="position", golden=True,
+                     kind="5 DOF, gripper off the chain, position task"),
+    "finger_edu": Example("finger_edu_description/robots/finger_edu.urdf", "finger_tip_link", task="position",
+                          kind="3 DOF, unaligned axis, position task"),
+    "double_pendulum": Example("double_pendulum_description/urdf/double_pendulum.urdf", "link2", task="z,rx",
+                               kind="planar, 2-axis task"),
+    "tiago": Example("tiago_description/robots/tiago.urdf", "arm_tool_link", golden=True,
+                     kind="tree: arm with prismatic torso"),
+    "pr2": Example("pr2_description/urdf/pr2.urdf", "l_gripper_palm_link",
+                   kind="tree: left arm, prismatic torso, continuous joints"),
+    "baxter": Example("baxter_description/urdf/baxter.urdf", "left_gripper", kind="tree: left arm"),
 }
+
+#: The robots whose generated code is checked into generated/ (golden files).
+GOLDEN = tuple(name for name, example in EXAMPLES.items() if example.golden)
 
 
 def example_urdf(relative: str) -> Path:

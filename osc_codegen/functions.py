@@ -15,7 +15,10 @@ import casadi as ca
 from . import recursions as rec
 from .model import Chain, ModelError
 
-TASK_DIM = 6
+#: The task axes in their fixed order, ``[linear; angular]``.
+TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
+#: Named subsets a user can give instead of a list.
+TASK_ALIASES = {"all": TASK_AXES, "position": ("x", "y", "z"), "orientation": ("rx", "ry", "rz")}
 
 #: Extra outputs of every function that factors Ω: its pivots and its diagonal,
 #: read by the C wrapper to decide the return code.
@@ -97,6 +100,28 @@ class GenerationOptions:
     frame: str = "world"  # "world" (LOCAL_WORLD_ALIGNED) or "local" (LOCAL)
     pivot_threshold: float = 1e-12  # relative to the largest diagonal entry of Ω
     real: str = "double"  # the C type of every number: "double" or "float"
+    task: tuple[str, ...] = TASK_AXES  # the task axes, a subset of TASK_AXES in its order
+
+    @property
+    def task_dim(self) -> int:
+        return len(self.task)
+
+    @property
+    def task_indices(self) -> list[int]:
+        return [TASK_AXES.index(axis) for axis in self.task]
+
+
+def parse_task(text: str) -> tuple[str, ...]:
+    """``x,y,z`` (any subset of TASK_AXES, put in its order), or ``position``, ``orientation``, ``all``."""
+    if text in TASK_ALIASES:
+        return TASK_ALIASES[text]
+    axes = [a.strip() for a in text.split(",") if a.strip()]
+    unknown = [a for a in axes if a not in TASK_AXES]
+    if unknown or not axes:
+        raise ModelError(f"--task '{text}': axes are {', '.join(TASK_AXES)} (or {', '.join(TASK_ALIASES)})")
+    if len(set(axes)) != len(axes):
+        raise ModelError(f"--task '{text}' names an axis twice")
+    return tuple(a for a in TASK_AXES if a in axes)
 
 
 @dataclass(frozen=True)
@@ -107,8 +132,8 @@ class BuiltFunction:
     variant: str  # the transform variant traced (see recursions.TRANSFORM_VARIANTS)
 
 
-def argument_size(arg: Argument, chain: Chain) -> int:
-    sizes = {"nq": chain.n, "nv": chain.n, "task_dim": TASK_DIM, "task_dim^2": TASK_DIM * TASK_DIM, "scalar": 1}
+def argument_size(arg: Argument, n: int, task_dim: int) -> int:
+    sizes = {"nq": n, "nv": n, "task_dim": task_dim, "task_dim^2": task_dim * task_dim, "scalar": 1}
     return sizes[arg.size]
 
 
@@ -119,13 +144,14 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     if options.frame not in rec.TASK_FRAMES:
         raise ValueError(f"unknown task frame '{options.frame}' (choose from {', '.join(rec.TASK_FRAMES)})")
     n = chain.n
-    if n < TASK_DIM:
+    m = options.task_dim
+    if n < m:
         raise ModelError(
-            f"the chain to '{chain.tip}' has {n} moving joints: a {TASK_DIM}-D task needs at least "
-            f"{TASK_DIM} (task subspaces such as a position-only task are not supported yet)"
+            f"the chain to '{chain.tip}' has {n} moving joints: a {m}-D task needs at least {m} "
+            f"(choose fewer task axes with --task, e.g. --task position)"
         )
     check_joint_inertias(chain)
-    symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", TASK_DIM),
+    symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", m),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
     return min(candidates, key=lambda built: sum(b.ops for b in built))
@@ -137,7 +163,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     # divide in double precision. There the numerator is a float input that the C wrapper
     # sets to 1, and every operation stays in single precision.
     one = symbols["one"] if options.real == "float" else 1.0
-    traced = _trace(chain, options.frame, symbols, variant, one)
+    traced = _trace(chain, options, symbols, variant, one)
     built = []
     for spec in FUNCTIONS:
         results = traced[spec.check == "damped"]
@@ -159,29 +185,37 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     return tuple(built)
 
 
-def _trace(chain: Chain, frame: str, symbols: dict[str, ca.SX], variant: str,
+def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], variant: str,
            one=1.0) -> dict[bool, dict[str, ca.SX]]:
     """Every output expression, traced once (common subexpressions are shared);
     ``[False]`` with Ω itself, ``[True]`` with ``Ω + damping·1``. ``one`` is the
-    numerator of every reciprocal: 1, or in a float build the input ``one``."""
-    q, qd = symbols["q"], symbols["qd"]
+    numerator of every reciprocal: 1, or in a float build the input ``one``.
+
+    A task subspace keeps the selected rows of the task-frame quantities: Ω is the
+    selected block of the full Ω (so Λ is its inverse, not a block of the full Λ),
+    ``μ = −Λ S β̇``, and ``f`` fills the selected entries of the tip force."""
+    q, qd, frame = symbols["q"], symbols["qd"], options.frame
+    rows, m = options.task_indices, options.task_dim
     kin = rec.link_transforms(chain, q, variant)
     R_tip = rec.tip_rotation(kin) if frame == "world" else None
     art = rec.articulated_inertias(chain, kin, one)
-    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_tip)
+    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_tip)[rows, rows]
     velocity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False), frame, R_tip)
     gravity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True), frame, R_tip)
-    tau = rec.joint_torques(chain, kin, symbols["f"], frame, R_tip)
+    force = ca.SX.zeros(len(TASK_AXES))
+    for k, row in enumerate(rows):
+        force[row] = symbols["f"][k]
+    tau = rec.joint_torques(chain, kin, force, frame, R_tip)
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
-        factor = rec.cholesky(omega + damping * ca.SX.eye(TASK_DIM), min_pivot=damping, one=one) if damped \
+        factor = rec.cholesky(omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
             else rec.cholesky(omega, one=one)
         traced[damped] = {
-            "lambda": ca.reshape(rec.inverse(factor), TASK_DIM * TASK_DIM, 1),
-            "omega": ca.reshape(omega, TASK_DIM * TASK_DIM, 1),
-            "mu": -rec.solve(factor, velocity_part),
-            "p": -rec.solve(factor, gravity_part),
+            "lambda": ca.reshape(rec.inverse(factor), m * m, 1),
+            "omega": ca.reshape(omega, m * m, 1),
+            "mu": -rec.solve(factor, velocity_part[rows]),
+            "p": -rec.solve(factor, gravity_part[rows]),
             "tau": tau,
             "pivots": factor.pivots,
             "omega_diag": ca.diag(omega),

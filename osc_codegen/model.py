@@ -17,7 +17,7 @@ import hashlib
 import math
 import re
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,22 +27,30 @@ from . import validate
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 Vector3 = tuple[float, float, float]
 
-#: Pinocchio joint kinds this version can put on the chain (one angle each).
-REVOLUTE_KINDS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
-
-#: Joint kinds that are not supported on the chain yet, in words for the message.
-_KIND_WORDS = {
-    "JointModelPX": "prismatic",
-    "JointModelPY": "prismatic",
-    "JointModelPZ": "prismatic",
-    "JointModelPrismaticUnaligned": "prismatic",
+#: Pinocchio joint models this version can put on the chain, by what they are in URDF:
+#: one coordinate each (an angle, or a displacement for a prismatic joint).
+JOINT_KINDS = {
+    "JointModelRX": "revolute",
+    "JointModelRY": "revolute",
+    "JointModelRZ": "revolute",
+    "JointModelRevoluteUnaligned": "revolute",
     "JointModelRUBX": "continuous",
     "JointModelRUBY": "continuous",
     "JointModelRUBZ": "continuous",
     "JointModelRevoluteUnboundedUnaligned": "continuous",
+    "JointModelPX": "prismatic",
+    "JointModelPY": "prismatic",
+    "JointModelPZ": "prismatic",
+    "JointModelPrismaticUnaligned": "prismatic",
+}
+
+#: Joint models that cannot be on the chain yet, in words for the message.
+_UNSUPPORTED_WORDS = {
     "JointModelPlanar": "planar",
     "JointModelFreeFlyer": "floating",
     "JointModelSpherical": "spherical",
+    "JointModelSphericalZYX": "spherical",
+    "JointModelTranslation": "a 3-D translation",
 }
 
 
@@ -69,19 +77,26 @@ class Placement:
 class Link:
     """One moving body of the chain, in its internal frame (joint axis on ``+z``).
 
-    ``placement`` locates the joint frame (before the joint's rotation) in the
+    ``placement`` locates the joint frame (before the joint's motion) in the
     parent body's internal frame. The body frame is that frame rotated by the
-    joint angle about ``z``. ``mass``, ``com`` and ``inertia_com`` are the
+    joint angle about ``z`` (revolute, continuous) or moved along ``z`` by the
+    joint displacement (prismatic). ``mass``, ``com`` and ``inertia_com`` are the
     merged rigid-body inertia in the body frame (inertia about the centre of mass).
     """
 
     joint: str
+    kind: str  # "revolute", "continuous" (a revolute joint without limits) or "prismatic"
     placement: Placement
     mass: float
     com: Vector3
     inertia_com: Matrix3
     lower: float
     upper: float
+    armature: float = 0.0  # reflected rotor inertia added to D_i (Pinocchio's model.armature)
+
+    @property
+    def prismatic(self) -> bool:
+        return self.kind == "prismatic"
 
 
 @dataclass(frozen=True)
@@ -113,6 +128,8 @@ class RobotSpec:
     locks: tuple[tuple[str, float | None], ...] = ()
     gravity: Vector3 = (0.0, 0.0, -9.81)
     snap_tolerance: float = 0.0  # 0: off; else snap near-exact constant rotations (see snap_rotation)
+    tip_offset: tuple[float, ...] = ()  # x y z roll pitch yaw of the task frame in the tip frame
+    armature: tuple[tuple[str, float], ...] = ()  # (joint, reflected rotor inertia)
 
 
 @dataclass(frozen=True)
@@ -125,6 +142,7 @@ class LoadedRobot:
 
     chain: Chain
     reference: object
+    reference_frame: str  # the task frame's name in ``reference`` (the tip, or the offset tip)
     spec: RobotSpec
     urdf_name: str
     urdf_sha256: str
@@ -168,12 +186,16 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     q_ref = _locked_configuration(model, locked_ids, locks)
     reduced = _reduce(model, locked_ids, q_ref)
     reduced.gravity.linear = np.array(spec.gravity, dtype=float)
+    _set_armature(reduced, spec.armature)
+    reference_frame = _add_tip_offset(reduced, spec.tip, spec.tip_offset)
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
-    chain = _chain_from_reduced(reduced, spec.tip, spec.gravity, locked, spec.snap_tolerance)
+    chain = _chain_from_reduced(reduced, reference_frame, spec.gravity, locked, spec.snap_tolerance)
+    chain = replace(chain, tip=spec.tip)
     validate.check_bodies(chain, spec.urdf)
     return LoadedRobot(
         chain=chain,
         reference=reduced,
+        reference_frame=reference_frame,
         spec=spec,
         urdf_name=spec.urdf.name,
         urdf_sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
@@ -235,12 +257,41 @@ def _check_free_joint(model, j: int, mimic: set[str]) -> None:
         raise ModelError(
             f"joint '{name}' is a <mimic> joint on the chain: lock it with --lock {name}[=VALUE]"
         )
-    if kind not in REVOLUTE_KINDS:
-        words = _KIND_WORDS.get(kind, kind)
+    if kind not in JOINT_KINDS:
+        words = _UNSUPPORTED_WORDS.get(kind, kind)
         raise ModelError(
-            f"joint '{name}' is {words} ({kind}); only revolute joints can be on the chain "
-            f"in this version: lock it with --lock {name}[=VALUE]"
+            f"joint '{name}' is {words} ({kind}); only revolute, continuous and prismatic joints can be "
+            f"on the chain in this version: lock it with --lock {name}[=VALUE]"
         )
+
+
+def _set_armature(reduced, armature: tuple[tuple[str, float], ...]) -> None:
+    """Rotor inertia reflected through each joint's gear, as Pinocchio's ``model.armature``."""
+    for name, value in armature:
+        if not reduced.existJointName(name):
+            raise ModelError(f"--armature names joint '{name}', which is not a free joint of the chain")
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ModelError(f"--armature of joint '{name}' is {value}: it must be finite and >= 0")
+        reduced.armature[reduced.joints[reduced.getJointId(name)].idx_v] = value
+
+
+TIP_FRAME = "osc_codegen_tip"
+
+
+def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...]) -> str:
+    """With ``offset`` (x y z roll pitch yaw, in the tip frame), add the task frame to the
+    reduced model and return its name; without, the tip's own name."""
+    if not offset:
+        return tip
+    import pinocchio as pin
+
+    if len(offset) != 6 or not all(math.isfinite(v) for v in offset):
+        raise ModelError(f"--tip-offset needs six finite numbers (x y z roll pitch yaw), got {list(offset)}")
+    frame = reduced.frames[reduced.getFrameId(tip)]
+    local = pin.SE3(pin.rpy.rpyToMatrix(*offset[3:]), np.array(offset[:3], dtype=float))
+    reduced.addFrame(pin.Frame(TIP_FRAME, frame.parentJoint, reduced.getFrameId(tip), frame.placement * local,
+                               pin.FrameType.OP_FRAME))
+    return TIP_FRAME
 
 
 def _locked_configuration(model, locked_ids: list[int], locks: dict[int, float]) -> np.ndarray:
@@ -296,15 +347,20 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
     links = []
     previous_alignment = np.eye(3)
     for j in range(1, n + 1):
-        axis = np.asarray(data.joints[j].S).reshape(6)[3:]  # Pinocchio's motion subspace is [linear; angular]
-        alignment = axis_alignment(axis)
+        kind = JOINT_KINDS[reduced.joints[j].shortname()]
+        motion = np.asarray(data.joints[j].S).reshape(6)  # Pinocchio's motion subspace is [linear; angular]
+        alignment = axis_alignment(motion[:3] if kind == "prismatic" else motion[3:])
         placement = reduced.jointPlacements[j]
         inertia = reduced.inertias[j]
-        lo = float(reduced.lowerPositionLimit[reduced.joints[j].idx_q])
-        hi = float(reduced.upperPositionLimit[reduced.joints[j].idx_q])
+        lo, hi = -math.inf, math.inf
+        if kind != "continuous":
+            lo = float(reduced.lowerPositionLimit[reduced.joints[j].idx_q])
+            hi = float(reduced.upperPositionLimit[reduced.joints[j].idx_q])
         links.append(
             Link(
                 joint=reduced.names[j],
+                kind=kind,
+                armature=float(reduced.armature[reduced.joints[j].idx_v]),
                 placement=_placement(
                     previous_alignment.T @ placement.rotation @ alignment,
                     previous_alignment.T @ placement.translation,

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .model import Chain, Placement
+from .model import Chain, Link, Placement
 from .spatial import (
     Sym6,
     Transform,
@@ -34,11 +34,19 @@ from .spatial import (
     transform_force_back,
     transform_motion,
     unit_z_angular,
+    unit_z_linear,
     zero6,
 )
 
-#: ``S_i`` for every joint: internal frames put each axis on ``+z``.
-S = unit_z_angular()
+def motion_subspace(link: Link) -> Vec6:
+    """``S_i``: internal frames put every joint axis on ``+z``, so ``S_i = [e_z; 0]`` for a
+    revolute joint and ``[0; e_z]`` for a prismatic one."""
+    return unit_z_linear() if link.prismatic else unit_z_angular()
+
+
+def subspace_index(link: Link) -> int:
+    """The entry of ``[angular; linear]`` that ``S_i`` picks: 2 (revolute) or 5 (prismatic)."""
+    return 5 if link.prismatic else 2
 
 TASK_FRAMES = ("world", "local")
 
@@ -68,10 +76,18 @@ def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed") -> Kinema
     """Base → tip: each body's transform from its parent; each sin and cos once."""
     X = []
     for i, link in enumerate(chain.links):
-        joint = Transform(rotation_z_transpose(ca.cos(q[i]), ca.sin(q[i])), ca.SX.zeros(3))
+        joint = joint_transform(link, q[i])
         fixed = _constant_transform(link.placement)
         X.append(Composite((compose(joint, fixed),) if variant == "composed" else (fixed, joint)))
     return Kinematics(tuple(X), _constant_transform(chain.tip_placement))
+
+
+def joint_transform(link: Link, q) -> Transform:
+    """``X_J(q)``: a rotation by ``q`` about ``z`` (each sin and cos once), or a
+    translation by ``q`` along ``z``."""
+    if link.prismatic:
+        return Transform(ca.SX.eye(3), ca.vertcat(0, 0, q))
+    return Transform(rotation_z_transpose(ca.cos(q), ca.sin(q)), ca.SX.zeros(3))
 
 
 def tip_rotation(kin: Kinematics) -> ca.SX:
@@ -109,8 +125,9 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0) -> ArticulatedB
     D_inv: list[ca.SX] = [ca.SX(0)] * n
     Ia: list[Sym6] = [IA[0]] * n
     for i in reversed(range(n)):
+        S = motion_subspace(chain.links[i])
         U[i] = IA[i].apply(S)
-        D[i] = S.dot(U[i])
+        D[i] = S.dot(U[i]) + chain.links[i].armature
         D_inv[i] = one / D[i]
         Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
         if i > 0:
@@ -121,7 +138,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0) -> ArticulatedB
 # --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
 
 
-def project_compliance(W: Sym6, U: Vec6, D_inv) -> Sym6:
+def project_compliance(W: Sym6, U: Vec6, D_inv, k: int) -> Sym6:
     """Eq. 58's step at one body: ``(1 − S D⁻¹ Uᵀ) W (1 − U D⁻¹ Sᵀ) + S D⁻¹ Sᵀ``.
 
     With ``u = U / D`` and ``S = e_k``, only row and column ``k`` change:
@@ -129,7 +146,6 @@ def project_compliance(W: Sym6, U: Vec6, D_inv) -> Sym6:
     M = W.dense()
     u = U.scaled(D_inv).stacked()
     w = ca.mtimes(M, u)
-    k = 2  # S = e_z angular, entry 2 of [angular; linear]
     s = ca.dot(u, w)
 
     def entry(i: int, j: int):
@@ -152,7 +168,8 @@ def compliance_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> Sym
     zero = ca.SX.zeros(3, 3)
     W = Sym6(zero, zero, zero)
     for i in range(chain.n):
-        W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i])
+        W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i],
+                               subspace_index(chain.links[i]))
     return compliance_congruence(kin.X_tip, W)
 
 
@@ -182,7 +199,7 @@ def free_tip_acceleration(
     c: list[Vec6] = []
     previous = zero6()
     for i in range(n):
-        vJ = S.scaled(qd[i]) if qd is not None else zero6()
+        vJ = motion_subspace(chain.links[i]).scaled(qd[i]) if qd is not None else zero6()
         v_i = transform_motion(kin.X[i], previous) + vJ
         v.append(v_i)
         c.append(cross_motion(v_i, vJ))
@@ -193,7 +210,7 @@ def free_tip_acceleration(
           for i, link in enumerate(chain.links)]
     u: list[ca.SX] = [ca.SX(0)] * n
     for i in reversed(range(n)):
-        u[i] = -S.dot(pA[i])
+        u[i] = -motion_subspace(chain.links[i]).dot(pA[i])
         pa = pA[i] + art.Ia[i].apply(c[i]) + art.U[i].scaled(art.D_inv[i] * u[i])
         if i > 0:
             pA[i - 1] = pA[i - 1] + transform_force_back(kin.X[i], pa)
@@ -204,7 +221,7 @@ def free_tip_acceleration(
     for i in range(n):
         a_prime = transform_motion(kin.X[i], a) + c[i]
         qdd = art.D_inv[i] * (u[i] - art.U[i].dot(a_prime))
-        a = a_prime + S.scaled(qdd)
+        a = a_prime + motion_subspace(chain.links[i]).scaled(qdd)
         g_body = ca.mtimes(kin.X[i].E, g_body)
     a_tip = transform_motion(kin.X_tip, a)
     g_tip = ca.mtimes(kin.X_tip.E, g_body)
@@ -321,7 +338,7 @@ def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str, R_tip: ca
     f = transform_force_back(kin.X_tip, Vec6(moment, force))
     tau = ca.SX.zeros(chain.n)
     for i in reversed(range(chain.n)):
-        tau[i] = S.dot(f)
+        tau[i] = motion_subspace(chain.links[i]).dot(f)
         if i > 0:
             f = transform_force_back(kin.X[i], f)
     return tau

@@ -34,7 +34,7 @@ class ReferenceValues:
 class Reference:
     """Pinocchio evaluated on the reduced model of a :class:`~osc_codegen.model.LoadedRobot`."""
 
-    def __init__(self, model, tip: str, frame: str):
+    def __init__(self, model, tip: str, frame: str, task_rows: list[int] | None = None):
         import pinocchio as pin
 
         self._pin = pin
@@ -42,18 +42,39 @@ class Reference:
         self.data = model.createData()
         self.frame_id = model.getFrameId(tip)
         self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
+        self.rows = list(range(6)) if task_rows is None else list(task_rows)
+
+    @staticmethod
+    def of(robot, options) -> "Reference":
+        """The reference for a :class:`~osc_codegen.model.LoadedRobot` generated with ``options``."""
+        return Reference(robot.reference, robot.reference_frame, options.frame, options.task_indices)
+
+    def pinocchio_q(self, q: np.ndarray) -> np.ndarray:
+        """One coordinate per joint (osc-codegen's q) → Pinocchio's, where a continuous
+        joint has two: ``(cos θ, sin θ)``."""
+        out = np.empty(self.model.nq)
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            angle = q[joint.idx_v]
+            if joint.nq == 2:
+                out[joint.idx_q], out[joint.idx_q + 1] = np.cos(angle), np.sin(angle)
+            else:
+                out[joint.idx_q] = angle
+        return out
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """The tip frame's Jacobian in the task frame, ``[linear; angular]`` rows."""
-        return self._pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, self.rf)
+        """The task rows of the tip frame's Jacobian in the task frame (``[linear; angular]`` order)."""
+        J = self._pin.computeFrameJacobian(self.model, self.data, self.pinocchio_q(q), self.frame_id, self.rf)
+        return J[self.rows]
 
     def values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
         pin, model, data = self._pin, self.model, self.data
         J = self.jacobian(q)
+        q = self.pinocchio_q(q)
         M = pin.crba(model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-        dJ = pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf)
+        dJ = pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf)[self.rows]
         h = pin.nonLinearEffects(model, data, q, qd)
         g = pin.computeGeneralizedGravity(model, data, q)
         Minv_JT = np.linalg.solve(M, J.T)
@@ -67,7 +88,12 @@ class Reference:
         return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias)
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
-        """Uniform within the joint limits (clipped to ±π where a limit is wider or absent)."""
-        lo = np.maximum(self.model.lowerPositionLimit, -np.pi)
-        hi = np.minimum(self.model.upperPositionLimit, np.pi)
+        """osc-codegen's q, uniform within the joint limits (clipped to ±π where a limit is
+        wider or absent, as for a continuous joint or a URDF's ``lower="0" upper="0"``)."""
+        lo, hi = np.full(self.model.nv, -np.pi), np.full(self.model.nv, np.pi)
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            low, high = self.model.lowerPositionLimit[joint.idx_q], self.model.upperPositionLimit[joint.idx_q]
+            if joint.nq == 1 and low < high:
+                lo[joint.idx_v], hi[joint.idx_v] = max(low, -np.pi), min(high, np.pi)
         return rng.uniform(lo, hi)

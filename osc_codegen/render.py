@@ -16,7 +16,7 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .functions import FACTOR_OUTPUTS, casadi_name, TASK_DIM, BuiltFunction, GenerationOptions, argument_size
+from .functions import FACTOR_OUTPUTS, Argument, BuiltFunction, GenerationOptions, argument_size, casadi_name
 from .model import LoadedRobot
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja")
@@ -66,11 +66,12 @@ def render_package(
         "frame": options.frame,
         "nq": chain.n,
         "nv": chain.n,
-        "task_dim": TASK_DIM,
+        "task_dim": options.task_dim,
+        "task": " ".join(options.task),
         "pivot_threshold": c_literal(options.pivot_threshold, options.real),
         "joints": [c_comment(j) for j in chain.joints],
         "gravity": " ".join(repr(g) for g in chain.gravity),
-        "functions": [_function_context(b, chain, name, options.real) for b in built],
+        "functions": [_function_context(b, chain, name, options) for b in built],
         "casadi_code": casadi_source(built, name, options.real),
         "real": options.real,
         "real_max": "FLT_MAX" if options.real == "float" else "DBL_MAX",
@@ -100,8 +101,8 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "doub
     return generator.dump()
 
 
-def _function_context(b: BuiltFunction, chain, name: str, real: str) -> dict:
-    spec, f = b.spec, b.function
+def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
+    spec, f, real = b.spec, b.function, options.real
     NAME = name.upper()
     params = [f"{real} {a.name}" if a.size == "scalar" else f"const {real} *{a.name}" for a in spec.inputs]
     params += [f"{real} *{a.name}" for a in spec.outputs]
@@ -119,7 +120,7 @@ def _function_context(b: BuiltFunction, chain, name: str, real: str) -> dict:
         + (["&one"] if real == "float" else []),
         "one": real == "float",
         "res_pointers": results,
-        "outputs": [(a.name, argument_size(a, chain)) for a in spec.outputs],
+        "outputs": [(a.name, argument_size(a, chain.n, options.task_dim)) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
         "refuse_if": f"!(damping > {c_literal(0.0, real)}) || !(damping <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
         if spec.check == "damped" else None,
@@ -145,8 +146,8 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "robot": chain.name,
         "nq": chain.n,
         "nv": chain.n,
-        "task_dim": TASK_DIM,
-        "task_order": ["x", "y", "z", "rx", "ry", "rz"],
+        "task_dim": options.task_dim,
+        "task": list(options.task),
         "joints": list(chain.joints),
         "tip": chain.tip,
         "frame": options.frame,
@@ -155,16 +156,19 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "pivot_threshold": options.pivot_threshold,
         "real": options.real,
         "snap_tolerance": robot.spec.snap_tolerance,
+        "tip_offset": list(robot.spec.tip_offset),
+        "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
+        "joint_kinds": [link.kind for link in chain.links],
         "transform_variant": built[0].variant,
         "functions": {
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
                 "arguments": [
-                    {"name": a.name, "direction": "in", "shape": [] if a.size == "scalar" else [argument_size(a, chain)]}
+                    {"name": a.name, "direction": "in", "shape": _shape(a.size, chain.n, options.task_dim)}
                     for a in b.spec.inputs
                 ]
                 + [
-                    {"name": a.name, "direction": "out", "shape": _shape(a.size, argument_size(a, chain))}
+                    {"name": a.name, "direction": "out", "shape": _shape(a.size, chain.n, options.task_dim)}
                     for a in b.spec.outputs
                 ],
                 "returns": _RETURNS[b.spec.check],
@@ -194,8 +198,12 @@ def _size_words(size: str, name: str) -> str:
     return f"{name.upper()}_{size.upper()}"
 
 
-def _shape(size: str, total: int) -> list[int]:
-    return [TASK_DIM, TASK_DIM] if size == "task_dim^2" else [total]
+def _shape(size: str, n: int, task_dim: int) -> list[int]:
+    if size == "scalar":
+        return []
+    if size == "task_dim^2":
+        return [task_dim, task_dim]
+    return [argument_size(Argument("", size, ""), n, task_dim)]
 
 
 def c_literal(value: float, real: str) -> str:

@@ -77,6 +77,11 @@ def unit_z_angular(k=1) -> Vec6:
     return Vec6(ca.vertcat(0, 0, k), ca.SX.zeros(3))
 
 
+def unit_z_linear(k=1) -> Vec6:
+    """``S = [0; e_z]`` times ``k``: a prismatic joint along ``z``."""
+    return Vec6(ca.SX.zeros(3), ca.vertcat(0, 0, k))
+
+
 def rotation_z_transpose(c, s) -> ca.SX:
     """``Rz(q)ᵀ``: rotates coordinates of the joint frame into the body frame."""
     return ca.vertcat(ca.horzcat(c, s, 0), ca.horzcat(-s, c, 0), ca.horzcat(0, 0, 1))

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import GenerationOptions, build_functions
+from osc_codegen.functions import TASK_AXES, GenerationOptions, build_functions, parse_task
 from osc_codegen.model import LoadedRobot, RobotSpec, c_identifier, load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
@@ -17,7 +17,7 @@ from osc_codegen.render import Package, render_package
 from osc_codegen.verify import GeneratedLibrary, compile_shared
 
 REPO = Path(__file__).resolve().parent.parent
-ROBOTS = tuple(EXAMPLES)
+ROBOTS = ("panda", "ur5")  # the core issue's pair: every check runs on them
 FRAMES = ("world", "local")
 
 
@@ -37,20 +37,22 @@ class Generator:
         self.root = root
 
     @functools.lru_cache(maxsize=None)
-    def example(self, robot: str, frame: str = "world") -> Generated:
-        return self.spec(EXAMPLES[robot].spec(), frame, f"{robot}_{frame}")
+    def example(self, robot: str, frame: str = "world", optimisation: str = "-O2") -> Generated:
+        example = EXAMPLES[robot]
+        return self.spec(example.spec(), frame, f"{robot}_{frame}", parse_task(example.task), optimisation)
 
     @functools.lru_cache(maxsize=None)
-    def spec(self, spec: RobotSpec, frame: str, label: str) -> Generated:
+    def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
+             optimisation: str = "-O2") -> Generated:
         robot = load_robot(spec)
-        options = GenerationOptions(frame=frame)
+        options = GenerationOptions(frame=frame, task=task)
         name = c_identifier(robot.chain.name)
         package = render_package(robot, build_functions(robot.chain, options, name), options, name)
         folder = self.root / label
         write_folder(folder, package.files)
-        library = GeneratedLibrary(compile_shared(folder, name, self.root / f"{label}_build", "gcc"),
-                                   package.manifest)
-        return Generated(robot, package, folder, library, Reference(robot.reference, spec.tip, frame))
+        library = GeneratedLibrary(compile_shared(folder, name, self.root / f"{label}_build", "gcc",
+                                                  optimisation=optimisation), package.manifest)
+        return Generated(robot, package, folder, library, Reference.of(robot, options))
 
 
 @pytest.fixture(scope="session")

@@ -82,26 +82,30 @@ def test_unknown_locked_joint_is_refused(capsys, tmp_path):
     _refused(capsys, [PANDA, "--tip", "panda_hand_tcp", "--lock", "elbow"], tmp_path / "o", "'elbow'")
 
 
-def test_prismatic_joint_on_the_chain_is_refused(capsys, tmp_path):
-    _refused(capsys, [PANDA, "--tip", "panda_leftfinger"], tmp_path / "o", "panda_finger_joint1",
-             "prismatic", "--lock")
-
-
 def test_mimic_joint_on_the_chain_is_refused(capsys, tmp_path):
     _refused(capsys, [PANDA, "--tip", "panda_rightfinger", "--lock", "panda_finger_joint1"], tmp_path / "o",
              "panda_finger_joint2", "mimic")
 
 
-def test_continuous_joint_on_the_chain_is_refused(capsys, tmp_path):
-    urdf = tmp_path / "c.urdf"
-    urdf.write_text(random_chain(6, seed=1, kinds=("revolute", "continuous")))
-    _refused(capsys, [str(urdf), "--tip", "tip"], tmp_path / "o", "joint2", "continuous")
+def test_planar_joint_on_the_chain_is_refused(capsys, tmp_path):
+    urdf = tmp_path / "p.urdf"
+    urdf.write_text(random_chain(6, seed=1, kinds=("revolute", "planar")))
+    _refused(capsys, [str(urdf), "--tip", "tip"], tmp_path / "o", "joint2", "planar", "--lock")
 
 
 def test_too_few_joints_for_a_six_d_task_is_refused(capsys, tmp_path):
     urdf = tmp_path / "short.urdf"
     urdf.write_text(random_chain(4, seed=1))
-    _refused(capsys, [str(urdf), "--tip", "tip"], tmp_path / "o", "4 moving joints")
+    _refused(capsys, [str(urdf), "--tip", "tip"], tmp_path / "o", "4 moving joints", "--task")
+
+
+def test_unknown_task_axis_is_refused(capsys, tmp_path):
+    _refused(capsys, ["--example", "ur5", "--task", "x,y,w"], tmp_path / "o", "--task", "rx")
+
+
+def test_armature_of_a_joint_off_the_chain_is_refused(capsys, tmp_path):
+    _refused(capsys, ["--example", "panda", "--armature", "panda_finger_joint1=0.1"], tmp_path / "o",
+             "panda_finger_joint1")
 
 
 def test_malformed_xml_is_refused(capsys, tmp_path):

@@ -36,7 +36,7 @@ def _float_build(robot: str, root: str):
     write_folder(folder, package.files)
     library = GeneratedLibrary(compile_shared(folder, robot, Path(root) / f"{robot}_float_build", "gcc"),
                                package.manifest)
-    return folder, library, Reference(loaded.reference, loaded.chain.tip, "world")
+    return folder, library, Reference.of(loaded, options)
 
 
 @pytest.fixture(scope="module")

@@ -13,22 +13,23 @@ import sys
 
 import pytest
 
-from conftest import REPO, ROBOTS
+from conftest import REPO
+from osc_codegen.examples import GOLDEN
 
 UPDATE = "python tests/update_golden.py"
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", GOLDEN)
 def test_generated_folder_is_up_to_date(generator, robot):
     g = generator.example(robot)
-    folder = REPO / "generated" / g.package.name
+    folder = REPO / "generated" / robot
     on_disk = sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
     assert on_disk == sorted(g.package.files), f"files differ in {folder}; run {UPDATE}"
     for name, text in g.package.files.items():
         golden = (folder / name).read_text(encoding="utf-8")
         if golden != text:
             diff = "".join(difflib.unified_diff(golden.splitlines(True), text.splitlines(True),
-                                                f"generated/{g.package.name}/{name}", "regenerated", n=1))
+                                                f"generated/{robot}/{name}", "regenerated", n=1))
             pytest.fail(f"generated/{g.package.name}/{name} is stale; run {UPDATE}\n{diff[:4000]}")
 
 

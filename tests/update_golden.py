@@ -6,12 +6,12 @@ import sys
 from pathlib import Path
 
 from osc_codegen.cli import main
-from osc_codegen.examples import EXAMPLES
+from osc_codegen.examples import GOLDEN
 
 REPO = Path(__file__).resolve().parent.parent
 
 if __name__ == "__main__":
-    for robot in EXAMPLES:
+    for robot in GOLDEN:
         code = main(["--example", robot, "--out", str(REPO / "generated" / robot)])
         if code:
             sys.exit(code)
