@@ -57,8 +57,8 @@ class FunctionSpec:
         return self.check != "none"
 
 
-_Q = Argument("q", "nq", "joint angles [rad], base to tip")
-_QD = Argument("qd", "nv", "joint velocities [rad/s]")
+_Q = Argument("q", "nq", "joint coordinates [rad, m], base to tip")
+_QD = Argument("qd", "nv", "joint velocities [rad/s, m/s]")
 _F = Argument("f", "task_dim", "tip force [force; moment] in the task frame [N, N m]")
 _DAMPING = Argument("damping", "scalar", "added to Omega's diagonal before inverting; finite, > 0")
 _LAMBDA = Argument("lambda", "task_dim^2", "operational-space inertia, column-major")
@@ -66,7 +66,7 @@ _LAMBDA_DAMPED = Argument("lambda", "task_dim^2", "(Omega + damping 1)^-1, colum
 _OMEGA = Argument("omega", "task_dim^2", "operational-space compliance J M^-1 J^T, column-major")
 _MU = Argument("mu", "task_dim", "Coriolis/centrifugal force (the paper's c(0))")
 _P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
-_TAU = Argument("tau", "nv", "joint torques [N m]")
+_TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic joints)")
 
 FUNCTIONS: tuple[FunctionSpec, ...] = (
     FunctionSpec("lambda", (_Q,), (_LAMBDA,), "factor",

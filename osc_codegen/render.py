@@ -69,7 +69,7 @@ def render_package(
         "task_dim": options.task_dim,
         "task": " ".join(options.task),
         "pivot_threshold": c_literal(options.pivot_threshold, options.real),
-        "joints": [c_comment(j) for j in chain.joints],
+        "joints": [(c_comment(link.joint), link.kind) for link in chain.links],
         "gravity": " ".join(repr(g) for g in chain.gravity),
         "functions": [_function_context(b, chain, name, options) for b in built],
         "casadi_code": casadi_source(built, name, options.real),

@@ -6,15 +6,17 @@
  * operational space control", IJRR 11(4), 1992; O(n) in the number of joints.
  *
  * Conventions
- *   q     KINOVA_NQ joint angles [rad], in this order (base to tip):
- *           0: j2s6s200_joint_1
- *           1: j2s6s200_joint_2
- *           2: j2s6s200_joint_3
- *           3: j2s6s200_joint_4
- *           4: j2s6s200_joint_5
- *           5: j2s6s200_joint_6
- *   qd    KINOVA_NV joint velocities [rad/s], same order.
- *   task  [x y z rx ry rz]: linear part first, then angular; frame "world"
+ *   q     KINOVA_NQ joint coordinates, in this order (base to tip): an angle [rad]
+ *         for a revolute or continuous joint, a displacement [m] for a prismatic one:
+ *           0: j2s6s200_joint_1 (continuous)
+ *           1: j2s6s200_joint_2 (revolute)
+ *           2: j2s6s200_joint_3 (revolute)
+ *           3: j2s6s200_joint_4 (continuous)
+ *           4: j2s6s200_joint_5 (revolute)
+ *           5: j2s6s200_joint_6 (continuous)
+ *   qd    KINOVA_NV joint velocities [rad/s, m/s], same order.
+ *   task  [x y z rx ry rz] (KINOVA_TASK_DIM of x y z rx ry rz: linear part first, then
+ *         angular); frame "world"
  *         (world: origin at the tip, axes of the root frame, Pinocchio's LOCAL_WORLD_ALIGNED;
  *          local: the tip frame's own axes, Pinocchio's LOCAL).
  *   gravity 0.0 0.0 -9.81 [m/s^2] in the root frame.
@@ -38,34 +40,34 @@ extern "C" {
 #define KINOVA_TASK_DIM 6
 
 /* Lambda(q) = (J M^-1 J^T)^-1, the operational-space inertia  [eqs. 37, 58, 12]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   lambda [KINOVA_TASK_DIM * KINOVA_TASK_DIM]: operational-space inertia, column-major
  */
 int kinova_lambda(const double *q, double *lambda);
 
 /* mu(q, qd) = Lambda (J M^-1 C qd - Jdot qd), the Coriolis/centrifugal force  [eqs. 37, 58, 62-72, 65]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
- *   qd [KINOVA_NV]: joint velocities [rad/s]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
  *   mu [KINOVA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
  */
 int kinova_coriolis(const double *q, const double *qd, double *mu);
 
 /* p(q) = Lambda J M^-1 g, the gravity force  [eqs. 37, 58, 69-72, 65]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   p [KINOVA_TASK_DIM]: gravity force (the paper's g(0))
  */
 int kinova_gravity(const double *q, double *p);
 
 /* tau = J^T f, the joint torques that produce a tip force  [eq. 39]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   f [KINOVA_TASK_DIM]: tip force [force; moment] in the task frame [N, N m]
- *   tau [KINOVA_NV]: joint torques [N m]
+ *   tau [KINOVA_NV]: joint torques [N m] (forces [N] for prismatic joints)
  */
 int kinova_jtf(const double *q, const double *f, double *tau);
 
 /* Lambda, mu and p at once, sharing the sweeps and the factor  [eqs. 37, 58, 62-72, 12, 65]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
- *   qd [KINOVA_NV]: joint velocities [rad/s]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
  *   lambda [KINOVA_TASK_DIM * KINOVA_TASK_DIM]: operational-space inertia, column-major
  *   mu [KINOVA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
  *   p [KINOVA_TASK_DIM]: gravity force (the paper's g(0))
@@ -73,21 +75,21 @@ int kinova_jtf(const double *q, const double *f, double *tau);
 int kinova_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p);
 
 /* Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)  [eqs. 37, 58, 60-61]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   omega [KINOVA_TASK_DIM * KINOVA_TASK_DIM]: operational-space compliance J M^-1 J^T, column-major
  */
 int kinova_omega(const double *q, double *omega);
 
 /* (Omega + damping 1)^-1: a damped Lambda, finite through singular poses  [eqs. 37, 58, 12]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   lambda [KINOVA_TASK_DIM * KINOVA_TASK_DIM]: (Omega + damping 1)^-1, column-major
  */
 int kinova_lambda_damped(const double *q, double damping, double *lambda);
 
 /* Lambda, mu and p with (Omega + damping 1) in place of Omega  [eqs. 37, 58, 62-72, 12, 65]
- *   q [KINOVA_NQ]: joint angles [rad], base to tip
- *   qd [KINOVA_NV]: joint velocities [rad/s]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   lambda [KINOVA_TASK_DIM * KINOVA_TASK_DIM]: (Omega + damping 1)^-1, column-major
  *   mu [KINOVA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))

@@ -6,16 +6,18 @@
  * operational space control", IJRR 11(4), 1992; O(n) in the number of joints.
  *
  * Conventions
- *   q     PANDA_NQ joint angles [rad], in this order (base to tip):
- *           0: panda_joint1
- *           1: panda_joint2
- *           2: panda_joint3
- *           3: panda_joint4
- *           4: panda_joint5
- *           5: panda_joint6
- *           6: panda_joint7
- *   qd    PANDA_NV joint velocities [rad/s], same order.
- *   task  [x y z rx ry rz]: linear part first, then angular; frame "world"
+ *   q     PANDA_NQ joint coordinates, in this order (base to tip): an angle [rad]
+ *         for a revolute or continuous joint, a displacement [m] for a prismatic one:
+ *           0: panda_joint1 (revolute)
+ *           1: panda_joint2 (revolute)
+ *           2: panda_joint3 (revolute)
+ *           3: panda_joint4 (revolute)
+ *           4: panda_joint5 (revolute)
+ *           5: panda_joint6 (revolute)
+ *           6: panda_joint7 (revolute)
+ *   qd    PANDA_NV joint velocities [rad/s, m/s], same order.
+ *   task  [x y z rx ry rz] (PANDA_TASK_DIM of x y z rx ry rz: linear part first, then
+ *         angular); frame "world"
  *         (world: origin at the tip, axes of the root frame, Pinocchio's LOCAL_WORLD_ALIGNED;
  *          local: the tip frame's own axes, Pinocchio's LOCAL).
  *   gravity 0.0 0.0 -9.81 [m/s^2] in the root frame.
@@ -39,34 +41,34 @@ extern "C" {
 #define PANDA_TASK_DIM 6
 
 /* Lambda(q) = (J M^-1 J^T)^-1, the operational-space inertia  [eqs. 37, 58, 12]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   lambda [PANDA_TASK_DIM * PANDA_TASK_DIM]: operational-space inertia, column-major
  */
 int panda_lambda(const double *q, double *lambda);
 
 /* mu(q, qd) = Lambda (J M^-1 C qd - Jdot qd), the Coriolis/centrifugal force  [eqs. 37, 58, 62-72, 65]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
- *   qd [PANDA_NV]: joint velocities [rad/s]
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [PANDA_NV]: joint velocities [rad/s, m/s]
  *   mu [PANDA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
  */
 int panda_coriolis(const double *q, const double *qd, double *mu);
 
 /* p(q) = Lambda J M^-1 g, the gravity force  [eqs. 37, 58, 69-72, 65]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   p [PANDA_TASK_DIM]: gravity force (the paper's g(0))
  */
 int panda_gravity(const double *q, double *p);
 
 /* tau = J^T f, the joint torques that produce a tip force  [eq. 39]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   f [PANDA_TASK_DIM]: tip force [force; moment] in the task frame [N, N m]
- *   tau [PANDA_NV]: joint torques [N m]
+ *   tau [PANDA_NV]: joint torques [N m] (forces [N] for prismatic joints)
  */
 int panda_jtf(const double *q, const double *f, double *tau);
 
 /* Lambda, mu and p at once, sharing the sweeps and the factor  [eqs. 37, 58, 62-72, 12, 65]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
- *   qd [PANDA_NV]: joint velocities [rad/s]
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [PANDA_NV]: joint velocities [rad/s, m/s]
  *   lambda [PANDA_TASK_DIM * PANDA_TASK_DIM]: operational-space inertia, column-major
  *   mu [PANDA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
  *   p [PANDA_TASK_DIM]: gravity force (the paper's g(0))
@@ -74,21 +76,21 @@ int panda_jtf(const double *q, const double *f, double *tau);
 int panda_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p);
 
 /* Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)  [eqs. 37, 58, 60-61]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   omega [PANDA_TASK_DIM * PANDA_TASK_DIM]: operational-space compliance J M^-1 J^T, column-major
  */
 int panda_omega(const double *q, double *omega);
 
 /* (Omega + damping 1)^-1: a damped Lambda, finite through singular poses  [eqs. 37, 58, 12]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   lambda [PANDA_TASK_DIM * PANDA_TASK_DIM]: (Omega + damping 1)^-1, column-major
  */
 int panda_lambda_damped(const double *q, double damping, double *lambda);
 
 /* Lambda, mu and p with (Omega + damping 1) in place of Omega  [eqs. 37, 58, 62-72, 12, 65]
- *   q [PANDA_NQ]: joint angles [rad], base to tip
- *   qd [PANDA_NV]: joint velocities [rad/s]
+ *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [PANDA_NV]: joint velocities [rad/s, m/s]
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   lambda [PANDA_TASK_DIM * PANDA_TASK_DIM]: (Omega + damping 1)^-1, column-major
  *   mu [PANDA_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))

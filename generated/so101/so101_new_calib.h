@@ -6,14 +6,16 @@
  * operational space control", IJRR 11(4), 1992; O(n) in the number of joints.
  *
  * Conventions
- *   q     SO101_NEW_CALIB_NQ joint angles [rad], in this order (base to tip):
- *           0: shoulder_pan
- *           1: shoulder_lift
- *           2: elbow_flex
- *           3: wrist_flex
- *           4: wrist_roll
- *   qd    SO101_NEW_CALIB_NV joint velocities [rad/s], same order.
- *   task  [x y z rx ry rz]: linear part first, then angular; frame "world"
+ *   q     SO101_NEW_CALIB_NQ joint coordinates, in this order (base to tip): an angle [rad]
+ *         for a revolute or continuous joint, a displacement [m] for a prismatic one:
+ *           0: shoulder_pan (revolute)
+ *           1: shoulder_lift (revolute)
+ *           2: elbow_flex (revolute)
+ *           3: wrist_flex (revolute)
+ *           4: wrist_roll (revolute)
+ *   qd    SO101_NEW_CALIB_NV joint velocities [rad/s, m/s], same order.
+ *   task  [x y z] (SO101_NEW_CALIB_TASK_DIM of x y z rx ry rz: linear part first, then
+ *         angular); frame "world"
  *         (world: origin at the tip, axes of the root frame, Pinocchio's LOCAL_WORLD_ALIGNED;
  *          local: the tip frame's own axes, Pinocchio's LOCAL).
  *   gravity 0.0 0.0 -9.81 [m/s^2] in the root frame.
@@ -37,34 +39,34 @@ extern "C" {
 #define SO101_NEW_CALIB_TASK_DIM 3
 
 /* Lambda(q) = (J M^-1 J^T)^-1, the operational-space inertia  [eqs. 37, 58, 12]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   lambda [SO101_NEW_CALIB_TASK_DIM * SO101_NEW_CALIB_TASK_DIM]: operational-space inertia, column-major
  */
 int so101_new_calib_lambda(const double *q, double *lambda);
 
 /* mu(q, qd) = Lambda (J M^-1 C qd - Jdot qd), the Coriolis/centrifugal force  [eqs. 37, 58, 62-72, 65]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
- *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s]
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s, m/s]
  *   mu [SO101_NEW_CALIB_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
  */
 int so101_new_calib_coriolis(const double *q, const double *qd, double *mu);
 
 /* p(q) = Lambda J M^-1 g, the gravity force  [eqs. 37, 58, 69-72, 65]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   p [SO101_NEW_CALIB_TASK_DIM]: gravity force (the paper's g(0))
  */
 int so101_new_calib_gravity(const double *q, double *p);
 
 /* tau = J^T f, the joint torques that produce a tip force  [eq. 39]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   f [SO101_NEW_CALIB_TASK_DIM]: tip force [force; moment] in the task frame [N, N m]
- *   tau [SO101_NEW_CALIB_NV]: joint torques [N m]
+ *   tau [SO101_NEW_CALIB_NV]: joint torques [N m] (forces [N] for prismatic joints)
  */
 int so101_new_calib_jtf(const double *q, const double *f, double *tau);
 
 /* Lambda, mu and p at once, sharing the sweeps and the factor  [eqs. 37, 58, 62-72, 12, 65]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
- *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s]
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s, m/s]
  *   lambda [SO101_NEW_CALIB_TASK_DIM * SO101_NEW_CALIB_TASK_DIM]: operational-space inertia, column-major
  *   mu [SO101_NEW_CALIB_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
  *   p [SO101_NEW_CALIB_TASK_DIM]: gravity force (the paper's g(0))
@@ -72,21 +74,21 @@ int so101_new_calib_jtf(const double *q, const double *f, double *tau);
 int so101_new_calib_dynamics(const double *q, const double *qd, double *lambda, double *mu, double *p);
 
 /* Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)  [eqs. 37, 58, 60-61]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   omega [SO101_NEW_CALIB_TASK_DIM * SO101_NEW_CALIB_TASK_DIM]: operational-space compliance J M^-1 J^T, column-major
  */
 int so101_new_calib_omega(const double *q, double *omega);
 
 /* (Omega + damping 1)^-1: a damped Lambda, finite through singular poses  [eqs. 37, 58, 12]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   lambda [SO101_NEW_CALIB_TASK_DIM * SO101_NEW_CALIB_TASK_DIM]: (Omega + damping 1)^-1, column-major
  */
 int so101_new_calib_lambda_damped(const double *q, double damping, double *lambda);
 
 /* Lambda, mu and p with (Omega + damping 1) in place of Omega  [eqs. 37, 58, 62-72, 12, 65]
- *   q [SO101_NEW_CALIB_NQ]: joint angles [rad], base to tip
- *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s]
+ *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s, m/s]
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   lambda [SO101_NEW_CALIB_TASK_DIM * SO101_NEW_CALIB_TASK_DIM]: (Omega + damping 1)^-1, column-major
  *   mu [SO101_NEW_CALIB_TASK_DIM]: Coriolis/centrifugal force (the paper's c(0))
