@@ -28,40 +28,28 @@ def parser() -> argparse.ArgumentParser:
         prog="osc-codegen",
         description="Generate dependency-free C99 for the operational-space inertia, Coriolis and "
         "gravity forces and J^T F of one robot, by O(n) recursions.",
+        epilog="Subcommands: `osc-codegen verify DIR --urdf URDF` re-checks a generated folder "
+        "against Pinocchio; `osc-codegen demo panda|ur5` runs the closed-loop demo. "
+        "`osc-codegen verify --help` and `osc-codegen demo --help` say more.",
     )
     p.add_argument("urdf", nargs="?", type=Path, help="the robot's URDF file")
     p.add_argument("--example", choices=sorted(EXAMPLES), help="use a robot from example-robot-data")
-    p.add_argument("--tip", help="the frame (link, joint or other frame) whose task space is computed")
     p.add_argument("--list-frames", action="store_true", help="list the frames a tip can be, and exit")
     p.add_argument("--out", type=Path, help="output folder (default: generated/NAME)")
     p.add_argument("--name", help="C prefix of every symbol (default: the URDF's robot name)")
-    p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
-                   help="joints held rigid at 0 or at V (rad or m); joints off the chain are always locked")
+    _model_options(p, defaults=True)
     p.add_argument("--frame", choices=("world", "local"), default="world",
                    help="task frame: world = tip origin, root axes (Pinocchio's LOCAL_WORLD_ALIGNED); "
                    "local = the tip frame (LOCAL)")
-    p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
-                   help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
     p.add_argument("--pivot-threshold", type=float, default=None,
                    help="a Cholesky pivot of Omega below this times its largest diagonal entry makes the "
                    "functions return 1 (default 1e-12; 1e-6 with --real float)")
     p.add_argument("--real", choices=("double", "float"), default="double",
                    help="the C type of every number: float for single-precision targets such as "
                    "microcontrollers (default double)")
-    p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=0.0, metavar="TOL",
-                   help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
-                   "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
-                   "saves operations where a URDF writes right angles with a truncated pi; changes the "
-                   "model by at most TOL (off by default)")
-    p.add_argument("--tip-offset", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-                   help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
-                   "in the tip frame (a tool centre point not in the URDF)")
     p.add_argument("--task", default=None,
                    help="task axes: a comma-separated subset of x,y,z,rx,ry,rz (kept in that order), or "
                    "position, orientation, all (default all, or the example's)")
-    p.add_argument("--armature", nargs="+", action="extend", default=[], metavar="J=V|FILE.json",
-                   help="reflected rotor inertia [kg m^2, or kg for a prismatic joint] added to each "
-                   "named joint (Pinocchio's model.armature); or a JSON file {joint: value}")
     p.add_argument("--check", action="store_true",
                    help="regenerate in memory and compare with the output folder instead of writing: "
                    "print a unified diff and exit 1 when they differ, 0 when not")
@@ -69,21 +57,61 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
+    """The options that shape the robot model; without ``defaults`` an option left out is
+    None (``verify`` then takes it from the folder's manifest)."""
+    p.add_argument("--tip", help="the frame (link, joint or other frame) whose task space is computed")
+    p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
+                   help="joints held rigid at 0 or at V (rad or m); joints off the chain are always locked")
+    p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81) if defaults else None,
+                   metavar=("GX", "GY", "GZ"), help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
+    p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=0.0 if defaults else None,
+                   metavar="TOL",
+                   help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
+                   "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
+                   "saves operations where a URDF writes right angles with a truncated pi; changes the "
+                   "model by at most TOL (off by default)")
+    p.add_argument("--tip-offset", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
+                   "in the tip frame (a tool centre point not in the URDF)")
+    p.add_argument("--armature", nargs="+", action="extend", default=[], metavar="J=V|FILE.json",
+                   help="reflected rotor inertia [kg m^2, or kg for a prismatic joint] added to each "
+                   "named joint (Pinocchio's model.armature); or a JSON file {joint: value}")
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in SUBCOMMANDS:
+        from . import commands
+
+        run = getattr(commands, SUBCOMMANDS[argv[0]])
+        return _guarded(lambda: run(argv[1:]))
     args = parser().parse_args(argv)
+    return _guarded(lambda: _run(args))
+
+
+#: A first argument naming one of these selects it (the module ``commands`` runs it).
+SUBCOMMANDS = {"verify": "verify", "demo": "demo"}
+
+
+def _guarded(run) -> int:
+    """Run a command: warnings printed, the tool's own errors as one line and exit 1."""
+    from .binding import OscError
+    from .verify import CompileError
+
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            code = _run(args)
+            code = run()
         for w in caught:
             print(f"osc-codegen: warning: {w.message}", file=sys.stderr)
         return code
-    except (ModelError, OutputError, _UsageError) as err:
+    except (ModelError, OutputError, UsageError, CompileError, OscError, FileNotFoundError) as err:
         print(f"osc-codegen: error: {err}", file=sys.stderr)
         return 1
 
 
-class _UsageError(ValueError):
+class UsageError(ValueError):
     pass
 
 
@@ -94,17 +122,17 @@ def _run(args: argparse.Namespace) -> int:
             print(frame)
         return 0
     if not args.tip and not args.example:
-        raise _UsageError("--tip FRAME is required (see --list-frames)")
+        raise UsageError("--tip FRAME is required (see --list-frames)")
     threshold = args.pivot_threshold
     if threshold is None:
         threshold = DEFAULT_PIVOT_THRESHOLD[args.real]
     if not 0.0 <= threshold < 1.0:
-        raise _UsageError(f"--pivot-threshold {threshold} must be in [0, 1)")
+        raise UsageError(f"--pivot-threshold {threshold} must be in [0, 1)")
     start = time.perf_counter()
     robot = load_robot(spec)
     name = args.name if args.name is not None else c_identifier(robot.chain.name)
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
-        raise _UsageError(f"--name '{name}' is not a C identifier")
+        raise UsageError(f"--name '{name}' is not a C identifier")
     options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real,
                                 task=parse_task(_task(args)))
     built = build_functions(robot.chain, options, name)
@@ -140,15 +168,15 @@ def _spec(args: argparse.Namespace) -> RobotSpec:
     armature = _parse_armature(args.armature)
     snap = float(args.snap_angles)
     if not 0.0 <= snap < 1e-3:
-        raise _UsageError(f"--snap-angles {snap}: the tolerance must be in [0, 1e-3)")
+        raise UsageError(f"--snap-angles {snap}: the tolerance must be in [0, 1e-3)")
     if args.example:
         if args.urdf is not None:
-            raise _UsageError("give either a URDF file or --example, not both")
+            raise UsageError("give either a URDF file or --example, not both")
         example = EXAMPLES[args.example].spec()
         return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap,
                          offset, armature)
     if args.urdf is None:
-        raise _UsageError("a URDF file (or --example NAME) is required")
+        raise UsageError("a URDF file (or --example NAME) is required")
     return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap, offset, armature)
 
 
@@ -161,9 +189,9 @@ def _parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:
             try:
                 table = json.loads(path.read_text(encoding="utf-8"))
             except (OSError, ValueError) as err:
-                raise _UsageError(f"--armature {item}: not J=VALUE and not a readable JSON file ({err})") from err
+                raise UsageError(f"--armature {item}: not J=VALUE and not a readable JSON file ({err})") from err
             if not isinstance(table, dict):
-                raise _UsageError(f"--armature {item}: the JSON file must hold an object {{joint: value}}")
+                raise UsageError(f"--armature {item}: the JSON file must hold an object {{joint: value}}")
             entries = list(table.items())
         else:
             entries = [tuple(item.split("=", 1))]
@@ -171,20 +199,20 @@ def _parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:
             try:
                 pairs.append((str(joint), float(value)))
             except (TypeError, ValueError) as err:
-                raise _UsageError(f"--armature {joint}: '{value}' is not a number") from err
+                raise UsageError(f"--armature {joint}: '{value}' is not a number") from err
     return tuple(pairs)
 
 
 def _parse_lock(item: str) -> tuple[str, float | None]:
     joint, sep, value = item.partition("=")
     if not joint:
-        raise _UsageError(f"--lock '{item}': no joint name")
+        raise UsageError(f"--lock '{item}': no joint name")
     if not sep:
         return joint, None
     try:
         return joint, float(value)
     except ValueError as err:
-        raise _UsageError(f"--lock '{item}': '{value}' is not a number") from err
+        raise UsageError(f"--lock '{item}': '{value}' is not a number") from err
 
 
 if __name__ == "__main__":

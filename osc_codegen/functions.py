@@ -30,8 +30,19 @@ class Argument:
     """One argument of a C function: its name and its size in terms of the robot."""
 
     name: str
-    size: str  # "nq", "nv", "task_dim", "task_dim^2", or "scalar" (passed by value)
+    size: str  # one of SIZES
     doc: str  # ASCII: it goes into the generated C
+    source: str = ""  # the traced expression it is filled from (default: its name)
+
+    @property
+    def traced(self) -> str:
+        return self.source or self.name
+
+
+#: Argument sizes: vectors of ``nq``, ``nv``, ``task_dim`` or 3 entries, matrices
+#: (column-major) ``task_dim × task_dim``, ``task_dim × nv`` and 3 × 3, or one
+#: number passed by value.
+SIZES = ("nq", "nv", "task_dim", "3", "task_dim^2", "task_dim*nv", "3x3", "scalar")
 
 
 #: How a function's C wrapper decides its return code.
@@ -67,6 +78,15 @@ _OMEGA = Argument("omega", "task_dim^2", "operational-space compliance J M^-1 J^
 _MU = Argument("mu", "task_dim", "Coriolis/centrifugal force (the paper's c(0))")
 _P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
 _TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic joints)")
+_A_DES = Argument("a_des", "task_dim", "commanded task acceleration [m/s^2; rad/s^2] in the task frame")
+_TAU0 = Argument("tau0", "nv", "posture torque, applied in the task's dynamically consistent null space")
+_TAU_OSC = Argument("tau", "nv", "joint torques of the law [N m] (forces [N] for prismatic joints)", "osc_tau")
+_TAU_OSC_DAMPED = Argument("tau", "nv", "joint torques of the damped law [N m, N]", "osc_tau")
+_POS = Argument("pos", "3", "tip position in the root frame [m]")
+_ROT = Argument("rot", "3x3", "rotation root <- tip (the tip's axes in root coordinates), column-major")
+_JACOBIAN = Argument("J", "task_dim*nv", "task Jacobian in the task frame, column-major")
+_BIAS = Argument("a", "task_dim", "Jdot qd: the task acceleration at zero joint acceleration")
+_JOINT_GRAVITY = Argument("g", "nv", "joint torques that hold the robot still against gravity")
 
 FUNCTIONS: tuple[FunctionSpec, ...] = (
     FunctionSpec("lambda", (_Q,), (_LAMBDA,), "factor",
@@ -90,6 +110,20 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
     FunctionSpec("dynamics_damped", (_Q, _QD, _DAMPING), (_LAMBDA_DAMPED, _MU, _P), "damped",
                  "Lambda, mu and p with (Omega + damping 1) in place of Omega",
                  "eqs. 37, 58, 62-72, 12, 65"),
+    FunctionSpec("osc", (_Q, _QD, _A_DES, _TAU0), (_TAU_OSC,), "factor",
+                 "tau = J^T (Lambda a_des + mu + p) + (1 - J^T Jbar^T) tau0, the operational-space law",
+                 "eqs. 37, 58, 62-72, 65, 39"),
+    FunctionSpec("osc_damped", (_Q, _QD, _A_DES, _TAU0, _DAMPING), (_TAU_OSC_DAMPED,), "damped",
+                 "the law with (Omega + damping 1) in place of Omega, finite through singular poses",
+                 "eqs. 37, 58, 62-72, 65, 39"),
+    FunctionSpec("pose", (_Q,), (_POS, _ROT), "none",
+                 "the tip's position and rotation in the root frame", "eq. 2 (forward kinematics)"),
+    FunctionSpec("jacobian", (_Q,), (_JACOBIAN,), "none",
+                 "J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)", "eq. 39"),
+    FunctionSpec("bias_acceleration", (_Q, _QD), (_BIAS,), "none",
+                 "Jdot qd, the tip's task acceleration at zero joint acceleration", "eqs. 69-72 at qdd = 0"),
+    FunctionSpec("joint_gravity", (_Q,), (_JOINT_GRAVITY,), "none",
+                 "g(q), the joint-space gravity torque (for a posture task)", "Newton-Euler at qd = qdd = 0"),
 )
 
 
@@ -132,9 +166,19 @@ class BuiltFunction:
     variant: str  # the transform variant traced (see recursions.TRANSFORM_VARIANTS)
 
 
+def argument_shape(size: str, n: int, task_dim: int) -> list[int]:
+    """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``."""
+    shapes = {"nq": [n], "nv": [n], "task_dim": [task_dim], "3": [3], "task_dim^2": [task_dim, task_dim],
+              "task_dim*nv": [task_dim, n], "3x3": [3, 3], "scalar": []}
+    return shapes[size]
+
+
 def argument_size(arg: Argument, n: int, task_dim: int) -> int:
-    sizes = {"nq": n, "nv": n, "task_dim": task_dim, "task_dim^2": task_dim * task_dim, "scalar": 1}
-    return sizes[arg.size]
+    """The number of entries of an argument (1 for a scalar)."""
+    size = 1
+    for extent in argument_shape(arg.size, n, task_dim):
+        size *= extent
+    return size
 
 
 def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tuple[BuiltFunction, ...]:
@@ -152,6 +196,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
         )
     check_joint_inertias(chain)
     symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", m),
+               "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", n),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
     return min(candidates, key=lambda built: sum(b.ops for b in built))
@@ -167,7 +212,9 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     built = []
     for spec in FUNCTIONS:
         results = traced[spec.check == "damped"]
-        outputs = [results[a.name] for a in spec.outputs]
+        # Dense: CasADi writes only the structural nonzeros of a sparse output, and a
+        # structural zero (a Jacobian entry, an axis of the pose) must still be written.
+        outputs = [ca.densify(results[a.traced]) for a in spec.outputs]
         names = [a.name for a in spec.outputs]
         if spec.factored:
             outputs += [results[name] for name in FACTOR_OUTPUTS]
@@ -193,19 +240,34 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
 
     A task subspace keeps the selected rows of the task-frame quantities: Ω is the
     selected block of the full Ω (so Λ is its inverse, not a block of the full Λ),
-    ``μ = −Λ S β̇``, and ``f`` fills the selected entries of the tip force."""
+    ``μ = −Λ S β̇``, and ``f`` fills the selected entries of the tip force.
+
+    The law (design note, section 4): with ``β̇(τ₀) = J M⁻¹ (τ₀ − h) + J̇ q̇`` the tip
+    acceleration that ``τ₀`` alone produces (one articulated-body sweep at ``τ = τ₀``),
+    ``Jᵀ (Λ a + μ + p) + (1 − Jᵀ J̄ᵀ) τ₀ = τ₀ + Jᵀ Λ (a − S β̇(τ₀))``: one solve with
+    the factor of Ω and one force sweep, Λ never formed."""
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
     kin = rec.link_transforms(chain, q, variant)
-    R_tip = rec.tip_rotation(kin) if frame == "world" else None
+    position, R_tip = rec.tip_pose(kin)
+    R_task = R_tip if frame == "world" else None
     art = rec.articulated_inertias(chain, kin, one)
-    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_tip)[rows, rows]
-    velocity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False), frame, R_tip)
-    gravity_part = rec.task_acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True), frame, R_tip)
-    force = ca.SX.zeros(len(TASK_AXES))
-    for k, row in enumerate(rows):
-        force[row] = symbols["f"][k]
-    tau = rec.joint_torques(chain, kin, force, frame, R_tip)
+    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_task)[rows, rows]
+
+    def acceleration(motion: rec.TipMotion) -> ca.SX:
+        return rec.task_acceleration(motion, frame, R_task)[rows]
+
+    def torques(task_force: ca.SX) -> ca.SX:
+        """``(S J)ᵀ f``: ``f`` fills the selected rows of the tip force (eq. 39)."""
+        force = ca.SX.zeros(len(TASK_AXES))
+        for k, row in enumerate(rows):
+            force[row] = task_force[k]
+        return rec.joint_torques(chain, kin, force, frame, R_task)
+
+    velocity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False))
+    gravity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True))
+    posture_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
+    tau = torques(symbols["f"])
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
@@ -214,9 +276,15 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
         traced[damped] = {
             "lambda": ca.reshape(rec.inverse(factor), m * m, 1),
             "omega": ca.reshape(omega, m * m, 1),
-            "mu": -rec.solve(factor, velocity_part[rows]),
-            "p": -rec.solve(factor, gravity_part[rows]),
+            "mu": -rec.solve(factor, velocity_part),
+            "p": -rec.solve(factor, gravity_part),
             "tau": tau,
+            "osc_tau": symbols["tau0"] + torques(rec.solve(factor, symbols["a_des"] - posture_part)),
+            "pos": position,
+            "rot": ca.reshape(R_tip, 9, 1),
+            "J": ca.reshape(ca.jacobian(tau, symbols["f"]).T, m * chain.n, 1),
+            "a": acceleration(rec.bias_tip_acceleration(chain, kin, qd)),
+            "g": rec.joint_gravity_torques(chain, kin),
             "pivots": factor.pivots,
             "omega_diag": ca.diag(omega),
         }

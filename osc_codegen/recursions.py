@@ -92,10 +92,7 @@ def joint_transform(link: Link, q) -> Transform:
 
 def tip_rotation(kin: Kinematics) -> ca.SX:
     """``⁰R_tip``: the tip frame's axes in root coordinates (product of the ``Eᵀ``)."""
-    R = ca.SX.eye(3)
-    for X in kin.X:
-        R = ca.mtimes(R, X.E.T)
-    return ca.mtimes(R, kin.X_tip.E.T)
+    return tip_pose(kin)[1]
 
 
 # --- articulated inertias, eq. 37 (tip → base) ------------------------------
@@ -185,32 +182,39 @@ class TipMotion:
     velocity: Vec6
 
 
-def free_tip_acceleration(
-    chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool
-) -> TipMotion:
-    """Articulated-body forward dynamics at ``τ = 0`` (eqs. 62–68 tip → base for the
-    bias forces, eqs. 69–72 base → tip for the accelerations). Gravity enters as the
-    base acceleration ``a_0 = −g``; the result is the true tip acceleration."""
-    n = chain.n
-    g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
-
-    # Velocities and velocity-product accelerations, base → tip.
+def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[list[Vec6], list[Vec6]]:
+    """Base → tip: each body's spatial velocity ``v_i = X_i v_{i−1} + S_i q̇_i`` and its
+    velocity-product acceleration ``c_i = v_i × S_i q̇_i`` (zero where ``qd`` is None)."""
     v: list[Vec6] = []
     c: list[Vec6] = []
     previous = zero6()
-    for i in range(n):
+    for i in range(chain.n):
         vJ = motion_subspace(chain.links[i]).scaled(qd[i]) if qd is not None else zero6()
         v_i = transform_motion(kin.X[i], previous) + vJ
         v.append(v_i)
         c.append(cross_motion(v_i, vJ))
         previous = v_i
+    return v, c
+
+
+def free_tip_acceleration(
+    chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool,
+    tau: ca.SX | None = None,
+) -> TipMotion:
+    """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
+    eqs. 69–72 base → tip for the accelerations) at joint torques ``tau`` (zero where
+    None). Gravity enters as the base acceleration ``a_0 = −g``; the result is the
+    true tip acceleration."""
+    n = chain.n
+    g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
+    v, c = link_velocities(chain, kin, qd)
 
     # Bias forces, tip → base (the paper's z(k), eq. 64-66).
     pA = [cross_force(v[i], rigid_body_inertia(link.mass, link.com, link.inertia_com).apply(v[i]))
           for i, link in enumerate(chain.links)]
     u: list[ca.SX] = [ca.SX(0)] * n
     for i in reversed(range(n)):
-        u[i] = -motion_subspace(chain.links[i]).dot(pA[i])
+        u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[i] if tau is not None else 0)
         pa = pA[i] + art.Ia[i].apply(c[i]) + art.U[i].scaled(art.D_inv[i] * u[i])
         if i > 0:
             pA[i - 1] = pA[i - 1] + transform_force_back(kin.X[i], pa)
@@ -227,6 +231,49 @@ def free_tip_acceleration(
     g_tip = ca.mtimes(kin.X_tip.E, g_body)
     v_tip = transform_motion(kin.X_tip, v[-1])
     return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
+
+
+def bias_tip_acceleration(chain: Chain, kin: Kinematics, qd: ca.SX) -> TipMotion:
+    """The tip's acceleration at ``q̈ = 0`` (so ``β̇ = J̇ q̇``): ``a_i = X_i a_{i−1} + c_i``."""
+    v, c = link_velocities(chain, kin, qd)
+    a = zero6()
+    for i in range(chain.n):
+        a = transform_motion(kin.X[i], a) + c[i]
+    return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, v[-1]))
+
+
+def tip_pose(kin: Kinematics) -> tuple[ca.SX, ca.SX]:
+    """``(⁰p_tip, ⁰R_tip)``: the tip's position and axes in the root frame (base → tip)."""
+    R, p = ca.SX.eye(3), ca.SX.zeros(3)
+    for X in kin.X + (kin.X_tip,):
+        step = X if isinstance(X, Transform) else _flatten(X)
+        p = p + ca.mtimes(R, step.r)
+        R = ca.mtimes(R, step.E.T)
+    return p, R
+
+
+def _flatten(X: Composite) -> Transform:
+    out = X.factors[0]
+    for factor in X.factors[1:]:
+        out = compose(factor, out)
+    return out
+
+
+def joint_gravity_torques(chain: Chain, kin: Kinematics) -> ca.SX:
+    """``g(q)``, the joint torques that hold the robot still against gravity: the
+    recursive Newton–Euler sweeps at ``q̇ = q̈ = 0`` with ``a_0 = −g``."""
+    g = ca.SX(ca.DM(chain.gravity))
+    a = Vec6(ca.SX.zeros(3), -g)
+    forces = []
+    for i, link in enumerate(chain.links):
+        a = transform_motion(kin.X[i], a)
+        forces.append(rigid_body_inertia(link.mass, link.com, link.inertia_com).apply(a))
+    tau = ca.SX.zeros(chain.n)
+    for i in reversed(range(chain.n)):
+        tau[i] = motion_subspace(chain.links[i]).dot(forces[i])
+        if i > 0:
+            forces[i - 1] = forces[i - 1] + transform_force_back(kin.X[i], forces[i])
+    return tau
 
 
 def task_acceleration(motion: TipMotion, frame: str, R_tip: ca.SX | None) -> ca.SX:

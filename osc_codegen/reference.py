@@ -23,12 +23,30 @@ class ReferenceValues:
     jacobian: np.ndarray
     velocity_bias: np.ndarray  # J M⁻¹ C q̇ − J̇ q̇, so that μ = Λ velocity_bias
     gravity_bias: np.ndarray  # J M⁻¹ g, so that p = Λ gravity_bias
+    mass_matrix: np.ndarray  # M
+    nonlinear: np.ndarray  # h = C q̇ + g
+    joint_gravity: np.ndarray  # g
+    bias_acceleration: np.ndarray  # J̇ q̇
+    position: np.ndarray  # the tip's position in the root frame
+    rotation: np.ndarray  # root ← tip
 
     def damped(self, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(Ω + damping·1)⁻¹`` and the μ and p it gives."""
         lam = np.linalg.inv(self.omega + damping * np.eye(self.omega.shape[0]))
         lam = 0.5 * (lam + lam.T)
         return lam, lam @ self.velocity_bias, lam @ self.gravity_bias
+
+    def osc(self, a_des: np.ndarray, tau0: np.ndarray, damping: float | None = None) -> np.ndarray:
+        """The law as the issue writes it, ``Jᵀ (Λ a + μ + p) + (1 − Jᵀ J̄ᵀ) τ₀`` with
+        ``J̄ᵀ = Λ J M⁻¹`` (Λ damped where ``damping`` is given)."""
+        lam, mu, p = (self.lambda_, self.mu, self.p) if damping is None else self.damped(damping)
+        J = self.jacobian
+        JbarT = lam @ np.linalg.solve(self.mass_matrix, J.T).T
+        return J.T @ (lam @ a_des + mu + p) + tau0 - J.T @ (JbarT @ tau0)
+
+    def task_acceleration(self, tau: np.ndarray, qd: np.ndarray | None = None) -> np.ndarray:
+        """``J M⁻¹ (τ − h) + J̇ q̇``: the task acceleration the plant shows under ``τ``."""
+        return self.jacobian @ np.linalg.solve(self.mass_matrix, tau - self.nonlinear) + self.bias_acceleration
 
 
 class Reference:
@@ -85,7 +103,10 @@ class Reference:
         JMinv = Minv_JT.T
         velocity_bias = JMinv @ (h - g) - dJ @ qd
         gravity_bias = JMinv @ g
-        return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias)
+        pin.updateFramePlacements(model, data)
+        placement = data.oMf[self.frame_id]
+        return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias,
+                               M, h, g, dJ @ qd, placement.translation.copy(), placement.rotation.copy())
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """osc-codegen's q, uniform within the joint limits (clipped to ±π where a limit is

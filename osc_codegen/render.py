@@ -16,7 +16,7 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .functions import FACTOR_OUTPUTS, Argument, BuiltFunction, GenerationOptions, argument_size, casadi_name
+from .functions import FACTOR_OUTPUTS, BuiltFunction, GenerationOptions, argument_shape, argument_size, casadi_name
 from .model import LoadedRobot
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja")
@@ -164,11 +164,11 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
                 "arguments": [
-                    {"name": a.name, "direction": "in", "shape": _shape(a.size, chain.n, options.task_dim)}
+                    {"name": a.name, "direction": "in", "shape": argument_shape(a.size, chain.n, options.task_dim)}
                     for a in b.spec.inputs
                 ]
                 + [
-                    {"name": a.name, "direction": "out", "shape": _shape(a.size, chain.n, options.task_dim)}
+                    {"name": a.name, "direction": "out", "shape": argument_shape(a.size, chain.n, options.task_dim)}
                     for a in b.spec.outputs
                 ],
                 "returns": _RETURNS[b.spec.check],
@@ -191,19 +191,10 @@ _RETURNS = {
 
 def _size_words(size: str, name: str) -> str:
     """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM`` for the header's comments."""
-    if size == "task_dim^2":
-        return f"{name.upper()}_TASK_DIM * {name.upper()}_TASK_DIM"
-    if size == "scalar":
-        return "by value"
-    return f"{name.upper()}_{size.upper()}"
-
-
-def _shape(size: str, n: int, task_dim: int) -> list[int]:
-    if size == "scalar":
-        return []
-    if size == "task_dim^2":
-        return [task_dim, task_dim]
-    return [argument_size(Argument("", size, ""), n, task_dim)]
+    NAME = name.upper()
+    words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
+             "3": "3", "3x3": "3 * 3", "scalar": "by value"}
+    return words.get(size, f"{NAME}_{size.upper()}")
 
 
 def c_literal(value: float, real: str) -> str:

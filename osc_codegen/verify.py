@@ -96,6 +96,7 @@ class Comparison:
     ill_conditioned: int = 0
     max_error: dict[str, float] = field(default_factory=dict)
     failed_calls: dict[str, int] = field(default_factory=dict)
+    compared: dict[str, int] = field(default_factory=dict)  # calls compared, per function
 
     def record(self, key: str, error: float) -> None:
         self.max_error[key] = max(self.max_error.get(key, 0.0), error)
@@ -120,6 +121,8 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
         q = reference.random_configuration(rng)
         qd = rng.uniform(-2.0, 2.0, lib.nv)
         f = rng.normal(size=lib.task_dim) * 10.0
+        a_des = rng.normal(size=lib.task_dim)
+        tau0 = rng.normal(size=lib.nv) * 5.0
         ref = reference.values(q, qd)
         result.samples += 1
         eye = np.eye(lib.task_dim)
@@ -134,6 +137,12 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
             "dynamics": ((q, qd), (ref.lambda_, ref.mu, ref.p), well_conditioned),
             "lambda_damped": ((q, damping), ref.damped(damping)[:1], None),
             "dynamics_damped": ((q, qd, damping), ref.damped(damping), None),
+            "osc": ((q, qd, a_des, tau0), (ref.osc(a_des, tau0),), well_conditioned),
+            "osc_damped": ((q, qd, a_des, tau0, damping), (ref.osc(a_des, tau0, damping),), None),
+            "pose": ((q,), (ref.position, ref.rotation), True),
+            "jacobian": ((q,), (ref.jacobian,), True),
+            "bias_acceleration": ((q, qd), (ref.bias_acceleration,), True),
+            "joint_gravity": ((q,), (ref.joint_gravity,), True),
         }
         for key, (inputs, wanted, compare) in checks.items():
             if key not in lib.manifest["functions"]:
@@ -143,6 +152,7 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
             if not compare:
                 continue
             rc, outputs = lib.call(key, *inputs)
+            result.compared[key] = result.compared.get(key, 0) + 1
             if rc != 0:
                 result.fail(key)
                 result.record(key, np.inf)

@@ -58,3 +58,18 @@ class Generator:
 @pytest.fixture(scope="session")
 def generator(tmp_path_factory) -> Generator:
     return Generator(tmp_path_factory.mktemp("generated"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def binding_cache(tmp_path_factory) -> Path:
+    """The binding's build cache, kept out of the user's ~/.cache during the tests."""
+    import os
+
+    cache = tmp_path_factory.mktemp("binding_cache")
+    previous = os.environ.get("OSC_CODEGEN_CACHE")
+    os.environ["OSC_CODEGEN_CACHE"] = str(cache)
+    yield cache
+    if previous is None:
+        del os.environ["OSC_CODEGEN_CACHE"]
+    else:
+        os.environ["OSC_CODEGEN_CACHE"] = previous

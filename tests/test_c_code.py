@@ -169,9 +169,10 @@ def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(gener
     rng = np.random.default_rng(13)
     n = g.library.nq
     calls = [{"q": g.reference.random_configuration(rng), "qd": rng.normal(size=n), "f": rng.normal(size=6),
-              "damping": 1e-3} for _ in range(20)]
-    calls.append({"q": np.zeros(n), "qd": np.ones(n), "f": np.ones(6), "damping": 1e-3})  # UR5: singular
-    calls.append({"q": np.full(n, np.nan), "qd": np.ones(n), "f": np.ones(6), "damping": -1.0})
+              "a_des": rng.normal(size=6), "tau0": rng.normal(size=n), "damping": 1e-3} for _ in range(20)]
+    ones = {"qd": np.ones(n), "f": np.ones(6), "a_des": np.ones(6), "tau0": np.ones(n)}
+    calls.append({"q": np.zeros(n), "damping": 1e-3, **ones})  # UR5: singular
+    calls.append({"q": np.full(n, np.nan), "damping": -1.0, **ones})
     run = subprocess.run([str(exe)], input=harness_input(manifest, calls), capture_output=True, text=True,
                          env={"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0", "UBSAN_OPTIONS": "print_stacktrace=1"})
     assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr

@@ -97,6 +97,51 @@ int kinova_lambda_damped(const double *q, double damping, double *lambda);
  */
 int kinova_dynamics_damped(const double *q, const double *qd, double damping, double *lambda, double *mu, double *p);
 
+/* tau = J^T (Lambda a_des + mu + p) + (1 - J^T Jbar^T) tau0, the operational-space law  [eqs. 37, 58, 62-72, 65, 39]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
+ *   a_des [KINOVA_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
+ *   tau0 [KINOVA_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau [KINOVA_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
+ */
+int kinova_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
+
+/* the law with (Omega + damping 1) in place of Omega, finite through singular poses  [eqs. 37, 58, 62-72, 65, 39]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
+ *   a_des [KINOVA_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
+ *   tau0 [KINOVA_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
+ *   tau [KINOVA_NV]: joint torques of the damped law [N m, N]
+ */
+int kinova_osc_damped(const double *q, const double *qd, const double *a_des, const double *tau0, double damping, double *tau);
+
+/* the tip's position and rotation in the root frame  [eq. 2 (forward kinematics)]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   pos [3]: tip position in the root frame [m]
+ *   rot [3 * 3]: rotation root <- tip (the tip's axes in root coordinates), column-major
+ */
+int kinova_pose(const double *q, double *pos, double *rot);
+
+/* J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)  [eq. 39]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   J [KINOVA_TASK_DIM * KINOVA_NV]: task Jacobian in the task frame, column-major
+ */
+int kinova_jacobian(const double *q, double *J);
+
+/* Jdot qd, the tip's task acceleration at zero joint acceleration  [eqs. 69-72 at qdd = 0]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
+ *   a [KINOVA_TASK_DIM]: Jdot qd: the task acceleration at zero joint acceleration
+ */
+int kinova_bias_acceleration(const double *q, const double *qd, double *a);
+
+/* g(q), the joint-space gravity torque (for a posture task)  [Newton-Euler at qd = qdd = 0]
+ *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
+ *   g [KINOVA_NV]: joint torques that hold the robot still against gravity
+ */
+int kinova_joint_gravity(const double *q, double *g);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,146 @@
+"""The subcommands beside the main form: ``osc-codegen verify`` and ``osc-codegen demo``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+from .cli import UsageError, _model_options, _parse_armature, _parse_lock
+from .examples import EXAMPLES
+
+#: Default tolerance and conditioning bound of ``verify``, per real type: double as the
+#: test suite; float as its float build test (error ≤ cond(Ω)·7e-8 measured).
+VERIFY_DEFAULTS = {"double": (1e-9, 1e6), "float": (1e-4, 1e3)}
+
+
+def verify(argv: list[str]) -> int:
+    """Re-run the Pinocchio comparison on an existing generated folder; exit 1 on any miss."""
+    p = argparse.ArgumentParser(
+        prog="osc-codegen verify",
+        description="Compile a generated folder and compare every function with Pinocchio at random "
+        "configurations, velocities and inputs. The model options default to what the folder's "
+        "manifest recorded; give them to override.",
+    )
+    p.add_argument("folder", type=Path, help="a folder written by osc-codegen")
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--urdf", type=Path, help="the robot's URDF file")
+    source.add_argument("--example", choices=sorted(EXAMPLES), help="a robot from example-robot-data")
+    _model_options(p, defaults=False)
+    p.add_argument("--samples", type=int, default=500, help="random configurations (default 500)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random configurations (default 0)")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="largest relative error allowed (default 1e-9; 1e-4 for a float build)")
+    p.add_argument("--cond-max", type=float, default=None,
+                   help="poses with cond(Omega) above this are left out of the undamped factoring "
+                   "functions (default 1e6; 1e3 for a float build)")
+    p.add_argument("--compiler", default=None, help="C compiler (default $CC, else cc)")
+    args = p.parse_args(argv)
+
+    from .binding import build_library, read_manifest
+    from .functions import GenerationOptions
+    from .model import load_robot
+    from .reference import Reference
+    from .verify import GeneratedLibrary, compare_with_pinocchio
+
+    manifest = read_manifest(args.folder)
+    spec = _spec_from_manifest(args, manifest)
+    robot = load_robot(spec)
+    if robot.urdf_sha256 != manifest["urdf"]["sha256"]:
+        print(f"osc-codegen: note: {spec.urdf} is not the file {args.folder} was generated from "
+              f"(sha256 differs from the manifest's)", file=sys.stderr)
+    if list(robot.chain.joints) != manifest["joints"]:
+        raise UsageError(f"{args.folder} was generated for the joints {', '.join(manifest['joints'])}; "
+                         f"this model has {', '.join(robot.chain.joints)}")
+    tolerance, cond_max = VERIFY_DEFAULTS[manifest.get("real", "double")]
+    tolerance = args.tolerance if args.tolerance is not None else tolerance
+    cond_max = args.cond_max if args.cond_max is not None else cond_max
+    if args.samples < 1:
+        raise UsageError("--samples must be at least 1")
+    options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]))
+    library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
+    result = compare_with_pinocchio(library, Reference.of(robot, options), args.samples, args.seed, cond_max)
+    return _print_verification(args.folder, spec.urdf, manifest, result, tolerance, cond_max)
+
+
+def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
+    """The model options: each one given on the command line, else the manifest's."""
+    from .model import RobotSpec
+
+    urdf = args.urdf if args.urdf is not None else EXAMPLES[args.example].spec().urdf
+    locks = tuple(_parse_lock(item) for item in args.lock) if args.lock else \
+        tuple((entry["joint"], float(entry["value"])) for entry in manifest["locked"])
+    armature = _parse_armature(args.armature) if args.armature else \
+        tuple((entry["joint"], float(entry["value"])) for entry in manifest["armature"])
+    return RobotSpec(
+        urdf=urdf,
+        tip=args.tip or manifest["tip"],
+        locks=locks,
+        gravity=tuple(args.gravity) if args.gravity is not None else tuple(manifest["gravity"]),
+        snap_tolerance=args.snap_angles if args.snap_angles is not None else float(manifest["snap_tolerance"]),
+        tip_offset=tuple(args.tip_offset) if args.tip_offset else tuple(manifest["tip_offset"]),
+        armature=armature,
+    )
+
+
+def _print_verification(folder: Path, urdf: Path, manifest: dict, result, tolerance: float, cond_max: float) -> int:
+    import pinocchio as pin
+
+    print(f"verify {folder} against Pinocchio {pin.__version__} ({urdf.name}): "
+          f"{result.samples} random configurations")
+    print(f"  tip {manifest['tip']}, frame {manifest['frame']}, task {','.join(manifest['task'])}, "
+          f"{manifest.get('real', 'double')}; {result.ill_conditioned} poses with cond(Omega) > {cond_max:g} "
+          "left out of the undamped factoring functions")
+    print(f"  {'function':<28} {'ops':>6} {'compared':>9} {'failed':>7} {'max rel. error':>15}  result")
+    bad = 0
+    for key, entry in manifest["functions"].items():
+        compared = result.compared.get(key, 0)
+        failed = result.failed_calls.get(key, 0)
+        error = result.max_error.get(key)
+        ok = compared > 0 and failed == 0 and error is not None and error <= tolerance
+        bad += not ok
+        shown = "-" if error is None else f"{error:.2e}"
+        verdict = "ok" if ok else ("not compared" if compared == 0 else "FAIL")
+        print(f"  {entry['symbol']:<28} {entry['ops']:>6} {compared:>9} {failed:>7} {shown:>15}  {verdict}")
+    if bad:
+        print(f"{bad} of {len(manifest['functions'])} functions outside {tolerance:g}", file=sys.stderr)
+        return 1
+    print(f"all {len(manifest['functions'])} functions within {tolerance:g}")
+    return 0
+
+
+def demo(argv: list[str]) -> int:
+    """The closed-loop demo: simulate, print the RMS errors, write the plot."""
+    from . import demo as closed_loop
+
+    p = argparse.ArgumentParser(
+        prog="osc-codegen demo",
+        description="Simulate the robot with Pinocchio's forward dynamics at 1 kHz, controlled only "
+        "through the generated law: the tip follows a figure-eight, its orientation held, with a "
+        "null-space posture torque. Prints the RMS errors and writes a PNG.",
+    )
+    p.add_argument("robot", choices=sorted(closed_loop.START))
+    p.add_argument("--duration", type=float, default=closed_loop.DemoSettings.duration, help="seconds (default 4)")
+    p.add_argument("--out", type=Path, default=None, help="the PNG (default demo_ROBOT.png)")
+    p.add_argument("--no-plot", action="store_true", help="print the errors only")
+    args = p.parse_args(argv)
+    if not 0.0 < args.duration <= 60.0:
+        raise UsageError("--duration must be in (0, 60] seconds")
+    settings = closed_loop.DemoSettings(duration=args.duration)
+    with tempfile.TemporaryDirectory() as workdir:
+        robot, plant, reference = closed_loop.prepare(args.robot, Path(workdir))
+        result = closed_loop.simulate(robot, plant, reference, closed_loop.START[args.robot], settings)
+    print(f"{args.robot}: {args.duration:g} s at {1 / settings.dt:g} Hz, figure-eight of {2 * settings.amplitude:g} m "
+          f"in {settings.period:g} s")
+    print(f"  RMS position error    {result.rms_position_error * 1e3:.4f} mm (max {result.position_error.max() * 1e3:.4f})")
+    print(f"  RMS orientation error {result.rms_orientation_error * 1e3:.4f} mrad "
+          f"(max {result.orientation_error.max() * 1e3:.4f})")
+    if not args.no_plot:
+        out = args.out if args.out is not None else Path(f"demo_{args.robot}.png")
+        try:
+            closed_loop.plot(result, f"osc-codegen demo: {args.robot}, {robot.name}_osc at 1 kHz", out)
+        except RuntimeError as err:
+            raise UsageError(str(err)) from err
+        print(f"  plot: {out}")
+    return 0
