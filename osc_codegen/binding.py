@@ -112,6 +112,18 @@ class Robot:
         self.joints: tuple[str, ...] = tuple(self.manifest["joints"])
         self.task: tuple[str, ...] = tuple(self.manifest["task"])
         self.frame: str = self.manifest["frame"]
+        #: With ``--payload``: the tip payload every call passes (the manifest's
+        #: ``payload`` layout, in the task frame); zero until :meth:`set_payload`.
+        self.payload: np.ndarray | None = np.zeros(10) if self.manifest.get("payload") else None
+
+    def set_payload(self, payload) -> None:
+        """Mass, centre of mass (3) and inertia about it (Ixx Ixy Ixz Iyy Iyz Izz), tip frame."""
+        if self.payload is None:
+            raise AttributeError(f"{self.name} was generated without --payload")
+        array = np.asarray(payload, dtype=np.float64)
+        if array.shape != (10,) or not np.all(np.isfinite(array)):
+            raise ValueError(f"payload must be 10 finite numbers ({', '.join(self.manifest['payload'])})")
+        self.payload = array.copy()
 
     def __repr__(self) -> str:
         return f"<osc_codegen.Robot {self.name}: {self.nv} joints, task {','.join(self.task)} ({self.frame})>"
@@ -122,6 +134,8 @@ class Robot:
         if entry is None:
             raise AttributeError(f"{self.name} has no function {key} (it has {', '.join(self.manifest['functions'])})")
         arguments = [a for a in entry["arguments"] if a["direction"] == "in"]
+        if self.payload is not None and len(inputs) == len(arguments) - 1:
+            inputs = (inputs[0], self.payload, *inputs[1:])  # the payload set on this object
         if len(inputs) != len(arguments):
             names = ", ".join(a["name"] for a in arguments)
             raise TypeError(f"{key}({names}) takes {len(arguments)} arguments, got {len(inputs)}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import re
 import sys
@@ -50,6 +51,15 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--task", default=None,
                    help="task axes: a comma-separated subset of x,y,z,rx,ry,rz (kept in that order), or "
                    "position, orientation, all (default all, or the example's)")
+    p.add_argument("--payload", action="store_true",
+                   help="make a tip payload a runtime input of every function, right after q: 10 numbers, "
+                   "mass [kg], centre of mass x y z [m] and inertia about it Ixx Ixy Ixz Iyy Iyz Izz "
+                   "[kg m^2], in the task frame (zero gives the numbers of a build without it)")
+    p.add_argument("--report", action="store_true",
+                   help="also write REPORT.md: robot, options, conventions and each function's operations "
+                   "(deterministic, so --check with the same options stays clean)")
+    p.add_argument("--quiet", action="store_true",
+                   help="print nothing but warnings and errors (stage times show only on a terminal anyway)")
     p.add_argument("--check", action="store_true",
                    help="regenerate in memory and compare with the output folder instead of writing: "
                    "print a unified diff and exit 1 when they differ, 0 when not")
@@ -128,15 +138,20 @@ def _run(args: argparse.Namespace) -> int:
         threshold = DEFAULT_PIVOT_THRESHOLD[args.real]
     if not 0.0 <= threshold < 1.0:
         raise UsageError(f"--pivot-threshold {threshold} must be in [0, 1)")
+    say = (lambda *a, **k: None) if args.quiet else print
+    progress = Progress(enabled=not args.quiet and sys.stderr.isatty())
     start = time.perf_counter()
-    robot = load_robot(spec)
+    with progress.stage("loading and validating the model"):
+        robot = load_robot(spec)
     name = args.name if args.name is not None else c_identifier(robot.chain.name)
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise UsageError(f"--name '{name}' is not a C identifier")
     options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real,
-                                task=parse_task(_task(args)))
-    built = build_functions(robot.chain, options, name)
-    package = render_package(robot, built, options, name)
+                                task=parse_task(_task(args)), payload=args.payload)
+    with progress.stage(f"tracing the recursions ({robot.chain.n} joints)"):
+        built = build_functions(robot.chain, options, name)
+    with progress.stage("rendering C"):
+        package = render_package(robot, built, options, name, report=args.report)
     out = args.out if args.out is not None else Path("generated") / name
     if args.check:
         diff = diff_folder(out, package.files)
@@ -144,15 +159,34 @@ def _run(args: argparse.Namespace) -> int:
             sys.stdout.write(diff)
             print(f"osc-codegen: {out} differs from what the generator makes now", file=sys.stderr)
             return 1
-        print(f"{out}/: up to date")
+        say(f"{out}/: up to date")
         return 0
     write_folder(out, package.files)
     elapsed = time.perf_counter() - start
-    print(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip {robot.chain.tip}, "
-          f"frame {args.frame}, {elapsed:.1f} s)")
+    say(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip {robot.chain.tip}, "
+        f"frame {args.frame}, {elapsed:.1f} s)")
     for b in built:
-        print(f"  {name}_{b.spec.key:<10} {b.ops:6d} operations")
+        say(f"  {name}_{b.spec.key:<18} {b.ops:6d} operations")
     return 0
+
+
+class Progress:
+    """Stage names and times on stderr, only where it is a terminal (never in CI logs)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+
+    @contextlib.contextmanager
+    def stage(self, what: str):
+        if not self.enabled:
+            yield
+            return
+        print(f"osc-codegen: {what} ...", end="", file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
 
 
 def _task(args: argparse.Namespace) -> str:

@@ -8,7 +8,7 @@ each public function's outputs into a :class:`casadi.Function`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 
@@ -42,7 +42,7 @@ class Argument:
 #: Argument sizes: vectors of ``nq``, ``nv``, ``task_dim`` or 3 entries, matrices
 #: (column-major) ``task_dim × task_dim``, ``task_dim × nv`` and 3 × 3, or one
 #: number passed by value.
-SIZES = ("nq", "nv", "task_dim", "3", "task_dim^2", "task_dim*nv", "3x3", "scalar")
+SIZES = ("nq", "nv", "task_dim", "3", "10", "task_dim^2", "task_dim*nv", "3x3", "scalar")
 
 
 #: How a function's C wrapper decides its return code.
@@ -78,6 +78,8 @@ _OMEGA = Argument("omega", "task_dim^2", "operational-space compliance J M^-1 J^
 _MU = Argument("mu", "task_dim", "Coriolis/centrifugal force (the paper's c(0))")
 _P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
 _TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic joints)")
+_PAYLOAD = Argument("payload", "10", "tip payload: mass [kg], centre of mass (3) [m] in the task frame, "
+                    "inertia about it Ixx Ixy Ixz Iyy Iyz Izz [kg m^2]")
 _A_DES = Argument("a_des", "task_dim", "commanded task acceleration [m/s^2; rad/s^2] in the task frame")
 _TAU0 = Argument("tau0", "nv", "posture torque, applied in the task's dynamically consistent null space")
 _TAU_OSC = Argument("tau", "nv", "joint torques of the law [N m] (forces [N] for prismatic joints)", "osc_tau")
@@ -135,6 +137,7 @@ class GenerationOptions:
     pivot_threshold: float = 1e-12  # relative to the largest diagonal entry of Ω
     real: str = "double"  # the C type of every number: "double" or "float"
     task: tuple[str, ...] = TASK_AXES  # the task axes, a subset of TASK_AXES in its order
+    payload: bool = False  # a runtime tip payload (10 numbers) after q in every function
 
     @property
     def task_dim(self) -> int:
@@ -168,7 +171,7 @@ class BuiltFunction:
 
 def argument_shape(size: str, n: int, task_dim: int) -> list[int]:
     """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``."""
-    shapes = {"nq": [n], "nv": [n], "task_dim": [task_dim], "3": [3], "task_dim^2": [task_dim, task_dim],
+    shapes = {"nq": [n], "nv": [n], "task_dim": [task_dim], "3": [3], "10": [10], "task_dim^2": [task_dim, task_dim],
               "task_dim*nv": [task_dim, n], "3x3": [3, 3], "scalar": []}
     return shapes[size]
 
@@ -196,7 +199,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
         )
     check_joint_inertias(chain)
     symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", m),
-               "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", n),
+               "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", n), "payload": ca.SX.sym("payload", 10),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
     return min(candidates, key=lambda built: sum(b.ops for b in built))
@@ -210,7 +213,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     one = symbols["one"] if options.real == "float" else 1.0
     traced = _trace(chain, options, symbols, variant, one)
     built = []
-    for spec in FUNCTIONS:
+    for spec in function_specs(options):
         results = traced[spec.check == "damped"]
         # Dense: CasADi writes only the structural nonzeros of a sparse output, and a
         # structural zero (a Jacobian entry, an axis of the pose) must still be written.
@@ -232,6 +235,14 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     return tuple(built)
 
 
+def function_specs(options: GenerationOptions) -> tuple[FunctionSpec, ...]:
+    """FUNCTIONS as generated with ``options``: with a runtime payload, every function
+    takes it right after ``q``."""
+    if not options.payload:
+        return FUNCTIONS
+    return tuple(replace(spec, inputs=(spec.inputs[0], _PAYLOAD, *spec.inputs[1:])) for spec in FUNCTIONS)
+
+
 def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], variant: str,
            one=1.0) -> dict[bool, dict[str, ca.SX]]:
     """Every output expression, traced once (common subexpressions are shared);
@@ -251,7 +262,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     kin = rec.link_transforms(chain, q, variant)
     position, R_tip = rec.tip_pose(kin)
     R_task = R_tip if frame == "world" else None
-    art = rec.articulated_inertias(chain, kin, one)
+    art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_task)[rows, rows]
 
     def acceleration(motion: rec.TipMotion) -> ca.SX:
@@ -284,7 +295,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             "rot": ca.reshape(R_tip, 9, 1),
             "J": ca.reshape(ca.jacobian(tau, symbols["f"]).T, m * chain.n, 1),
             "a": acceleration(rec.bias_tip_acceleration(chain, kin, qd)),
-            "g": rec.joint_gravity_torques(chain, kin),
+            "g": rec.joint_gravity_torques(chain, kin, list(art.I)),
             "pivots": factor.pivots,
             "omega_diag": ca.diag(omega),
         }

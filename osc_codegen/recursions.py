@@ -108,15 +108,34 @@ class ArticulatedBody:
     D: tuple[ca.SX, ...]
     D_inv: tuple[ca.SX, ...]
     Ia: tuple[Sym6, ...]
+    I: tuple[Sym6, ...]  # the rigid bodies' own inertias ``I_i``
 
 
-def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0) -> ArticulatedBody:
+#: The payload's layout: mass [kg], centre of mass in the tip frame [m], and the
+#: rotational inertia about the centre of mass in tip axes [kg m^2].
+PAYLOAD_LAYOUT = ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
+
+
+def body_inertias(chain: Chain, kin: Kinematics, payload: ca.SX | None = None) -> list[Sym6]:
+    """Each body's spatial inertia ``I_i`` at its origin; with ``payload`` (see
+    PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``."""
+    inertias = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
+    if payload is not None:
+        m, c, I = payload[0], payload[1:4], payload[4:10]
+        inertia_com = ca.vertcat(ca.horzcat(I[0], I[1], I[2]), ca.horzcat(I[1], I[3], I[4]),
+                                 ca.horzcat(I[2], I[4], I[5]))
+        inertias[-1] = inertias[-1] + inertia_congruence(kin.X_tip, rigid_body_inertia(m, c, inertia_com))
+    return inertias
+
+
+def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX | None = None) -> ArticulatedBody:
     """Eq. 37: ``I^A_{i−1} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the tip to the base.
 
     ``one`` is the numerator of the reciprocals: 1, or a symbol in a float build (see
-    ``functions._build``)."""
+    ``functions._build``); ``payload`` a runtime inertia on the tip (see body_inertias)."""
     n = chain.n
-    IA: list[Sym6] = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
+    I = body_inertias(chain, kin, payload)
+    IA: list[Sym6] = list(I)
     U: list[Vec6] = [zero6()] * n
     D: list[ca.SX] = [ca.SX(0)] * n
     D_inv: list[ca.SX] = [ca.SX(0)] * n
@@ -129,7 +148,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0) -> ArticulatedB
         Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
         if i > 0:
             IA[i - 1] = IA[i - 1] + inertia_congruence(kin.X[i], Ia[i])
-    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia))
+    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I))
 
 
 # --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
@@ -210,8 +229,7 @@ def free_tip_acceleration(
     v, c = link_velocities(chain, kin, qd)
 
     # Bias forces, tip → base (the paper's z(k), eq. 64-66).
-    pA = [cross_force(v[i], rigid_body_inertia(link.mass, link.com, link.inertia_com).apply(v[i]))
-          for i, link in enumerate(chain.links)]
+    pA = [cross_force(v[i], art.I[i].apply(v[i])) for i in range(n)]
     u: list[ca.SX] = [ca.SX(0)] * n
     for i in reversed(range(n)):
         u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[i] if tau is not None else 0)
@@ -259,15 +277,15 @@ def _flatten(X: Composite) -> Transform:
     return out
 
 
-def joint_gravity_torques(chain: Chain, kin: Kinematics) -> ca.SX:
+def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -> ca.SX:
     """``g(q)``, the joint torques that hold the robot still against gravity: the
     recursive Newton–Euler sweeps at ``q̇ = q̈ = 0`` with ``a_0 = −g``."""
     g = ca.SX(ca.DM(chain.gravity))
     a = Vec6(ca.SX.zeros(3), -g)
     forces = []
-    for i, link in enumerate(chain.links):
+    for i in range(chain.n):
         a = transform_motion(kin.X[i], a)
-        forces.append(rigid_body_inertia(link.mass, link.com, link.inertia_com).apply(a))
+        forces.append(inertias[i].apply(a))
     tau = ca.SX.zeros(chain.n)
     for i in reversed(range(chain.n)):
         tau[i] = motion_subspace(chain.links[i]).dot(forces[i])

@@ -61,6 +61,8 @@ class Reference:
         self.frame_id = model.getFrameId(tip)
         self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
         self.rows = list(range(6)) if task_rows is None else list(task_rows)
+        self._tip_joint = model.frames[self.frame_id].parentJoint
+        self._tip_placement = model.frames[self.frame_id].placement
 
     @staticmethod
     def of(robot, options) -> "Reference":
@@ -85,7 +87,21 @@ class Reference:
         J = self._pin.computeFrameJacobian(self.model, self.data, self.pinocchio_q(q), self.frame_id, self.rf)
         return J[self.rows]
 
-    def values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
+    def values(self, q: np.ndarray, qd: np.ndarray, payload: np.ndarray | None = None) -> ReferenceValues:
+        """Every reference quantity at ``(q, q̇)``; with ``payload`` (the generated code's
+        layout, in the tip frame) added to the body that carries the tip for this call."""
+        if payload is None:
+            return self._values(q, qd)
+        base = self.model.inertias[self._tip_joint].copy()
+        m, c, I = payload[0], np.asarray(payload[1:4]), payload[4:10]
+        inertia = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
+        self.model.inertias[self._tip_joint] = base + self._tip_placement.act(self._pin.Inertia(m, c, inertia))
+        try:
+            return self._values(q, qd)
+        finally:
+            self.model.inertias[self._tip_joint] = base
+
+    def _values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
         pin, model, data = self._pin, self.model, self.data
         J = self.jacobian(q)
         q = self.pinocchio_q(q)
@@ -107,6 +123,17 @@ class Reference:
         placement = data.oMf[self.frame_id]
         return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias,
                                M, h, g, dJ @ qd, placement.translation.copy(), placement.rotation.copy())
+
+    @staticmethod
+    def random_payload(rng: np.random.Generator) -> np.ndarray:
+        """A physical payload: a box of 0.5–3 kg and 2–15 cm sides, turned at random, its
+        centre within 10 cm of the tip."""
+        mass = rng.uniform(0.5, 3.0)
+        a, b, c = rng.uniform(0.02, 0.15, 3)
+        principal = mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+        R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        I = R @ np.diag(principal) @ R.T
+        return np.array([mass, *rng.uniform(-0.1, 0.1, 3), I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]])
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """osc-codegen's q, uniform within the joint limits (clipped to ±π where a limit is

@@ -18,8 +18,9 @@ import jinja2
 from . import __version__
 from .functions import FACTOR_OUTPUTS, BuiltFunction, GenerationOptions, argument_shape, argument_size, casadi_name
 from .model import LoadedRobot
+from .recursions import PAYLOAD_LAYOUT
 
-TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja")
+TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
 
 
 @dataclass(frozen=True)
@@ -53,9 +54,11 @@ def _load_template(name: str) -> str:
 
 
 def render_package(
-    robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str
+    robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str,
+    report: bool = False,
 ) -> Package:
-    """The C header, the C source, the manifest and a CMakeLists.txt for one robot."""
+    """The C header, the C source, the manifest and a CMakeLists.txt for one robot
+    (and, with ``report``, a Markdown summary ``REPORT.md``)."""
     chain = robot.chain
     manifest = build_manifest(robot, built, options, name)
     context = {
@@ -86,7 +89,44 @@ def render_package(
         "CMakeLists.txt": env.get_template("CMakeLists.txt.jinja").render(context),
         f"{name}.json": json.dumps(manifest, indent=2, sort_keys=True, ensure_ascii=True) + "\n",
     }
+    if report:
+        files["REPORT.md"] = env.get_template("REPORT.md.jinja").render(_report_context(robot, built, manifest))
     return Package(name, files, manifest)
+
+
+def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manifest: dict) -> dict:
+    """The report's facts, all from the manifest and the chain (escaped for Markdown)."""
+    chain = robot.chain
+
+    def md(text: str) -> str:
+        return c_comment(text).replace("|", "?").replace("`", "?")
+
+    return {
+        "name": manifest["name"],
+        "robot": md(chain.name),
+        "version": manifest["versions"]["osc-codegen"],
+        "casadi_version": manifest["versions"]["casadi"],
+        "pinocchio_version": manifest["versions"]["pinocchio"],
+        "urdf_file": md(manifest["urdf"]["file"]),
+        "urdf_sha256": manifest["urdf"]["sha256"],
+        "tip": md(chain.tip),
+        "tip_offset": " ".join(repr(v) for v in manifest["tip_offset"]),
+        "gravity": " ".join(repr(g) for g in manifest["gravity"]),
+        "transform_variant": manifest["transform_variant"],
+        "joints": [{"name": md(link.joint), "kind": link.kind, "armature": repr(link.armature)} for link in chain.links],
+        "locked": [(md(j), repr(v)) for j, v in chain.locked],
+        "nq": manifest["nq"],
+        "nv": manifest["nv"],
+        "task": ",".join(manifest["task"]),
+        "task_dim": manifest["task_dim"],
+        "frame": manifest["frame"],
+        "real": manifest["real"],
+        "pivot_threshold": repr(manifest["pivot_threshold"]),
+        "payload": " ".join(manifest["payload"]) if manifest["payload"] else "",
+        "snap_tolerance": repr(manifest["snap_tolerance"]) if manifest["snap_tolerance"] else "",
+        "functions": [{"symbol": manifest["functions"][b.spec.key]["symbol"], "ops": b.ops,
+                       "equations": b.spec.equations, "summary": b.spec.summary.replace("|", "/")} for b in built],
+    }
 
 
 def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "double") -> str:
@@ -160,6 +200,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
         "joint_kinds": [link.kind for link in chain.links],
         "transform_variant": built[0].variant,
+        "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
         "functions": {
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
@@ -193,7 +234,7 @@ def _size_words(size: str, name: str) -> str:
     """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM`` for the header's comments."""
     NAME = name.upper()
     words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
-             "3": "3", "3x3": "3 * 3", "scalar": "by value"}
+             "3": "3", "10": "10", "3x3": "3 * 3", "scalar": "by value"}
     return words.get(size, f"{NAME}_{size.upper()}")
 
 

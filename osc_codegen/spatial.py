@@ -180,11 +180,13 @@ def sym6(M: ca.SX) -> Sym6:
     return Sym6(M[0:3, 0:3], M[0:3, 3:6], M[3:6, 3:6])
 
 
-def rigid_body_inertia(mass: float, com, inertia_com) -> Sym6:
-    """Spatial inertia at the body origin: ``[[Ī_c + m c× c×ᵀ, m c×], [m c×ᵀ, m 1]]``."""
-    c = ca.SX(ca.DM(com))
+def rigid_body_inertia(mass, com, inertia_com) -> Sym6:
+    """Spatial inertia at the body origin: ``[[Ī_c + m c× c×ᵀ, m c×], [m c×ᵀ, m 1]]``
+    (numbers, or expressions for a runtime payload)."""
+    c = com if isinstance(com, ca.SX) else ca.SX(ca.DM(com))
     cx = ca.skew(c)
-    A = ca.SX(ca.DM(inertia_com)) - mass * ca.mtimes(cx, cx)
+    Ic = inertia_com if isinstance(inertia_com, ca.SX) else ca.SX(ca.DM(inertia_com))
+    A = Ic - mass * ca.mtimes(cx, cx)
     return Sym6(symmetric(lambda i, j: A[i, j], 3), mass * cx, mass * ca.SX.eye(3))
 
 

@@ -117,41 +117,47 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
     the others everywhere."""
     rng = np.random.default_rng(seed)
     result = Comparison()
+    with_payload = any(a["name"] == "payload" for e in lib.manifest["functions"].values() for a in e["arguments"])
     for _ in range(samples):
-        q = reference.random_configuration(rng)
-        qd = rng.uniform(-2.0, 2.0, lib.nv)
-        f = rng.normal(size=lib.task_dim) * 10.0
-        a_des = rng.normal(size=lib.task_dim)
-        tau0 = rng.normal(size=lib.nv) * 5.0
-        ref = reference.values(q, qd)
+        inputs = {
+            "q": reference.random_configuration(rng),
+            "qd": rng.uniform(-2.0, 2.0, lib.nv),
+            "f": rng.normal(size=lib.task_dim) * 10.0,
+            "a_des": rng.normal(size=lib.task_dim),
+            "tau0": rng.normal(size=lib.nv) * 5.0,
+            "damping": damping,
+        }
+        if with_payload:
+            inputs["payload"] = reference.random_payload(rng)
+        ref = reference.values(inputs["q"], inputs["qd"], inputs.get("payload"))
+        f, a_des, tau0 = inputs["f"], inputs["a_des"], inputs["tau0"]
         result.samples += 1
         eye = np.eye(lib.task_dim)
         well_conditioned = np.linalg.cond(ref.omega) <= cond_max
+        damped_well_conditioned = np.linalg.cond(ref.omega + damping * eye) <= cond_max
         result.ill_conditioned += not well_conditioned
+        # key: (Pinocchio's outputs, whether to compare at this pose)
         checks = {
-            "jtf": ((q, f), (ref.jacobian.T @ f,), True),
-            "omega": ((q,), (ref.omega,), True),
-            "lambda": ((q,), (ref.lambda_,), well_conditioned),
-            "coriolis": ((q, qd), (ref.mu,), well_conditioned),
-            "gravity": ((q,), (ref.p,), well_conditioned),
-            "dynamics": ((q, qd), (ref.lambda_, ref.mu, ref.p), well_conditioned),
-            "lambda_damped": ((q, damping), ref.damped(damping)[:1], None),
-            "dynamics_damped": ((q, qd, damping), ref.damped(damping), None),
-            "osc": ((q, qd, a_des, tau0), (ref.osc(a_des, tau0),), well_conditioned),
-            "osc_damped": ((q, qd, a_des, tau0, damping), (ref.osc(a_des, tau0, damping),), None),
-            "pose": ((q,), (ref.position, ref.rotation), True),
-            "jacobian": ((q,), (ref.jacobian,), True),
-            "bias_acceleration": ((q, qd), (ref.bias_acceleration,), True),
-            "joint_gravity": ((q,), (ref.joint_gravity,), True),
+            "jtf": ((ref.jacobian.T @ f,), True),
+            "omega": ((ref.omega,), True),
+            "lambda": ((ref.lambda_,), well_conditioned),
+            "coriolis": ((ref.mu,), well_conditioned),
+            "gravity": ((ref.p,), well_conditioned),
+            "dynamics": ((ref.lambda_, ref.mu, ref.p), well_conditioned),
+            "lambda_damped": (ref.damped(damping)[:1], damped_well_conditioned),
+            "dynamics_damped": (ref.damped(damping), damped_well_conditioned),
+            "osc": ((ref.osc(a_des, tau0),), well_conditioned),
+            "osc_damped": ((ref.osc(a_des, tau0, damping),), damped_well_conditioned),
+            "pose": ((ref.position, ref.rotation), True),
+            "jacobian": ((ref.jacobian,), True),
+            "bias_acceleration": ((ref.bias_acceleration,), True),
+            "joint_gravity": ((ref.joint_gravity,), True),
         }
-        for key, (inputs, wanted, compare) in checks.items():
-            if key not in lib.manifest["functions"]:
-                continue
-            if compare is None:
-                compare = np.linalg.cond(ref.omega + damping * eye) <= cond_max
+        for key, entry in lib.manifest["functions"].items():
+            wanted, compare = checks[key]
             if not compare:
                 continue
-            rc, outputs = lib.call(key, *inputs)
+            rc, outputs = lib.call(key, *[inputs[a["name"]] for a in entry["arguments"] if a["direction"] == "in"])
             result.compared[key] = result.compared.get(key, 0) + 1
             if rc != 0:
                 result.fail(key)

@@ -43,9 +43,9 @@ class Generator:
 
     @functools.lru_cache(maxsize=None)
     def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
-             optimisation: str = "-O2") -> Generated:
+             optimisation: str = "-O2", payload: bool = False) -> Generated:
         robot = load_robot(spec)
-        options = GenerationOptions(frame=frame, task=task)
+        options = GenerationOptions(frame=frame, task=task, payload=payload)
         name = c_identifier(robot.chain.name)
         package = render_package(robot, build_functions(robot.chain, options, name), options, name)
         folder = self.root / label

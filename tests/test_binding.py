@@ -81,3 +81,16 @@ def test_binding_raises_on_a_singular_pose_and_names_the_damped_twin(generator):
 def test_load_refuses_a_folder_without_a_manifest(tmp_path):
     with pytest.raises(FileNotFoundError, match="expected one osc-codegen manifest"):
         osc_codegen.load(tmp_path)
+
+
+def test_binding_passes_the_payload_it_holds(generator):
+    from osc_codegen.examples import EXAMPLES
+
+    g = generator.spec(EXAMPLES["ur5"].spec(), "world", "ur5_world_payload", payload=True)
+    r = osc_codegen.load(g.folder)
+    q = np.full(6, 0.4)
+    empty = r.lambda_(q)
+    r.set_payload([1.5, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(r.lambda_(q)[:3, :3] - empty[:3, :3], 1.5 * np.eye(3), atol=1e-9)
+    with pytest.raises(ValueError, match="payload must be 10 finite numbers"):
+        r.set_payload([1.0, 2.0])

@@ -173,3 +173,38 @@ def test_output_path_that_is_a_file_is_refused(capsys, tmp_path):
     target.write_text("x")
     assert main(["--example", "ur5", "--out", str(target)]) == 1
     assert "not a folder" in capsys.readouterr().err and target.read_text() == "x"
+
+
+def test_report_lists_every_function_and_check_stays_clean(capsys, tmp_path):
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out), "--report"]) == 0
+    report = (out / "REPORT.md").read_text()
+    manifest = json.loads((out / "ur5.json").read_text())
+    for entry in manifest["functions"].values():
+        assert f"| `{entry['symbol']}` | {entry['ops']} |" in report
+    assert "`shoulder_pan_joint`" in report and "LOCAL_WORLD_ALIGNED" in report
+    capsys.readouterr()
+    assert main(["--example", "ur5", "--out", str(out), "--report", "--check"]) == 0
+    assert main(["--example", "ur5", "--out", str(out), "--check"]) == 1  # without --report it would drop the file
+
+
+def test_quiet_prints_nothing_and_still_writes(capsys, tmp_path):
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out), "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == ""
+    assert (out / "ur5.c").is_file()
+
+
+def test_stage_times_stay_off_when_stderr_is_not_a_terminal(capsys, tmp_path):
+    assert main(["--example", "ur5", "--out", str(tmp_path / "ur5")]) == 0
+    assert "tracing" not in capsys.readouterr().err
+
+
+def test_stage_times_show_on_a_terminal(capsys, tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert main(["--example", "ur5", "--out", str(tmp_path / "ur5")]) == 0
+    err = capsys.readouterr().err
+    assert "tracing the recursions (6 joints) ..." in err and " s\n" in err
