@@ -55,6 +55,9 @@ def parser() -> argparse.ArgumentParser:
                    help="make a tip payload a runtime input of every function, right after q: 10 numbers, "
                    "mass [kg], centre of mass x y z [m] and inertia about it Ixx Ixy Ixz Iyy Iyz Izz "
                    "[kg m^2], in the task frame (zero gives the numbers of a build without it)")
+    p.add_argument("--algorithm", choices=("recursive", "naive"), default="recursive",
+                   help="recursive: the paper's O(n) recursions (default, the product); naive: the usual "
+                   "route (M by CRBA, its Cholesky factor, J M^-1 J^T), as a baseline and cross-check")
     p.add_argument("--report", action="store_true",
                    help="also write REPORT.md: robot, options, conventions and each function's operations "
                    "(deterministic, so --check with the same options stays clean)")
@@ -147,7 +150,8 @@ def _run(args: argparse.Namespace) -> int:
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise UsageError(f"--name '{name}' is not a C identifier")
     options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real,
-                                task=parse_task(_task(args)), payload=args.payload)
+                                task=parse_task(_task(args)), payload=args.payload,
+                                algorithm=args.algorithm)
     with progress.stage(f"tracing the recursions ({robot.chain.n} joints)"):
         built = build_functions(robot.chain, options, name)
     with progress.stage("rendering C"):

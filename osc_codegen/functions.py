@@ -12,7 +12,9 @@ from dataclasses import dataclass, replace
 
 import casadi as ca
 
+from . import naive
 from . import recursions as rec
+from .frames import reframe
 from .model import Chain, ModelError
 
 #: The task axes in their fixed order, ``[linear; angular]``.
@@ -129,6 +131,11 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
 )
 
 
+#: ``recursive``: the paper's O(n) recursions (the product). ``naive``: M by CRBA, its
+#: Cholesky factor and ``J M⁻¹ Jᵀ`` (see naive.py), the baseline it is measured against.
+ALGORITHMS = ("recursive", "naive")
+
+
 @dataclass(frozen=True)
 class GenerationOptions:
     """Choices that change the generated code."""
@@ -138,6 +145,8 @@ class GenerationOptions:
     real: str = "double"  # the C type of every number: "double" or "float"
     task: tuple[str, ...] = TASK_AXES  # the task axes, a subset of TASK_AXES in its order
     payload: bool = False  # a runtime tip payload (10 numbers) after q in every function
+    algorithm: str = "recursive"  # one of ALGORITHMS; "naive" only as a baseline and cross-check
+    frames: str = "auto"  # internal frames: "urdf", "dh" (frames.reframe), or "auto": the cheaper
 
     @property
     def task_dim(self) -> int:
@@ -167,6 +176,7 @@ class BuiltFunction:
     function: ca.Function
     ops: int
     variant: str  # the transform variant traced (see recursions.TRANSFORM_VARIANTS)
+    frames: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
 
 
 def argument_shape(size: str, n: int, task_dim: int) -> list[int]:
@@ -187,7 +197,11 @@ def argument_size(arg: Argument, n: int, task_dim: int) -> int:
 def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tuple[BuiltFunction, ...]:
     """Trace the recursions for ``chain`` and build one CasADi function per public function.
 
-    Every transform variant is traced; the one with the fewest operations in all is kept."""
+    Every transform variant is traced in both internal frames (the URDF's, and the
+    DH-like frames of :mod:`osc_codegen.frames`); the one with the fewest operations
+    in all is kept."""
+    if options.algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm '{options.algorithm}' (choose from {', '.join(ALGORITHMS)})")
     if options.frame not in rec.TASK_FRAMES:
         raise ValueError(f"unknown task frame '{options.frame}' (choose from {', '.join(rec.TASK_FRAMES)})")
     n = chain.n
@@ -201,12 +215,19 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", m),
                "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", n), "payload": ca.SX.sym("payload", 10),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
-    candidates = [_build(chain, options, prefix, symbols, variant) for variant in rec.TRANSFORM_VARIANTS]
+    framings = {"urdf": chain, "dh": reframe(chain)}
+    if options.frames != "auto":
+        framings = {options.frames: framings[options.frames]}
+    candidates = [
+        _build(framed, options, prefix, symbols, variant, label)
+        for label, framed in framings.items()
+        for variant in rec.TRANSFORM_VARIANTS
+    ]
     return min(candidates, key=lambda built: sum(b.ops for b in built))
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
-           variant: str) -> tuple[BuiltFunction, ...]:
+           variant: str, frames: str = "urdf") -> tuple[BuiltFunction, ...]:
     # CasADi prints a reciprocal as `1./x`, a double literal, so in a float build C would
     # divide in double precision. There the numerator is a float input that the C wrapper
     # sets to 1, and every operation stays in single precision.
@@ -231,7 +252,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
             names,
             {"cse": True},
         )
-        built.append(BuiltFunction(spec, function, count_operations(function), variant))
+        built.append(BuiltFunction(spec, function, count_operations(function), variant, frames))
     return tuple(built)
 
 
@@ -262,8 +283,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     kin = rec.link_transforms(chain, q, variant)
     position, R_tip = rec.tip_pose(kin)
     R_task = R_tip if frame == "world" else None
-    art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
-    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_task)[rows, rows]
+    payload = symbols["payload"] if options.payload else None
 
     def acceleration(motion: rec.TipMotion) -> ca.SX:
         return rec.task_acceleration(motion, frame, R_task)[rows]
@@ -275,10 +295,28 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             force[row] = task_force[k]
         return rec.joint_torques(chain, kin, force, frame, R_task)
 
-    velocity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False))
-    gravity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True))
-    posture_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
     tau = torques(symbols["f"])
+    jacobian = ca.jacobian(tau, symbols["f"]).T
+    bias = acceleration(rec.bias_tip_acceleration(chain, kin, qd))
+    if options.algorithm == "recursive":
+        art = rec.articulated_inertias(chain, kin, one, payload)
+        inertias = list(art.I)
+        omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_task)[rows, rows]
+        velocity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False))
+        gravity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True))
+        posture_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
+    else:
+        inertias = rec.body_inertias(chain, kin, payload)
+        joints = naive.joint_space(chain, kin, inertias, jacobian, qd, one)
+        omega = joints.compliance()
+        velocity_part = joints.tip_acceleration(-joints.c, bias)
+        gravity_part = -ca.mtimes(jacobian, joints.solve(joints.g))
+        posture_part = joints.tip_acceleration(symbols["tau0"] - joints.c - joints.g, bias)
+
+        def torques(task_force: ca.SX) -> ca.SX:  # noqa: F811: the naive route multiplies by Jᵀ
+            return ca.mtimes(jacobian.T, task_force)
+
+        tau = torques(symbols["f"])
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
@@ -293,9 +331,9 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             "osc_tau": symbols["tau0"] + torques(rec.solve(factor, symbols["a_des"] - posture_part)),
             "pos": position,
             "rot": ca.reshape(R_tip, 9, 1),
-            "J": ca.reshape(ca.jacobian(tau, symbols["f"]).T, m * chain.n, 1),
-            "a": acceleration(rec.bias_tip_acceleration(chain, kin, qd)),
-            "g": rec.joint_gravity_torques(chain, kin, list(art.I)),
+            "J": ca.reshape(jacobian, m * chain.n, 1),
+            "a": bias,
+            "g": rec.joint_gravity_torques(chain, kin, inertias),
             "pivots": factor.pivots,
             "omega_diag": ca.diag(omega),
         }

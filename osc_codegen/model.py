@@ -78,7 +78,9 @@ class Link:
     """One moving body of the chain, in its internal frame (joint axis on ``+z``).
 
     ``placement`` locates the joint frame (before the joint's motion) in the
-    parent body's internal frame. The body frame is that frame rotated by the
+    parent body's internal frame. The body frame is that frame turned by
+    ``theta`` about ``z`` and shifted by ``slide`` along it (both constant, from the
+    DH-like frames of :mod:`osc_codegen.frames`; 0 otherwise), then rotated by the
     joint angle about ``z`` (revolute, continuous) or moved along ``z`` by the
     joint displacement (prismatic). ``mass``, ``com`` and ``inertia_com`` are the
     merged rigid-body inertia in the body frame (inertia about the centre of mass).
@@ -93,6 +95,8 @@ class Link:
     lower: float
     upper: float
     armature: float = 0.0  # reflected rotor inertia added to D_i (Pinocchio's model.armature)
+    theta: float = 0.0  # a constant turn about z between the joint frame and the joint's motion
+    slide: float = 0.0  # a constant shift along z there (see frames.reframe)
 
     @property
     def prismatic(self) -> bool:

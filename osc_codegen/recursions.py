@@ -12,6 +12,7 @@ one entry). The task-space results are reordered to ``[linear; angular]``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -83,11 +84,15 @@ def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed") -> Kinema
 
 
 def joint_transform(link: Link, q) -> Transform:
-    """``X_J(q)``: a rotation by ``q`` about ``z`` (each sin and cos once), or a
-    translation by ``q`` along ``z``."""
+    """``X_J(q)`` with the link's constant screw ``(R_z(θ), slide·e_z)`` (frames.reframe)
+    folded in: a rotation by ``q + θ`` about ``z`` (each sin and cos once) after the
+    shift, or a shift by ``q + slide`` along ``z`` after the turn."""
     if link.prismatic:
-        return Transform(ca.SX.eye(3), ca.vertcat(0, 0, q))
-    return Transform(rotation_z_transpose(ca.cos(q), ca.sin(q)), ca.SX.zeros(3))
+        c, s = math.cos(link.theta), math.sin(link.theta)
+        E = ca.SX.eye(3) if link.theta == 0.0 else ca.SX(ca.DM([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]))
+        return Transform(E, ca.vertcat(0, 0, q + link.slide if link.slide else q))
+    angle = q + link.theta if link.theta else q
+    return Transform(rotation_z_transpose(ca.cos(angle), ca.sin(angle)), ca.vertcat(0, 0, link.slide))
 
 
 def tip_rotation(kin: Kinematics) -> ca.SX:

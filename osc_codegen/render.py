@@ -200,6 +200,8 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
         "joint_kinds": [link.kind for link in chain.links],
         "transform_variant": built[0].variant,
+        "algorithm": options.algorithm,
+        "frames": built[0].frames,
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
         "functions": {
             b.spec.key: {

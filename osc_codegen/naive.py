@@ -1,0 +1,81 @@
+"""The naive route, for comparison only (issue 4): what a controller computes today.
+
+Forward kinematics and the task Jacobian, the joint-space mass matrix by the
+composite-rigid-body algorithm (O(n²)), its Cholesky factor, ``Ω = J M⁻¹ Jᵀ`` by
+``n``-dimensional solves (O(n³) in all), the bias torques by recursive
+Newton–Euler. Traced in CasADi like the recursions, so the two routes are
+generated, counted and timed the same way. ``osc-codegen --algorithm naive``
+emits it; the default is always the paper's recursions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from . import recursions as rec
+from .model import Chain
+from .spatial import Sym6, Vec6, cross_force, inertia_congruence, symmetric, transform_force_back, transform_motion
+
+
+def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:
+    """M(q) by the composite-rigid-body algorithm (Featherstone, Table 6.2)."""
+    n = chain.n
+    composite = list(inertias)
+    for i in reversed(range(1, n)):
+        composite[i - 1] = composite[i - 1] + inertia_congruence(kin.X[i], composite[i])
+    M = ca.SX.zeros(n, n)
+    for i in range(n):
+        F = composite[i].apply(rec.motion_subspace(chain.links[i]))
+        M[i, i] = rec.motion_subspace(chain.links[i]).dot(F)
+        for j in reversed(range(1, i + 1)):
+            F = transform_force_back(kin.X[j], F)
+            M[i, j - 1] = M[j - 1, i] = rec.motion_subspace(chain.links[j - 1]).dot(F)
+    return M
+
+
+def velocity_torques(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6], qd: ca.SX) -> ca.SX:
+    """``C(q, q̇) q̇`` by recursive Newton–Euler at ``q̈ = 0`` without gravity."""
+    v, c = rec.link_velocities(chain, kin, qd)
+    a = Vec6(ca.SX.zeros(3), ca.SX.zeros(3))
+    forces = []
+    for i in range(chain.n):
+        a = transform_motion(kin.X[i], a) + c[i]
+        forces.append(inertias[i].apply(a) + cross_force(v[i], inertias[i].apply(v[i])))
+    tau = ca.SX.zeros(chain.n)
+    for i in reversed(range(chain.n)):
+        tau[i] = rec.motion_subspace(chain.links[i]).dot(forces[i])
+        if i > 0:
+            forces[i - 1] = forces[i - 1] + transform_force_back(kin.X[i], forces[i])
+    return tau
+
+
+@dataclass(frozen=True)
+class JointSpace:
+    """``M``'s Cholesky factor and the joint-space quantities the task formulas need."""
+
+    factor: rec.Cholesky
+    J: ca.SX  # task rows × n
+    c: ca.SX  # C q̇
+    g: ca.SX  # gravity torques
+
+    def solve(self, b: ca.SX) -> ca.SX:
+        """``M⁻¹ b`` for a vector or, column by column, a matrix."""
+        return ca.horzcat(*[rec.solve(self.factor, b[:, k]) for k in range(b.shape[1])])
+
+    def compliance(self) -> ca.SX:
+        """``Ω = J M⁻¹ Jᵀ`` (symmetric by construction)."""
+        Y = self.solve(self.J.T)
+        m = self.J.shape[0]
+        return symmetric(lambda i, j: ca.dot(self.J[i, :].T, Y[:, j]), m)
+
+    def tip_acceleration(self, tau: ca.SX, bias: ca.SX) -> ca.SX:
+        """``J M⁻¹ τ + J̇ q̇``."""
+        return ca.mtimes(self.J, self.solve(tau)) + bias
+
+
+def joint_space(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6], J: ca.SX, qd: ca.SX, one=1.0) -> JointSpace:
+    M = mass_matrix(chain, kin, inertias)
+    return JointSpace(rec.cholesky(M, one=one), J, velocity_torques(chain, kin, inertias, qd),
+                      rec.joint_gravity_torques(chain, kin, inertias))

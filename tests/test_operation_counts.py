@@ -1,0 +1,99 @@
+"""Operation counts (issue 4): deterministic, so they are checked here; timings are not
+(benchmarks/run.py measures those). The naive route is the baseline the recursions are
+measured against, and a cross-check of the numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import ROBOTS
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.frames import reframe, same_kinematics
+from osc_codegen.functions import GenerationOptions, build_functions
+from osc_codegen.model import RobotSpec, load_robot
+from osc_codegen.verify import compare_with_pinocchio
+from urdfs import random_chain
+
+
+def _ops(chain, **options) -> dict[str, int]:
+    return {b.spec.key: b.ops for b in build_functions(chain, GenerationOptions(**options), "x")}
+
+
+@pytest.fixture(scope="module")
+def chains(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("chains")
+    out = {}
+    for n in (12, 48):
+        urdf = folder / f"chain{n}.urdf"
+        urdf.write_text(random_chain(n, seed=n))
+        out[n] = load_robot(RobotSpec(urdf, "tip")).chain
+    return out
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_naive_route_matches_pinocchio(generator, robot, tmp_path):
+    from osc_codegen.output import write_folder
+    from osc_codegen.reference import Reference
+    from osc_codegen.render import render_package
+    from osc_codegen.verify import GeneratedLibrary, compile_shared
+
+    loaded = load_robot(EXAMPLES[robot].spec())
+    options = GenerationOptions(algorithm="naive")
+    package = render_package(loaded, build_functions(loaded.chain, options, robot), options, robot)
+    assert package.manifest["algorithm"] == "naive"
+    write_folder(tmp_path / robot, package.files)
+    library = GeneratedLibrary(compile_shared(tmp_path / robot, robot, tmp_path / "build"), package.manifest)
+    result = compare_with_pinocchio(library, Reference.of(loaded, options), 100, seed=51)
+    assert not result.failed_calls
+    assert max(result.max_error.values()) <= 1e-9, result.max_error
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_recursions_cost_no_more_than_the_naive_route_on_the_core_robots(robot):
+    chain = load_robot(EXAMPLES[robot].spec()).chain
+    recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
+    # coriolis and osc are within 1% of the naive route on UR5 (2512 vs 2488, 2689 vs 2671):
+    # at six joints the two routes cost about the same (issue 4's note has the numbers).
+    for key in ("lambda", "gravity", "jtf", "dynamics", "omega"):
+        assert recursive[key] <= naive[key], (key, recursive[key], naive[key])
+    assert recursive["dynamics"] + recursive["jtf"] <= 0.95 * (naive["dynamics"] + naive["jtf"])
+
+
+def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(chains):
+    recursive = {n: _ops(c, frames="urdf") for n, c in chains.items()}
+    full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
+    assert full[48] / full[12] <= 4.4  # 4 times the joints: linear, up to the fixed 6x6 work
+    naive_lambda_12 = _ops(chains[12], algorithm="naive", frames="urdf")["lambda"]
+    assert recursive[12]["lambda"] < naive_lambda_12
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_dh_frames_keep_the_kinematics_and_the_numbers(generator, tmp_path, seed):
+    from osc_codegen.output import write_folder
+    from osc_codegen.reference import Reference
+    from osc_codegen.render import render_package
+    from osc_codegen.verify import GeneratedLibrary, compile_shared
+
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(random_chain(6 + seed, seed=100 + seed, kinds=("revolute", "prismatic", "continuous")))
+    loaded = load_robot(RobotSpec(urdf, "tip"))
+    framed = reframe(loaded.chain)
+    assert framed != loaded.chain and same_kinematics(loaded.chain, framed)
+    options = GenerationOptions(frames="dh")
+    package = render_package(loaded, build_functions(loaded.chain, options, "chain"), options, "chain")
+    assert package.manifest["frames"] == "dh"
+    write_folder(tmp_path / "out", package.files)
+    library = GeneratedLibrary(compile_shared(tmp_path / "out", "chain", tmp_path / "build"), package.manifest)
+    result = compare_with_pinocchio(library, Reference.of(loaded, options), 60, seed=seed)
+    assert not result.failed_calls
+    assert max(result.max_error.values()) <= 1e-9, result.max_error
+
+
+def test_dh_frames_make_the_constant_rotations_sparse(tmp_path):
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(random_chain(8, seed=7))
+    framed = reframe(load_robot(RobotSpec(urdf, "tip")).chain)
+    for link in framed.links[1:]:
+        R, _ = link.placement.arrays()
+        assert R[0, 0] == 1.0 and np.count_nonzero(R) <= 5  # R_x(alpha)
