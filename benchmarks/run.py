@@ -328,6 +328,8 @@ def timing_tables(results: dict[str, list[dict]], ops: dict) -> str:
 
 SCALING = (6, 12, 24, 48, 96)
 NAIVE_UP_TO = 48
+#: gcc's time on the whole generated file grows faster than linearly (BENCHMARKS.md): measured up to here.
+COMPILE_UP_TO = 12
 
 
 def scaling(sizes=SCALING) -> list[dict]:
@@ -356,7 +358,8 @@ def scaling(sizes=SCALING) -> list[dict]:
                 row[f"{algorithm}_seconds"] = time.perf_counter() - start
                 ops = {b.spec.key: b.ops for b in built}
                 row[algorithm] = ops["lambda"], ops["dynamics"] + ops["jtf"]
-                if algorithm == "recursive":
+                row.setdefault("compile_seconds", None)
+                if algorithm == "recursive" and n <= COMPILE_UP_TO:
                     folder = Path(scratch) / f"chain{n}"
                     write_folder(folder, package.files)
                     start = time.perf_counter()
@@ -374,8 +377,9 @@ def scaling_table(rows: list[dict]) -> str:
     for r in rows:
         naive = r["naive"] or ("-", "-")
         ratio = f"{r['recursive'][1] / naive[1]:.2f}" if r["naive"] else "-"
+        compile_s = f"{r['compile_seconds']:.1f}" if r["compile_seconds"] is not None else "-"
         lines.append(f"| {r['n']} | {r['recursive'][0]} | {naive[0]} | {r['recursive'][1]} | {naive[1]} | "
-                     f"{ratio} | {r['recursive_seconds']:.1f} | {r['compile_seconds']:.1f} |")
+                     f"{ratio} | {r['recursive_seconds']:.1f} | {compile_s} |")
     by_n = {r["n"]: r for r in rows}
     if 12 in by_n and 96 in by_n:
         lines.append("")
@@ -413,9 +417,13 @@ def main() -> int:
     p.add_argument("--scaling", action="store_true", help="also count operations of random chains, n = 6 ... 96")
     p.add_argument("--no-timing", action="store_true", help="skip the timed comparison")
     p.add_argument("--markdown", type=Path, help="write the tables (and the scaling plot beside it)")
+    p.add_argument("--results", type=Path, help="print the tables of an earlier run's results.json, time nothing")
     args = p.parse_args()
     sections = [f"Machine: {machine()}.\n"]
-    if not args.no_timing:
+    if args.results:
+        saved = json.loads(args.results.read_text())
+        sections.append(timing_tables(saved["results"], saved["ops"]))
+    elif not args.no_timing:
         program, ops = prepare(args.build)
         results = {label: build_and_run(args.build, program, label, FLAG_SETS[label])
                    for label in (args.flags or FLAG_SETS)}

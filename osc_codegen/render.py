@@ -67,6 +67,7 @@ def render_package(
         "robot": c_comment(chain.name),
         "tip": c_comment(chain.tip),
         "frame": options.frame,
+        "algorithm": options.algorithm,
         "nq": chain.n,
         "nv": chain.n,
         "task_dim": options.task_dim,
