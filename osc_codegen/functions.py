@@ -16,6 +16,7 @@ from . import naive
 from . import recursions as rec
 from .frames import reframe
 from .model import Chain, ModelError
+from .spatial import Sym6, rotate_sym6, rotate_symmetric
 
 #: The task axes in their fixed order, ``[linear; angular]``.
 TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -298,13 +299,30 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     tau = torques(symbols["f"])
     jacobian = ca.jacobian(tau, symbols["f"]).T
     bias = acceleration(rec.bias_tip_acceleration(chain, kin, qd))
+    # The factor's coordinates: the task's, or, for a world-frame task of whole
+    # blocks (x,y,z and/or rx,ry,rz), the tip's own axes. Ω_world = R̂ Ω_tip R̂ᵀ with
+    # R̂ = diag(R, ..) orthogonal, so Ω_tip's factor serves (and Ω + d·1 alike), μ and
+    # p are rotated as vectors, and the law never rotates at all (design note, 5).
+    basis = _tip_basis(rows, R_tip) if frame == "world" and options.algorithm == "recursive" else None
     if options.algorithm == "recursive":
         art = rec.articulated_inertias(chain, kin, one, payload)
         inertias = list(art.I)
-        omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), frame, R_task)[rows, rows]
-        velocity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=False))
-        gravity_part = acceleration(rec.free_tip_acceleration(chain, kin, art, None, gravity=True))
-        posture_part = acceleration(rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
+        W = rec.compliance_sweep(chain, kin, art)
+        motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
+                   rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
+                   rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
+        if basis is None:
+            omega = rec.task_compliance(W, frame, R_task)[rows, rows]
+            velocity_part, gravity_part, posture_part = (acceleration(m_) for m_ in motions)
+        else:
+            omega = rec.task_compliance(W, "local", None)[rows, rows]
+            velocity_part, gravity_part, posture_part = (rec.classical_acceleration(m_)[rows] for m_ in motions)
+
+            def torques(tip_force: ca.SX) -> ca.SX:  # noqa: F811: the force is in tip axes here
+                force = ca.SX.zeros(len(TASK_AXES))
+                for k, row in enumerate(rows):
+                    force[row] = tip_force[k]
+                return rec.joint_torques(chain, kin, force, "local", None)
     else:
         inertias = rec.body_inertias(chain, kin, payload)
         joints = naive.joint_space(chain, kin, inertias, jacobian, qd, one)
@@ -317,18 +335,21 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             return ca.mtimes(jacobian.T, task_force)
 
         tau = torques(symbols["f"])
+    to_task = basis.to_task if basis else (lambda v: v)
+    to_basis = basis.to_basis if basis else (lambda v: v)
+    matrix_to_task = basis.matrix_to_task if basis else (lambda M: M)
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
         factor = rec.cholesky(omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
             else rec.cholesky(omega, one=one)
         traced[damped] = {
-            "lambda": ca.reshape(rec.inverse(factor), m * m, 1),
-            "omega": ca.reshape(omega, m * m, 1),
-            "mu": -rec.solve(factor, velocity_part),
-            "p": -rec.solve(factor, gravity_part),
+            "lambda": ca.reshape(matrix_to_task(rec.inverse(factor)), m * m, 1),
+            "omega": ca.reshape(matrix_to_task(omega), m * m, 1),
+            "mu": -to_task(rec.solve(factor, velocity_part)),
+            "p": -to_task(rec.solve(factor, gravity_part)),
             "tau": tau,
-            "osc_tau": symbols["tau0"] + torques(rec.solve(factor, symbols["a_des"] - posture_part)),
+            "osc_tau": symbols["tau0"] + torques(rec.solve(factor, to_basis(symbols["a_des"]) - posture_part)),
             "pos": position,
             "rot": ca.reshape(R_tip, 9, 1),
             "J": ca.reshape(jacobian, m * chain.n, 1),
@@ -338,6 +359,35 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             "omega_diag": ca.diag(omega),
         }
     return traced
+
+
+@dataclass(frozen=True)
+class _TipBasis:
+    """``R̂ = diag(R, ...)``, one ``R`` per selected whole block: tip axes → root axes."""
+
+    R: ca.SX
+    blocks: int  # 1 or 2
+
+    def to_task(self, v: ca.SX) -> ca.SX:
+        return ca.vertcat(*[ca.mtimes(self.R, v[3 * b:3 * b + 3]) for b in range(self.blocks)])
+
+    def to_basis(self, v: ca.SX) -> ca.SX:
+        return ca.vertcat(*[ca.mtimes(self.R.T, v[3 * b:3 * b + 3]) for b in range(self.blocks)])
+
+    def matrix_to_task(self, M: ca.SX) -> ca.SX:
+        """``R̂ M R̂ᵀ`` for a symmetric ``M``."""
+        if self.blocks == 1:
+            return rotate_symmetric(self.R, M)
+        return rotate_sym6(self.R, Sym6(M[0:3, 0:3], M[0:3, 3:6], M[3:6, 3:6])).dense()
+
+
+def _tip_basis(rows: list[int], R_tip: ca.SX) -> _TipBasis | None:
+    """The tip basis where the task rows are whole blocks (``x,y,z`` and/or ``rx,ry,rz``)."""
+    selected = set(rows)
+    blocks = [b for b in (0, 3) if selected & {b, b + 1, b + 2}]
+    if any(not {b, b + 1, b + 2} <= selected for b in blocks):
+        return None
+    return _TipBasis(R_tip, len(blocks))
 
 
 def casadi_name(prefix: str, key: str) -> str:

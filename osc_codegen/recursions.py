@@ -299,17 +299,24 @@ def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -
     return tau
 
 
+def classical_acceleration(motion: TipMotion) -> ca.SX:
+    """``[p̈; ω̇]`` of the tip point in tip coordinates, ``[linear; angular]``: the
+    classical linear acceleration ``a + ω × v``."""
+    a, v = motion.acceleration, motion.velocity
+    return ca.vertcat(a.lin + ca.cross(v.ang, v.lin), a.ang)
+
+
 def task_acceleration(motion: TipMotion, frame: str, R_tip: ca.SX | None) -> ca.SX:
     """``β̇`` in the task frame, ``[linear; angular]``.
 
     ``local``: the spatial acceleration in tip coordinates (Pinocchio's LOCAL).
     ``world``: the classical acceleration ``[p̈; ω̇]`` in root axes
     (LOCAL_WORLD_ALIGNED): linear part ``a + ω × v`` at the tip point, rotated."""
-    a, v = motion.acceleration, motion.velocity
+    a = motion.acceleration
     if frame == "local":
         return ca.vertcat(a.lin, a.ang)
-    classical = a.lin + ca.cross(v.ang, v.lin)
-    return ca.vertcat(ca.mtimes(R_tip, classical), ca.mtimes(R_tip, a.ang))
+    classical = classical_acceleration(motion)
+    return ca.vertcat(ca.mtimes(R_tip, classical[0:3]), ca.mtimes(R_tip, classical[3:6]))
 
 
 def task_compliance(W_tip: Sym6, frame: str, R_tip: ca.SX | None) -> ca.SX:

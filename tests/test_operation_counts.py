@@ -53,9 +53,7 @@ def test_naive_route_matches_pinocchio(generator, robot, tmp_path):
 def test_recursions_cost_no_more_than_the_naive_route_on_the_core_robots(robot):
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
-    # coriolis and osc are within 1% of the naive route on UR5 (2512 vs 2488, 2689 vs 2671):
-    # at six joints the two routes cost about the same (issue 4's note has the numbers).
-    for key in ("lambda", "gravity", "jtf", "dynamics", "omega"):
+    for key in ("lambda", "coriolis", "gravity", "jtf", "dynamics", "omega", "osc"):
         assert recursive[key] <= naive[key], (key, recursive[key], naive[key])
     assert recursive["dynamics"] + recursive["jtf"] <= 0.95 * (naive["dynamics"] + naive["jtf"])
 
