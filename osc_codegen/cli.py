@@ -58,6 +58,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--algorithm", choices=("recursive", "naive"), default="recursive",
                    help="recursive: the paper's O(n) recursions (default, the product); naive: the usual "
                    "route (M by CRBA, its Cholesky factor, J M^-1 J^T), as a baseline and cross-check")
+    p.add_argument("--functions", default=None, metavar="F,F,...",
+                   help="generate only these functions (e.g. osc,pose,jacobian,joint_gravity for a "
+                   "controller): smaller C that compiles faster (default: all)")
     p.add_argument("--report", action="store_true",
                    help="also write REPORT.md: robot, options, conventions and each function's operations "
                    "(deterministic, so --check with the same options stays clean)")
@@ -151,7 +154,7 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--name '{name}' is not a C identifier")
     options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real,
                                 task=parse_task(_task(args)), payload=args.payload,
-                                algorithm=args.algorithm)
+                                algorithm=args.algorithm, functions=_functions(args.functions))
     with progress.stage(f"tracing the recursions ({robot.chain.n} joints)"):
         built = build_functions(robot.chain, options, name)
     with progress.stage("rendering C"):
@@ -191,6 +194,15 @@ class Progress:
             yield
         finally:
             print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+
+
+def _functions(text: str | None) -> tuple[str, ...]:
+    if text is None:
+        return ()
+    keys = tuple(k.strip() for k in text.split(",") if k.strip())
+    if not keys:
+        raise UsageError("--functions needs at least one function name")
+    return keys
 
 
 def _task(args: argparse.Namespace) -> str:

@@ -148,6 +148,7 @@ class GenerationOptions:
     payload: bool = False  # a runtime tip payload (10 numbers) after q in every function
     algorithm: str = "recursive"  # one of ALGORITHMS; "naive" only as a baseline and cross-check
     frames: str = "auto"  # internal frames: "urdf", "dh" (frames.reframe), or "auto": the cheaper
+    functions: tuple[str, ...] = ()  # the keys of FUNCTIONS to generate; () for all of them
 
     @property
     def task_dim(self) -> int:
@@ -258,11 +259,18 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
 
 
 def function_specs(options: GenerationOptions) -> tuple[FunctionSpec, ...]:
-    """FUNCTIONS as generated with ``options``: with a runtime payload, every function
-    takes it right after ``q``."""
+    """FUNCTIONS as generated with ``options``: the chosen ones, in FUNCTIONS' order; with
+    a runtime payload, every function takes it right after ``q``."""
+    specs = FUNCTIONS
+    if options.functions:
+        known = {spec.key for spec in FUNCTIONS}
+        unknown = [key for key in options.functions if key not in known]
+        if unknown:
+            raise ModelError(f"--functions: unknown {', '.join(unknown)} (choose from {', '.join(s.key for s in FUNCTIONS)})")
+        specs = tuple(spec for spec in FUNCTIONS if spec.key in options.functions)
     if not options.payload:
-        return FUNCTIONS
-    return tuple(replace(spec, inputs=(spec.inputs[0], _PAYLOAD, *spec.inputs[1:])) for spec in FUNCTIONS)
+        return specs
+    return tuple(replace(spec, inputs=(spec.inputs[0], _PAYLOAD, *spec.inputs[1:])) for spec in specs)
 
 
 def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], variant: str,

@@ -263,7 +263,8 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
         frames[function] = max(frames.get(function, 0), int(size))
     helpers = max((frames[f] for f in frames if f.endswith(("_factor_ok", "_fill_nan"))), default=0)
     usage = {}
-    for index, spec in enumerate(FUNCTIONS):  # CasADi numbers its bodies f0, f1, ... in this order
+    generated = [spec for spec in FUNCTIONS if spec.key in manifest["functions"]]
+    for index, spec in enumerate(generated):  # CasADi numbers its bodies f0, f1, ... in this order
         chain = [f"{name}_{spec.key}", casadi_name(name, spec.key), f"{name}__f{index}"]
         missing = [f for f in chain[1:] if f not in frames]
         if missing:

@@ -208,3 +208,25 @@ def test_stage_times_show_on_a_terminal(capsys, tmp_path, monkeypatch):
     assert main(["--example", "ur5", "--out", str(tmp_path / "ur5")]) == 0
     err = capsys.readouterr().err
     assert "tracing the recursions (6 joints) ..." in err and " s\n" in err
+
+
+def test_functions_option_generates_only_those(capsys, tmp_path):
+    import subprocess
+
+    from osc_codegen.verify import STRICT_FLAGS
+
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out), "--functions", "osc,pose,joint_gravity"]) == 0
+    manifest = json.loads((out / "ur5.json").read_text())
+    assert sorted(manifest["functions"]) == ["joint_gravity", "osc", "pose"]
+    header = (out / "ur5.h").read_text()
+    assert "ur5_osc(" in header and "ur5_lambda(" not in header
+    subprocess.run(["gcc", *STRICT_FLAGS, "-c", str(out / "ur5.c"), "-o", str(tmp_path / "ur5.o")], check=True)
+    capsys.readouterr()
+    assert main(["verify", str(out), "--example", "ur5", "--samples", "20"]) == 0
+    assert "all 3 functions within" in capsys.readouterr().out
+
+
+def test_unknown_function_is_refused(capsys, tmp_path):
+    _refused(capsys, ["--example", "ur5", "--functions", "osc,inverse_dynamics"], tmp_path / "out",
+             "unknown inverse_dynamics")
