@@ -11,7 +11,7 @@ env:
   ROBOT_OPTIONS: --tip panda_hand_tcp --lock panda_finger_joint1 panda_finger_joint2
   # The same osc-codegen (and so the same casadi and pin) that made ROBOT_DIR:
   # the output is byte-for-byte reproducible only with the same versions.
-  OSC_CODEGEN: osc-codegen==0.1.0
+  OSC_CODEGEN: osc-codegen==0.1.0  # or "osc-codegen @ git+https://...@TAG" for a checkout
 jobs:
   drift:
     runs-on: ubuntu-latest
