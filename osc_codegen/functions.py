@@ -8,6 +8,7 @@ each public function's outputs into a :class:`casadi.Function`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -292,81 +293,121 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     kin = rec.link_transforms(chain, q, variant)
     position, R_tip = rec.tip_pose(kin)
     R_task = R_tip if frame == "world" else None
-    payload = symbols["payload"] if options.payload else None
-
-    def acceleration(motion: rec.TipMotion) -> ca.SX:
-        return rec.task_acceleration(motion, frame, R_task)[rows]
-
-    def torques(task_force: ca.SX) -> ca.SX:
-        """``(S J)ᵀ f``: ``f`` fills the selected rows of the tip force (eq. 39)."""
-        force = ca.SX.zeros(len(TASK_AXES))
-        for k, row in enumerate(rows):
-            force[row] = task_force[k]
-        return rec.joint_torques(chain, kin, force, frame, R_task)
-
-    tau = torques(symbols["f"])
+    tau = _task_torques(chain, kin, rows, frame, R_task)(symbols["f"])
     jacobian = ca.jacobian(tau, symbols["f"]).T
-    bias = acceleration(rec.bias_tip_acceleration(chain, kin, qd))
-    # The factor's coordinates: the task's, or, for a world-frame task of whole
-    # blocks (x,y,z and/or rx,ry,rz), the tip's own axes. Ω_world = R̂ Ω_tip R̂ᵀ with
-    # R̂ = diag(R, ..) orthogonal, so Ω_tip's factor serves (and Ω + d·1 alike), μ and
-    # p are rotated as vectors, and the law never rotates at all (design note, 5).
-    basis = _tip_basis(rows, R_tip) if frame == "world" and options.algorithm == "recursive" else None
+    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, R_task)[rows]
     if options.algorithm == "recursive":
-        art = rec.articulated_inertias(chain, kin, one, payload)
-        inertias = list(art.I)
-        W = rec.compliance_sweep(chain, kin, art)
-        motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
-                   rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
-                   rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
-        if basis is None:
-            omega = rec.task_compliance(W, frame, R_task)[rows, rows]
-            velocity_part, gravity_part, posture_part = (acceleration(m_) for m_ in motions)
-        else:
-            omega = rec.task_compliance(W, "local", None)[rows, rows]
-            velocity_part, gravity_part, posture_part = (rec.classical_acceleration(m_)[rows] for m_ in motions)
-
-            def torques(tip_force: ca.SX) -> ca.SX:  # noqa: F811: the force is in tip axes here
-                force = ca.SX.zeros(len(TASK_AXES))
-                for k, row in enumerate(rows):
-                    force[row] = tip_force[k]
-                return rec.joint_torques(chain, kin, force, "local", None)
+        parts = _recursive_parts(chain, kin, options, symbols, one, R_tip)
     else:
-        inertias = rec.body_inertias(chain, kin, payload)
-        joints = naive.joint_space(chain, kin, inertias, jacobian, qd, one)
-        omega = joints.compliance()
-        velocity_part = joints.tip_acceleration(-joints.c, bias)
-        gravity_part = -ca.mtimes(jacobian, joints.solve(joints.g))
-        posture_part = joints.tip_acceleration(symbols["tau0"] - joints.c - joints.g, bias)
-
-        def torques(task_force: ca.SX) -> ca.SX:  # noqa: F811: the naive route multiplies by Jᵀ
-            return ca.mtimes(jacobian.T, task_force)
-
-        tau = torques(symbols["f"])
-    to_task = basis.to_task if basis else (lambda v: v)
-    to_basis = basis.to_basis if basis else (lambda v: v)
-    matrix_to_task = basis.matrix_to_task if basis else (lambda M: M)
+        parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias)
+        tau = parts.torques(symbols["f"])
+    basis = parts.basis
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
-        factor = rec.cholesky(omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
-            else rec.cholesky(omega, one=one)
+        factor = rec.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
+            else rec.cholesky(parts.omega, one=one)
         traced[damped] = {
-            "lambda": ca.reshape(matrix_to_task(rec.inverse(factor)), m * m, 1),
-            "omega": ca.reshape(matrix_to_task(omega), m * m, 1),
-            "mu": -to_task(rec.solve(factor, velocity_part)),
-            "p": -to_task(rec.solve(factor, gravity_part)),
+            "lambda": ca.reshape(basis.matrix_to_task(rec.inverse(factor)), m * m, 1),
+            "omega": ca.reshape(basis.matrix_to_task(parts.omega), m * m, 1),
+            "mu": -basis.to_task(rec.solve(factor, parts.velocity)),
+            "p": -basis.to_task(rec.solve(factor, parts.gravity)),
             "tau": tau,
-            "osc_tau": symbols["tau0"] + torques(rec.solve(factor, to_basis(symbols["a_des"]) - posture_part)),
+            "osc_tau": symbols["tau0"] + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
             "pos": position,
             "rot": ca.reshape(R_tip, 9, 1),
             "J": ca.reshape(jacobian, m * chain.n, 1),
             "a": bias,
-            "g": rec.joint_gravity_torques(chain, kin, inertias),
+            "g": rec.joint_gravity_torques(chain, kin, parts.inertias),
             "pivots": factor.pivots,
-            "omega_diag": ca.diag(omega),
+            "omega_diag": ca.diag(parts.omega),
         }
     return traced
+
+
+@dataclass(frozen=True)
+class _TaskParts:
+    """What the factor of Ω is combined with, all in the factor's coordinates (``basis``):
+    Ω, the task accelerations ``S β̇`` without torques (velocity part, gravity part) and at
+    ``τ = τ₀`` with both (the law's), the map ``f → (S J)ᵀ f``, and the body inertias."""
+
+    omega: ca.SX
+    velocity: ca.SX
+    gravity: ca.SX
+    posture: ca.SX
+    torques: Callable[[ca.SX], ca.SX]
+    inertias: list[Sym6]
+    basis: "_TaskBasis | _TipBasis"
+
+
+def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str,
+                  R: ca.SX | None) -> Callable[[ca.SX], ca.SX]:
+    """``f ↦ (S J)ᵀ f`` by eq. 39: ``f`` fills the selected rows of the tip force."""
+
+    def torques(task_force: ca.SX) -> ca.SX:
+        force = ca.SX.zeros(len(TASK_AXES))
+        for k, row in enumerate(rows):
+            force[row] = task_force[k]
+        return rec.joint_torques(chain, kin, force, frame, R)
+
+    return torques
+
+
+def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
+                     one, R_tip: ca.SX) -> _TaskParts:
+    """The paper's sweeps. For a world-frame task of whole blocks (x,y,z and/or rx,ry,rz)
+    the factor works in the tip's axes: ``Ω_world = R̂ Ω_tip R̂ᵀ`` with ``R̂ = diag(R, ..)``
+    orthogonal, so Ω_tip's factor serves (``Ω + d·1`` alike), μ and p are rotated as
+    vectors at the end, and the law never rotates at all."""
+    rows, frame, qd = options.task_indices, options.frame, symbols["qd"]
+    art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
+    W = rec.compliance_sweep(chain, kin, art)
+    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
+               rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
+               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
+    tip_basis = _tip_basis(rows, R_tip) if frame == "world" else None
+    if tip_basis is None:
+        R_task = R_tip if frame == "world" else None
+        omega = rec.task_compliance(W, frame, R_task)[rows, rows]
+        accelerations = [rec.task_acceleration(motion, frame, R_task)[rows] for motion in motions]
+        torques, basis = _task_torques(chain, kin, rows, frame, R_task), _TaskBasis()
+    else:
+        omega = rec.task_compliance(W, "local", None)[rows, rows]
+        accelerations = [rec.classical_acceleration(motion)[rows] for motion in motions]
+        torques, basis = _task_torques(chain, kin, rows, "local", None), tip_basis
+    return _TaskParts(omega, *accelerations, torques, list(art.I), basis)
+
+
+def _naive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
+                 one, jacobian: ca.SX, bias: ca.SX) -> _TaskParts:
+    """The naive route (naive.py), in the task's coordinates: J M⁻¹ Jᵀ with M's factor."""
+    inertias = rec.body_inertias(chain, kin, symbols["payload"] if options.payload else None)
+    joints = naive.joint_space(chain, kin, inertias, jacobian, symbols["qd"], one)
+    return _TaskParts(
+        omega=joints.compliance(),
+        velocity=joints.tip_acceleration(-joints.c, bias),
+        gravity=-ca.mtimes(jacobian, joints.solve(joints.g)),
+        posture=joints.tip_acceleration(symbols["tau0"] - joints.c - joints.g, bias),
+        torques=lambda task_force: ca.mtimes(jacobian.T, task_force),
+        inertias=inertias,
+        basis=_TaskBasis(),
+    )
+
+
+class _TaskBasis:
+    """The factor works in the task's own coordinates: nothing to rotate."""
+
+    @staticmethod
+    def to_task(v: ca.SX) -> ca.SX:
+        return v
+
+    @staticmethod
+    def to_basis(v: ca.SX) -> ca.SX:
+        return v
+
+    @staticmethod
+    def matrix_to_task(M: ca.SX) -> ca.SX:
+        return M
 
 
 @dataclass(frozen=True)
