@@ -125,7 +125,7 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
     FunctionSpec("pose", (_Q,), (_POS, _ROT), "none",
                  "the tip's position and rotation in the root frame", "eq. 2 (forward kinematics)"),
     FunctionSpec("jacobian", (_Q,), (_JACOBIAN,), "none",
-                 "J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)", "eq. 39"),
+                 "J(q), the task Jacobian, by forward kinematics", "forward kinematics"),
     FunctionSpec("bias_acceleration", (_Q, _QD), (_BIAS,), "none",
                  "Jdot qd, the tip's task acceleration at zero joint acceleration", "eqs. 69-72 at qdd = 0"),
     FunctionSpec("joint_gravity", (_Q,), (_JOINT_GRAVITY,), "none",
@@ -293,10 +293,12 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     kin = rec.link_transforms(chain, q, variant)
     position, R_tip = rec.tip_pose(kin)
     R_task = R_tip if frame == "world" else None
-    tau = _task_torques(chain, kin, rows, frame, R_task)(symbols["f"])
-    jacobian = ca.jacobian(tau, symbols["f"]).T
     bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, R_task)[rows]
+    # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
+    # differentiating eq. 39's sweep (Panda 287 against 620 operations).
+    jacobian = naive.task_jacobian(chain, kin, frame, rows)
     if options.algorithm == "recursive":
+        tau = _task_torques(chain, kin, rows, frame, R_task)(symbols["f"])
         parts = _recursive_parts(chain, kin, options, symbols, one, R_tip)
     else:
         parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias)

@@ -1,4 +1,5 @@
 """The naive route, for comparison only (issue 4): what a controller computes today.
+(Its forward-kinematics Jacobian also serves ``NAME_jacobian`` of the product.)
 
 Forward kinematics and the task Jacobian, the joint-space mass matrix by the
 composite-rigid-body algorithm (O(n²)), its Cholesky factor, ``Ω = J M⁻¹ Jᵀ`` by
@@ -17,6 +18,32 @@ import casadi as ca
 from . import recursions as rec
 from .model import Chain
 from .spatial import Sym6, Vec6, cross_force, inertia_congruence, symmetric, transform_force_back, transform_motion
+
+
+def task_jacobian(chain: Chain, kin: rec.Kinematics, frame: str, rows: list[int]) -> ca.SX:
+    """J by forward kinematics, ``[linear; angular]``: in root axes, column i is
+    ``[z_i × (p_tip − p_i); z_i]`` for a revolute joint and ``[z_i; 0]`` for a prismatic
+    one (``z_i``, ``p_i``: joint i's axis and a point on it); the local frame rotates it
+    into the tip's axes. The selected rows."""
+    R, p = ca.SX.eye(3), ca.SX.zeros(3)
+    axes, points = [], []
+    for X in kin.X:
+        step = rec.flatten(X)
+        p = p + ca.mtimes(R, step.r)
+        R = ca.mtimes(R, step.E.T)
+        axes.append(R[:, 2])
+        points.append(p)
+    p_tip, R_tip = rec.tip_pose(kin)
+    columns = []
+    for link, z, point in zip(chain.links, axes, points):
+        if link.prismatic:
+            columns.append(ca.vertcat(z, ca.SX.zeros(3)))
+        else:
+            columns.append(ca.vertcat(ca.cross(z, p_tip - point), z))
+    J = ca.horzcat(*columns)
+    if frame == "local":
+        J = ca.vertcat(ca.mtimes(R_tip.T, J[0:3, :]), ca.mtimes(R_tip.T, J[3:6, :]))
+    return J[rows, :]
 
 
 def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:

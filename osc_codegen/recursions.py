@@ -269,13 +269,16 @@ def tip_pose(kin: Kinematics) -> tuple[ca.SX, ca.SX]:
     """``(⁰p_tip, ⁰R_tip)``: the tip's position and axes in the root frame (base → tip)."""
     R, p = ca.SX.eye(3), ca.SX.zeros(3)
     for X in kin.X + (kin.X_tip,):
-        step = X if isinstance(X, Transform) else _flatten(X)
+        step = flatten(X)
         p = p + ca.mtimes(R, step.r)
         R = ca.mtimes(R, step.E.T)
     return p, R
 
 
-def _flatten(X: Composite) -> Transform:
+def flatten(X: Transform | Composite) -> Transform:
+    """One transform for a composite's factors (the transform itself if it is one)."""
+    if isinstance(X, Transform):
+        return X
     out = X.factors[0]
     for factor in X.factors[1:]:
         out = compose(factor, out)

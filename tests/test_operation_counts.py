@@ -49,21 +49,36 @@ def test_naive_route_matches_pinocchio(generator, robot, tmp_path):
     assert max(result.max_error.values()) <= 1e-9, result.max_error
 
 
+#: Operation counts of the default output today (a regression fails; an improvement
+#: lowers them). At 6–7 joints the naive route is cheaper in operations (Panda Λ 2,649,
+#: full set 4,910; UR5 1,623 and 2,954) though slower in time: BENCHMARKS.md.
+CEILINGS = {
+    "panda": {"lambda": 2925, "coriolis": 3789, "gravity": 3003, "jtf": 400, "dynamics": 4681, "osc": 4131},
+    "ur5": {"lambda": 1847, "coriolis": 2274, "gravity": 1711, "jtf": 224, "dynamics": 2952, "osc": 2421},
+}
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
-def test_recursions_cost_no_more_than_the_naive_route_on_the_core_robots(robot):
-    chain = load_robot(EXAMPLES[robot].spec()).chain
-    recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
-    for key in ("lambda", "coriolis", "gravity", "jtf", "dynamics", "omega", "osc"):
-        assert recursive[key] <= naive[key], (key, recursive[key], naive[key])
-    assert recursive["dynamics"] + recursive["jtf"] <= 0.95 * (naive["dynamics"] + naive["jtf"])
+def test_operation_counts_do_not_regress(robot):
+    ops = _ops(load_robot(EXAMPLES[robot].spec()).chain)
+    for key, ceiling in CEILINGS[robot].items():
+        assert ops[key] <= ceiling, (key, ops[key], ceiling)
+
+
+def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joints(chains):
+    # The product (every frame and variant traced) against the baseline in the URDF's frames,
+    # as benchmarks/run.py compares them: about 0.7 at 12 joints, 0.25 at 48.
+    recursive, naive = _ops(chains[12]), _ops(chains[12], algorithm="naive", frames="urdf")
+    for key in ("lambda", "coriolis", "gravity", "dynamics", "osc"):
+        assert recursive[key] < 0.75 * naive[key], (key, recursive[key], naive[key])
 
 
 def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(chains):
     recursive = {n: _ops(c, frames="urdf") for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
     assert full[48] / full[12] <= 4.4  # 4 times the joints: linear, up to the fixed 6x6 work
-    naive_lambda_12 = _ops(chains[12], algorithm="naive", frames="urdf")["lambda"]
-    assert recursive[12]["lambda"] < naive_lambda_12
+    naive = {n: _ops(c, algorithm="naive", frames="urdf") for n, c in chains.items()}
+    assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -124,7 +124,7 @@ int panda_osc_damped(const double *q, const double *qd, const double *a_des, con
  */
 int panda_pose(const double *q, double *pos, double *rot);
 
-/* J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)  [eq. 39]
+/* J(q), the task Jacobian, by forward kinematics  [forward kinematics]
  *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   J [PANDA_TASK_DIM * PANDA_NV]: task Jacobian in the task frame, column-major
  */

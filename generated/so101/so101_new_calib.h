@@ -122,7 +122,7 @@ int so101_new_calib_osc_damped(const double *q, const double *qd, const double *
  */
 int so101_new_calib_pose(const double *q, double *pos, double *rot);
 
-/* J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)  [eq. 39]
+/* J(q), the task Jacobian, by forward kinematics  [forward kinematics]
  *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   J [SO101_NEW_CALIB_TASK_DIM * SO101_NEW_CALIB_NV]: task Jacobian in the task frame, column-major
  */

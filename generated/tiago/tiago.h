@@ -125,7 +125,7 @@ int tiago_osc_damped(const double *q, const double *qd, const double *a_des, con
  */
 int tiago_pose(const double *q, double *pos, double *rot);
 
-/* J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)  [eq. 39]
+/* J(q), the task Jacobian, by forward kinematics  [forward kinematics]
  *   q [TIAGO_NQ]: joint coordinates [rad, m], base to tip
  *   J [TIAGO_TASK_DIM * TIAGO_NV]: task Jacobian in the task frame, column-major
  */

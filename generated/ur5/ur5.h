@@ -123,7 +123,7 @@ int ur5_osc_damped(const double *q, const double *qd, const double *a_des, const
  */
 int ur5_pose(const double *q, double *pos, double *rot);
 
-/* J(q), the task Jacobian (the transpose of the map f -> tau of eq. 39)  [eq. 39]
+/* J(q), the task Jacobian, by forward kinematics  [forward kinematics]
  *   q [UR5_NQ]: joint coordinates [rad, m], base to tip
  *   J [UR5_TASK_DIM * UR5_NV]: task Jacobian in the task frame, column-major
  */
