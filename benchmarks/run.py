@@ -30,7 +30,6 @@ import argparse
 import json
 import os
 import shutil
-import statistics
 import subprocess
 import sys
 import sysconfig
@@ -47,7 +46,7 @@ from osc_codegen.functions import GenerationOptions, build_functions  # noqa: E4
 from osc_codegen.model import load_robot  # noqa: E402
 from osc_codegen.output import write_folder  # noqa: E402
 from osc_codegen.reference import Reference  # noqa: E402
-from osc_codegen.render import render_package  # noqa: E402
+from osc_codegen.render import generate_package, render_package  # noqa: E402
 
 ROBOTS = ("panda", "ur5", "kinova")
 FLAG_SETS = {"-O2": ("-O2",), "-O3 -march=native": ("-O3", "-march=native")}
@@ -102,7 +101,7 @@ def model_source(robot: str, model, frame: str) -> str:
                      f"(Eigen::Matrix3d() << {_matrix(inertia.inertia)}).finished())); }}")
     f = model.frames[model.getFrameId(frame)]
     lines.append(f"  tip_joint = {f.parentJoint}; tip_placement = {_se3(f.placement)};")
-    lines.append(f"  tip = model.addFrame(pinocchio::Frame(\"tip\", tip_joint, tip_placement, pinocchio::OP_FRAME));")
+    lines.append("  tip = model.addFrame(pinocchio::Frame(\"tip\", tip_joint, tip_placement, pinocchio::OP_FRAME));")
     lines.append(f"  model.gravity.linear(Eigen::Vector3d({_matrix(model.gravity.linear)}));")
     lines.append("}")
     return "\n".join(lines)
@@ -251,7 +250,7 @@ def prepare(build: Path) -> tuple[str, dict]:
         for algorithm, suffix in (("recursive", "rec"), ("naive", "naive")):
             options = GenerationOptions(frame="world", algorithm=algorithm)
             name = f"{robot}_{suffix}"
-            package = render_package(loaded, build_functions(loaded.chain, options, name), options, name)
+            package = generate_package(loaded, options, name)
             write_folder(src / name, package.files)
             includes.append(f'#include "{name}.h"')
             ops[name] = {k: e["ops"] for k, e in package.manifest["functions"].items()}

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import __version__
 from .examples import EXAMPLES
-from .functions import GenerationOptions, build_functions, parse_task
+from .functions import ALGORITHMS, GenerationOptions, build_functions, parse_task
 from .model import ModelError, RobotSpec, c_identifier, list_frames, load_robot
 from .output import OutputError, diff_folder, write_folder
 from .render import render_package
@@ -55,7 +55,7 @@ def parser() -> argparse.ArgumentParser:
                    help="make a tip payload a runtime input of every function, right after q: 10 numbers, "
                    "mass [kg], centre of mass x y z [m] and inertia about it Ixx Ixy Ixz Iyy Iyz Izz "
                    "[kg m^2], in the task frame (zero gives the numbers of a build without it)")
-    p.add_argument("--algorithm", choices=("recursive", "naive"), default="recursive",
+    p.add_argument("--algorithm", choices=ALGORITHMS, default="recursive",
                    help="recursive: the paper's O(n) recursions (default, the product); naive: the usual "
                    "route (M by CRBA, its Cholesky factor, J M^-1 J^T), as a baseline and cross-check")
     p.add_argument("--functions", default=None, metavar="F,F,...",
@@ -100,14 +100,14 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] in SUBCOMMANDS:
         from . import commands
 
-        run = getattr(commands, SUBCOMMANDS[argv[0]])
+        run = getattr(commands, argv[0])
         return _guarded(lambda: run(argv[1:]))
     args = parser().parse_args(argv)
     return _guarded(lambda: _run(args))
 
 
-#: A first argument naming one of these selects it (the module ``commands`` runs it).
-SUBCOMMANDS = {"verify": "verify", "demo": "demo"}
+#: A first argument naming one of these selects it (the function of that name in ``commands``).
+SUBCOMMANDS = ("verify", "demo")
 
 
 def _guarded(run) -> int:

@@ -162,18 +162,18 @@ def prepare(example: str, workdir: Path):
     """Generate the example's package into ``workdir`` and load it: ``(robot, plant, reference)``."""
     from .binding import load
     from .examples import EXAMPLES
-    from .functions import GenerationOptions, build_functions
+    from .functions import GenerationOptions
     from .model import c_identifier, load_robot
     from .output import write_folder
     from .reference import Reference
-    from .render import render_package
+    from .render import generate_package
 
     if example not in START:
         raise ValueError(f"demo robots: {', '.join(START)}")
     loaded = load_robot(EXAMPLES[example].spec())
     options = GenerationOptions(frame="world")
     name = c_identifier(loaded.chain.name)
-    package = render_package(loaded, build_functions(loaded.chain, options, name), options, name)
+    package = generate_package(loaded, options, name)
     folder = workdir / name
     write_folder(folder, package.files)
     return load(folder), loaded.reference, Reference.of(loaded, options)

@@ -23,7 +23,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .model import Chain, Link, Placement
+from .model import Chain, Placement
 
 #: Axes whose angle has a sine below this are treated as parallel (the common
 #: normal's foot is then ill-conditioned; the slide stays 0).

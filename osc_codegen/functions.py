@@ -296,7 +296,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, R_task)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
-    jacobian = naive.task_jacobian(chain, kin, frame, rows)
+    jacobian = rec.task_jacobian(chain, kin, frame, rows)
     if options.algorithm == "recursive":
         tau = _task_torques(chain, kin, rows, frame, R_task)(symbols["f"])
         parts = _recursive_parts(chain, kin, options, symbols, one, R_tip)

@@ -1,7 +1,6 @@
 """The naive route, for comparison only (issue 4): what a controller computes today.
-(Its forward-kinematics Jacobian also serves ``NAME_jacobian`` of the product.)
 
-Forward kinematics and the task Jacobian, the joint-space mass matrix by the
+The task Jacobian by forward kinematics (recursions.task_jacobian), the joint-space mass matrix by the
 composite-rigid-body algorithm (O(n²)), its Cholesky factor, ``Ω = J M⁻¹ Jᵀ`` by
 ``n``-dimensional solves (O(n³) in all), the bias torques by recursive
 Newton–Euler. Traced in CasADi like the recursions, so the two routes are
@@ -18,32 +17,6 @@ import casadi as ca
 from . import recursions as rec
 from .model import Chain
 from .spatial import Sym6, Vec6, cross_force, inertia_congruence, symmetric, transform_force_back, transform_motion
-
-
-def task_jacobian(chain: Chain, kin: rec.Kinematics, frame: str, rows: list[int]) -> ca.SX:
-    """J by forward kinematics, ``[linear; angular]``: in root axes, column i is
-    ``[z_i × (p_tip − p_i); z_i]`` for a revolute joint and ``[z_i; 0]`` for a prismatic
-    one (``z_i``, ``p_i``: joint i's axis and a point on it); the local frame rotates it
-    into the tip's axes. The selected rows."""
-    R, p = ca.SX.eye(3), ca.SX.zeros(3)
-    axes, points = [], []
-    for X in kin.X:
-        step = rec.flatten(X)
-        p = p + ca.mtimes(R, step.r)
-        R = ca.mtimes(R, step.E.T)
-        axes.append(R[:, 2])
-        points.append(p)
-    p_tip, R_tip = rec.tip_pose(kin)
-    columns = []
-    for link, z, point in zip(chain.links, axes, points):
-        if link.prismatic:
-            columns.append(ca.vertcat(z, ca.SX.zeros(3)))
-        else:
-            columns.append(ca.vertcat(ca.cross(z, p_tip - point), z))
-    J = ca.horzcat(*columns)
-    if frame == "local":
-        J = ca.vertcat(ca.mtimes(R_tip.T, J[0:3, :]), ca.mtimes(R_tip.T, J[3:6, :]))
-    return J[rows, :]
 
 
 def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:
@@ -70,12 +43,7 @@ def velocity_torques(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6], qd
     for i in range(chain.n):
         a = transform_motion(kin.X[i], a) + c[i]
         forces.append(inertias[i].apply(a) + cross_force(v[i], inertias[i].apply(v[i])))
-    tau = ca.SX.zeros(chain.n)
-    for i in reversed(range(chain.n)):
-        tau[i] = rec.motion_subspace(chain.links[i]).dot(forces[i])
-        if i > 0:
-            forces[i - 1] = forces[i - 1] + transform_force_back(kin.X[i], forces[i])
-    return tau
+    return rec.torques_of_body_forces(chain, kin, forces)
 
 
 @dataclass(frozen=True)

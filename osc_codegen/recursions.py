@@ -88,16 +88,10 @@ def joint_transform(link: Link, q) -> Transform:
     folded in: a rotation by ``q + θ`` about ``z`` (each sin and cos once) after the
     shift, or a shift by ``q + slide`` along ``z`` after the turn."""
     if link.prismatic:
-        c, s = math.cos(link.theta), math.sin(link.theta)
-        E = ca.SX.eye(3) if link.theta == 0.0 else ca.SX(ca.DM([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]))
+        E = ca.SX.eye(3) if link.theta == 0.0 else rotation_z_transpose(math.cos(link.theta), math.sin(link.theta))
         return Transform(E, ca.vertcat(0, 0, q + link.slide if link.slide else q))
     angle = q + link.theta if link.theta else q
     return Transform(rotation_z_transpose(ca.cos(angle), ca.sin(angle)), ca.vertcat(0, 0, link.slide))
-
-
-def tip_rotation(kin: Kinematics) -> ca.SX:
-    """``⁰R_tip``: the tip frame's axes in root coordinates (product of the ``Eᵀ``)."""
-    return tip_pose(kin)[1]
 
 
 # --- articulated inertias, eq. 37 (tip → base) ------------------------------
@@ -265,14 +259,38 @@ def bias_tip_acceleration(chain: Chain, kin: Kinematics, qd: ca.SX) -> TipMotion
     return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, v[-1]))
 
 
-def tip_pose(kin: Kinematics) -> tuple[ca.SX, ca.SX]:
-    """``(⁰p_tip, ⁰R_tip)``: the tip's position and axes in the root frame (base → tip)."""
+def frame_poses(kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
+    """Base → tip: ``(⁰p, ⁰R)`` of every body frame and, last, of the tip frame."""
     R, p = ca.SX.eye(3), ca.SX.zeros(3)
+    poses = []
     for X in kin.X + (kin.X_tip,):
         step = flatten(X)
         p = p + ca.mtimes(R, step.r)
         R = ca.mtimes(R, step.E.T)
-    return p, R
+        poses.append((p, R))
+    return poses
+
+
+def tip_pose(kin: Kinematics) -> tuple[ca.SX, ca.SX]:
+    """``(⁰p_tip, ⁰R_tip)``: the tip's position and axes in the root frame (base → tip)."""
+    return frame_poses(kin)[-1]
+
+
+def task_jacobian(chain: Chain, kin: Kinematics, frame: str, rows: list[int]) -> ca.SX:
+    """J by forward kinematics, ``[linear; angular]``: in root axes, column i is
+    ``[z_i × (p_tip − p_i); z_i]`` for a revolute joint and ``[z_i; 0]`` for a prismatic
+    one (body i's ``z`` axis is its joint axis and its origin lies on it); the local
+    frame rotates it into the tip's axes. The selected rows."""
+    poses = frame_poses(kin)
+    p_tip, R_tip = poses[-1]
+    columns = []
+    for link, (p, R) in zip(chain.links, poses[:-1]):
+        z = R[:, 2]
+        columns.append(ca.vertcat(z, ca.SX.zeros(3)) if link.prismatic else ca.vertcat(ca.cross(z, p_tip - p), z))
+    J = ca.horzcat(*columns)
+    if frame == "local":
+        J = ca.vertcat(ca.mtimes(R_tip.T, J[0:3, :]), ca.mtimes(R_tip.T, J[3:6, :]))
+    return J[rows, :]
 
 
 def flatten(X: Transform | Composite) -> Transform:
@@ -294,6 +312,12 @@ def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -
     for i in range(chain.n):
         a = transform_motion(kin.X[i], a)
         forces.append(inertias[i].apply(a))
+    return torques_of_body_forces(chain, kin, forces)
+
+
+def torques_of_body_forces(chain: Chain, kin: Kinematics, forces: list[Vec6]) -> ca.SX:
+    """Newton–Euler's tip → base sweep: ``τ_i = S_iᵀ f_i`` with ``f_{i−1} += X_iᵀ f_i``."""
+    forces = list(forces)
     tau = ca.SX.zeros(chain.n)
     for i in reversed(range(chain.n)):
         tau[i] = motion_subspace(chain.links[i]).dot(forces[i])

@@ -44,7 +44,7 @@ class ReferenceValues:
         JbarT = lam @ np.linalg.solve(self.mass_matrix, J.T).T
         return J.T @ (lam @ a_des + mu + p) + tau0 - J.T @ (JbarT @ tau0)
 
-    def task_acceleration(self, tau: np.ndarray, qd: np.ndarray | None = None) -> np.ndarray:
+    def task_acceleration(self, tau: np.ndarray) -> np.ndarray:
         """``J M⁻¹ (τ − h) + J̇ q̇``: the task acceleration the plant shows under ``τ``."""
         return self.jacobian @ np.linalg.solve(self.mass_matrix, tau - self.nonlinear) + self.bias_acceleration
 

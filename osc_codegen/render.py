@@ -16,7 +16,8 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .functions import FACTOR_OUTPUTS, BuiltFunction, GenerationOptions, argument_shape, argument_size, casadi_name
+from .functions import (FACTOR_OUTPUTS, BuiltFunction, GenerationOptions, argument_shape, argument_size,
+                        build_functions, casadi_name)
 from .model import LoadedRobot
 from .recursions import PAYLOAD_LAYOUT
 
@@ -93,6 +94,11 @@ def render_package(
     if report:
         files["REPORT.md"] = env.get_template("REPORT.md.jinja").render(_report_context(robot, built, manifest))
     return Package(name, files, manifest)
+
+
+def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, report: bool = False) -> Package:
+    """Stages 3 and 4 in one call: trace and build the functions, render the folder."""
+    return render_package(robot, build_functions(robot.chain, options, name), options, name, report)
 
 
 def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manifest: dict) -> dict:
@@ -254,4 +260,4 @@ def c_comment(text: str) -> str:
     return safe.replace("*/", "*?").replace("/*", "?*").replace("\\", "?").replace('"', "?")
 
 
-__all__ = ["FACTOR_OUTPUTS", "Package", "render_package", "TEMPLATES"]
+__all__ = ["FACTOR_OUTPUTS", "Package", "generate_package", "render_package", "TEMPLATES"]

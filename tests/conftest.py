@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import TASK_AXES, GenerationOptions, build_functions, parse_task
+from osc_codegen.functions import TASK_AXES, GenerationOptions, parse_task
 from osc_codegen.model import LoadedRobot, RobotSpec, c_identifier, load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
-from osc_codegen.render import Package, render_package
+from osc_codegen.render import Package, generate_package
 from osc_codegen.verify import GeneratedLibrary, compile_shared
 
 REPO = Path(__file__).resolve().parent.parent
@@ -43,11 +43,12 @@ class Generator:
 
     @functools.lru_cache(maxsize=None)
     def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
-             optimisation: str = "-O2", payload: bool = False) -> Generated:
+             optimisation: str = "-O2", payload: bool = False, algorithm: str = "recursive",
+             frames: str = "auto") -> Generated:
         robot = load_robot(spec)
-        options = GenerationOptions(frame=frame, task=task, payload=payload)
+        options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, frames=frames)
         name = c_identifier(robot.chain.name)
-        package = render_package(robot, build_functions(robot.chain, options, name), options, name)
+        package = generate_package(robot, options, name)
         folder = self.root / label
         write_folder(folder, package.files)
         library = GeneratedLibrary(compile_shared(folder, name, self.root / f"{label}_build", "gcc",

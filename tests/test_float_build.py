@@ -14,11 +14,11 @@ import pytest
 
 from conftest import ROBOTS
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import GenerationOptions, build_functions
+from osc_codegen.functions import GenerationOptions
 from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
-from osc_codegen.render import render_package
+from osc_codegen.render import generate_package
 from osc_codegen.verify import STRICT_FLAGS, GeneratedLibrary, compile_shared, relative_error
 from test_c_code import COMPILERS, EXTRA_STRICT
 
@@ -31,7 +31,7 @@ def _float_build(robot: str, root: str):
 
     loaded = load_robot(EXAMPLES[robot].spec())
     options = GenerationOptions(real="float", pivot_threshold=1e-6)
-    package = render_package(loaded, build_functions(loaded.chain, options, robot), options, robot)
+    package = generate_package(loaded, options, robot)
     folder = Path(root) / f"{robot}_float"
     write_folder(folder, package.files)
     library = GeneratedLibrary(compile_shared(folder, robot, Path(root) / f"{robot}_float_build", "gcc"),

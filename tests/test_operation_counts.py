@@ -32,19 +32,10 @@ def chains(tmp_path_factory):
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
-def test_naive_route_matches_pinocchio(generator, robot, tmp_path):
-    from osc_codegen.output import write_folder
-    from osc_codegen.reference import Reference
-    from osc_codegen.render import render_package
-    from osc_codegen.verify import GeneratedLibrary, compile_shared
-
-    loaded = load_robot(EXAMPLES[robot].spec())
-    options = GenerationOptions(algorithm="naive")
-    package = render_package(loaded, build_functions(loaded.chain, options, robot), options, robot)
-    assert package.manifest["algorithm"] == "naive"
-    write_folder(tmp_path / robot, package.files)
-    library = GeneratedLibrary(compile_shared(tmp_path / robot, robot, tmp_path / "build"), package.manifest)
-    result = compare_with_pinocchio(library, Reference.of(loaded, options), 100, seed=51)
+def test_naive_route_matches_pinocchio(generator, robot):
+    g = generator.spec(EXAMPLES[robot].spec(), "world", f"{robot}_naive", algorithm="naive")
+    assert g.package.manifest["algorithm"] == "naive"
+    result = compare_with_pinocchio(g.library, g.reference, 100, seed=51)
     assert not result.failed_calls
     assert max(result.max_error.values()) <= 1e-9, result.max_error
 
@@ -83,22 +74,15 @@ def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(c
 
 @pytest.mark.parametrize("seed", range(6))
 def test_dh_frames_keep_the_kinematics_and_the_numbers(generator, tmp_path, seed):
-    from osc_codegen.output import write_folder
-    from osc_codegen.reference import Reference
-    from osc_codegen.render import render_package
-    from osc_codegen.verify import GeneratedLibrary, compile_shared
-
     urdf = tmp_path / "chain.urdf"
     urdf.write_text(random_chain(6 + seed, seed=100 + seed, kinds=("revolute", "prismatic", "continuous")))
-    loaded = load_robot(RobotSpec(urdf, "tip"))
-    framed = reframe(loaded.chain)
-    assert framed != loaded.chain and same_kinematics(loaded.chain, framed)
-    options = GenerationOptions(frames="dh")
-    package = render_package(loaded, build_functions(loaded.chain, options, "chain"), options, "chain")
-    assert package.manifest["frames"] == "dh"
-    write_folder(tmp_path / "out", package.files)
-    library = GeneratedLibrary(compile_shared(tmp_path / "out", "chain", tmp_path / "build"), package.manifest)
-    result = compare_with_pinocchio(library, Reference.of(loaded, options), 60, seed=seed)
+    spec = RobotSpec(urdf, "tip")
+    chain = load_robot(spec).chain
+    framed = reframe(chain)
+    assert framed != chain and same_kinematics(chain, framed)
+    g = generator.spec(spec, "world", f"dh_chain_{seed}", frames="dh")
+    assert g.package.manifest["frames"] == "dh"
+    result = compare_with_pinocchio(g.library, g.reference, 60, seed=seed)
     assert not result.failed_calls
     assert max(result.max_error.values()) <= 1e-9, result.max_error
 
