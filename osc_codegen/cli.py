@@ -33,7 +33,7 @@ def parser() -> argparse.ArgumentParser:
         "against Pinocchio; `osc-codegen demo panda|ur5` runs the closed-loop demo. "
         "`osc-codegen verify --help` and `osc-codegen demo --help` say more.",
     )
-    p.add_argument("urdf", nargs="?", type=Path, help="the robot's URDF file")
+    p.add_argument("urdf", nargs="?", type=Path, help="the robot's URDF file (or MJCF: a file whose top element is <mujoco>)")
     p.add_argument("--example", choices=sorted(EXAMPLES), help="use a robot from example-robot-data")
     p.add_argument("--list-frames", action="store_true", help="list the frames a tip can be, and exit")
     p.add_argument("--out", type=Path, help="output folder (default: generated/NAME)")
@@ -93,6 +93,13 @@ def _model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
     p.add_argument("--armature", nargs="+", action="extend", default=[], metavar="J=V|FILE.json",
                    help="reflected rotor inertia [kg m^2, or kg for a prismatic joint] added to each "
                    "named joint (Pinocchio's model.armature); or a JSON file {joint: value}")
+    p.add_argument("--free-branches", action="store_true", default=False if defaults else None,
+                   help="keep the joints off the chain to the tip free (default: locked at 0): they "
+                   "follow the chain's joints in q, qd and tau, in the URDF's depth-first order")
+    p.add_argument("--floating-base", action="store_true", default=False if defaults else None,
+                   help="put a free 6-DOF joint under the root link (Pinocchio's free-flyer): q starts "
+                   "with x y z qx qy qz qw, qd with the base's linear and angular velocity in its axes; "
+                   "a URDF floating joint at the root does the same")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -224,10 +231,12 @@ def _spec(args: argparse.Namespace) -> RobotSpec:
             raise UsageError("give either a URDF file or --example, not both")
         example = EXAMPLES[args.example].spec()
         return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap,
-                         offset, armature)
+                         offset, armature, args.free_branches or example.free_branches,
+                         args.floating_base or example.floating_base)
     if args.urdf is None:
         raise UsageError("a URDF file (or --example NAME) is required")
-    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap, offset, armature)
+    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap, offset, armature, args.free_branches,
+                     args.floating_base)
 
 
 def _parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:

@@ -25,7 +25,7 @@ def verify(argv: list[str]) -> int:
     )
     p.add_argument("folder", type=Path, help="a folder written by osc-codegen")
     source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--urdf", type=Path, help="the robot's URDF file")
+    source.add_argument("--urdf", type=Path, help="the robot's URDF (or MJCF) file")
     source.add_argument("--example", choices=sorted(EXAMPLES), help="a robot from example-robot-data")
     _model_options(p, defaults=False)
     p.add_argument("--samples", type=int, default=500, help="random configurations (default 500)")
@@ -81,6 +81,8 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
         snap_tolerance=args.snap_angles if args.snap_angles is not None else float(manifest["snap_tolerance"]),
         tip_offset=tuple(args.tip_offset) if args.tip_offset else tuple(manifest["tip_offset"]),
         armature=armature,
+        free_branches=bool(manifest.get("free_branches")) if args.free_branches is None else args.free_branches,
+        floating_base=manifest.get("floating_base") is not None if args.floating_base is None else args.floating_base,
     )
 
 

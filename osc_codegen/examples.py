@@ -23,9 +23,12 @@ class Example:
     task: str = "all"  # see functions.parse_task
     golden: bool = False  # its generated folder is checked into generated/
     kind: str = ""  # what it exercises, for the README's table
+    free_branches: bool = False
+    floating_base: bool = False
 
     def spec(self) -> RobotSpec:
-        return RobotSpec(urdf=example_urdf(self.urdf), tip=self.tip, locks=tuple((j, None) for j in self.locks))
+        return RobotSpec(urdf=example_urdf(self.urdf), tip=self.tip, locks=tuple((j, None) for j in self.locks),
+                         free_branches=self.free_branches, floating_base=self.floating_base)
 
 
 #: The robots the tests cover; ``--example NAME`` generates any of them.
@@ -51,6 +54,21 @@ EXAMPLES: dict[str, Example] = {
     "pr2": Example("pr2_description/urdf/pr2.urdf", "l_gripper_palm_link",
                    kind="tree: left arm, prismatic torso, continuous joints"),
     "baxter": Example("baxter_description/urdf/baxter.urdf", "left_gripper", kind="tree: left arm"),
+    "baxter_free_branches": Example("baxter_description/urdf/baxter.urdf", "left_gripper",
+                                    ("l_gripper_r_finger_joint", "r_gripper_r_finger_joint"), free_branches=True,
+                                    golden=True, kind="tree, --free-branches: right arm, head, fingers free"),
+    "pr2_free_branches": Example("pr2_description/urdf/pr2.urdf", "l_gripper_palm_link", (
+        "l_gripper_l_finger_tip_joint", "l_gripper_l_parallel_root_joint", "l_gripper_r_finger_joint",
+        "l_gripper_r_finger_tip_joint", "l_gripper_r_parallel_root_joint", "r_gripper_l_finger_tip_joint",
+        "r_gripper_l_parallel_root_joint", "r_gripper_r_finger_joint", "r_gripper_r_finger_tip_joint",
+        "r_gripper_r_parallel_root_joint"), free_branches=True,
+        kind="tree, --free-branches (mimic gripper joints locked)"),
+    "tiago_free_branches": Example("tiago_description/robots/tiago.urdf", "arm_tool_link", free_branches=True,
+                                   kind="tree, --free-branches: head, wheels, 36-joint hand free"),
+    "b1_z1": Example("b1_description/urdf/b1-z1.urdf", "link06", ("jointGripper",), floating_base=True, golden=True,
+                     kind="floating base: quadruped (legs locked) with a 6-DOF arm"),
+    "anymal_kinova": Example("anymal_b_simple_description/robots/anymal-kinova.urdf", "j2s6s200_end_effector",
+                             floating_base=True, kind="floating base: quadruped (legs locked) with a 6-DOF arm"),
 }
 
 #: The robots whose generated code is checked into generated/ (golden files).

@@ -76,7 +76,10 @@ def _rotation_x_from(u: np.ndarray) -> np.ndarray:
 
 
 def reframe(chain: Chain) -> Chain:
-    """The same chain in DH-like internal frames (see the module's docstring)."""
+    """The same chain in DH-like internal frames (see the module's docstring); a tree
+    (free branches) keeps its frames: a body with two children has no one next axis."""
+    if not chain.serial:
+        return chain
     links = chain.links
     n = len(links)
     turns: list[tuple[float, float]] = []  # (φ_i, d_i) of C_i

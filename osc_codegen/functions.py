@@ -182,17 +182,18 @@ class BuiltFunction:
     frames: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
 
 
-def argument_shape(size: str, n: int, task_dim: int) -> list[int]:
+def argument_shape(size: str, chain: Chain, task_dim: int) -> list[int]:
     """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``."""
-    shapes = {"nq": [n], "nv": [n], "task_dim": [task_dim], "3": [3], "10": [10], "task_dim^2": [task_dim, task_dim],
-              "task_dim*nv": [task_dim, n], "3x3": [3, 3], "scalar": []}
+    nq, nv = chain.nq, chain.nv
+    shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3], "10": [10], "task_dim^2": [task_dim, task_dim],
+              "task_dim*nv": [task_dim, nv], "3x3": [3, 3], "scalar": []}
     return shapes[size]
 
 
-def argument_size(arg: Argument, n: int, task_dim: int) -> int:
+def argument_size(arg: Argument, chain: Chain, task_dim: int) -> int:
     """The number of entries of an argument (1 for a scalar)."""
     size = 1
-    for extent in argument_shape(arg.size, n, task_dim):
+    for extent in argument_shape(arg.size, chain, task_dim):
         size *= extent
     return size
 
@@ -207,16 +208,19 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
         raise ValueError(f"unknown algorithm '{options.algorithm}' (choose from {', '.join(ALGORITHMS)})")
     if options.frame not in rec.TASK_FRAMES:
         raise ValueError(f"unknown task frame '{options.frame}' (choose from {', '.join(rec.TASK_FRAMES)})")
-    n = chain.n
     m = options.task_dim
+    n = len(chain.path) + chain.v_offset  # the coordinates that move the tip
     if n < m:
         raise ModelError(
             f"the chain to '{chain.tip}' has {n} moving joints: a {m}-D task needs at least {m} "
             f"(choose fewer task axes with --task, e.g. --task position)"
         )
+    if options.algorithm == "naive" and chain.base is not None:
+        raise ModelError("--algorithm naive (the baseline) has no floating base: use the recursions (the default)")
     check_joint_inertias(chain)
-    symbols = {"q": ca.SX.sym("q", n), "qd": ca.SX.sym("qd", n), "f": ca.SX.sym("f", m),
-               "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", n), "payload": ca.SX.sym("payload", 10),
+    symbols = {"q": ca.SX.sym("q", chain.nq), "qd": ca.SX.sym("qd", chain.nv), "f": ca.SX.sym("f", m),
+               "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", chain.nv),
+               "payload": ca.SX.sym("payload", 10),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     framings = {"urdf": chain, "dh": reframe(chain)}
     if options.frames != "auto":
@@ -291,7 +295,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
     kin = rec.link_transforms(chain, q, variant)
-    position, R_tip = rec.tip_pose(kin)
+    position, R_tip = rec.tip_pose(chain, kin)
     R_task = R_tip if frame == "world" else None
     bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, R_task)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
@@ -318,7 +322,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             "osc_tau": symbols["tau0"] + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
             "pos": position,
             "rot": ca.reshape(R_tip, 9, 1),
-            "J": ca.reshape(jacobian, m * chain.n, 1),
+            "J": ca.reshape(jacobian, m * chain.nv, 1),
             "a": bias,
             "g": rec.joint_gravity_torques(chain, kin, parts.inertias),
             "pivots": factor.pivots,
@@ -450,23 +454,36 @@ def casadi_name(prefix: str, key: str) -> str:
 
 def check_joint_inertias(chain: Chain, samples: int = 8) -> None:
     """Refuse a joint whose ``D_i = S_iᵀ I^A_i S_i`` (eq. 37) is zero or negative: its body
-    and everything it carries have no inertia about its axis, so M is singular.
+    and everything it carries have no inertia about its axis, so M is singular; and a
+    floating base whose articulated inertia ``I^A_0`` (its ``D``) is not positive definite.
     ``D_i`` depends on q; it is evaluated at q = 0 and at ``samples`` seeded random poses."""
     import numpy as np
 
-    q = ca.SX.sym("q", chain.n)
-    D = ca.Function("D", [q], [ca.vertcat(*rec.articulated_inertias(chain, rec.link_transforms(chain, q)).D)])
+    q = ca.SX.sym("q", chain.nq)
+    art = rec.articulated_inertias(chain, rec.link_transforms(chain, q))
+    outputs = [ca.vertcat(*art.D)] + ([art.base.factor.pivots] if art.base is not None else [])
+    D = ca.Function("D", [q], outputs)
     rng = np.random.default_rng(0)
     lo = np.array([max(link.lower, -np.pi) for link in chain.links])
     hi = np.array([min(link.upper, np.pi) for link in chain.links])
-    for sample in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(samples)]:
-        values = np.array(D(sample)).ravel()
+    base_q = [0.0] * 6 + [1.0] if chain.base is not None else []
+    for joints in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(samples)]:
+        sample = np.concatenate([base_q, joints])
+        results = D(sample)
+        values = np.array(results[0] if chain.base is not None else results).ravel()
         scale = max(float(np.nanmax(np.abs(values))), 1e-300)
         for link, value in zip(chain.links, values):
             if not value > 1e-12 * scale:
                 raise ModelError(
-                    f"joint '{link.joint}': D = S^T I^A S is {value:.3g} at q = {np.round(sample, 3).tolist()}: "
+                    f"joint '{link.joint}': D = S^T I^A S is {value:.3g} at q = {np.round(joints, 3).tolist()}: "
                     "the bodies it moves have no inertia about its axis, so the mass matrix is singular"
+                )
+        if chain.base is not None:
+            pivots = np.array(results[1]).ravel()
+            if not pivots.min() > 1e-12 * max(float(np.nanmax(np.abs(pivots))), 1e-300):
+                raise ModelError(
+                    f"the floating base '{chain.base.joint}': its articulated inertia is not positive definite "
+                    f"at joint positions {np.round(joints, 3).tolist()} (the robot has no mass or no rotational inertia)"
                 )
 
 

@@ -104,19 +104,72 @@ class Link:
 
 
 @dataclass(frozen=True)
+class FloatingBase:
+    """A free 6-DOF joint under the root body (Pinocchio's free-flyer).
+
+    The base pose is ``placement · (R(quat), p)`` with ``q = [x y z qx qy qz qw]``;
+    its velocity ``[v; ω]`` in base coordinates. ``mass``, ``com`` and ``inertia_com``
+    are the root body's inertia (with what is welded to it) in its frame."""
+
+    joint: str
+    placement: Placement  # the joint's constant placement (identity unless a URDF floating joint has an origin)
+    mass: float
+    com: Vector3
+    inertia_com: Matrix3
+
+
+@dataclass(frozen=True)
 class Chain:
-    """What the recursions need: links from base to tip, the tip, gravity."""
+    """What the recursions need: the moving bodies, the tip, gravity.
+
+    ``links[:path]`` is the chain from the root to the body that carries the tip,
+    in that order; further links (free branches) follow in the URDF's depth-first
+    order. ``parents[i]`` is the index of link i's parent, ``-1`` for the root (the
+    fixed world, or the floating base); empty for a serial chain."""
 
     name: str
     links: tuple[Link, ...]
     tip: str
-    tip_placement: Placement  # tip frame in the last body's internal frame
+    tip_placement: Placement  # tip frame in the tip body's internal frame
     gravity: Vector3  # in the root frame
     locked: tuple[tuple[str, float], ...]  # (joint, value) for every rigid joint, URDF order
+    parents: tuple[int, ...] = ()  # () for a serial chain
+    path_length: int = 0  # 0: every link is on the path (a serial chain)
+    base: FloatingBase | None = None
 
     @property
     def n(self) -> int:
         return len(self.links)
+
+    @property
+    def serial(self) -> bool:
+        return not self.parents
+
+    @property
+    def path(self) -> range:
+        """The links from the root to the tip body."""
+        return range(self.path_length or self.n)
+
+    def parent(self, i: int) -> int:
+        return self.parents[i] if self.parents else i - 1
+
+    @property
+    def q_offset(self) -> int:
+        """Where the joints' coordinates start in q (after the base's 7, if floating)."""
+        return 7 if self.base is not None else 0
+
+    @property
+    def v_offset(self) -> int:
+        """Where the joints' rates start in q̇ and τ (after the base's 6, if floating)."""
+        return 6 if self.base is not None else 0
+
+    @property
+    def nq(self) -> int:
+        return self.n + self.q_offset
+
+    @property
+    def nv(self) -> int:
+        return self.n + self.v_offset
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -134,6 +187,8 @@ class RobotSpec:
     snap_tolerance: float = 0.0  # 0: off; else snap near-exact constant rotations (see snap_rotation)
     tip_offset: tuple[float, ...] = ()  # x y z roll pitch yaw of the task frame in the tip frame
     armature: tuple[tuple[str, float], ...] = ()  # (joint, reflected rotor inertia)
+    free_branches: bool = False  # keep the joints off the chain free (after the chain's in q)
+    floating_base: bool = False  # a free-flyer joint under the root body
 
 
 @dataclass(frozen=True)
@@ -163,29 +218,37 @@ def c_identifier(name: str) -> str:
 
 
 def load_robot(spec: RobotSpec) -> LoadedRobot:
-    """Read the URDF and reduce it to the chain from the root to ``spec.tip``."""
+    """Read the URDF and reduce it to the chain from the root to ``spec.tip`` (with the
+    free branches and the floating base where the spec asks for them)."""
     text = validate.read_urdf(spec.urdf)
     root = validate.parse_xml(text, spec.urdf)
     validate.check_structure(root, spec.urdf)
-    mimic = validate.mimic_joints(root)
-    model = _parse(text, spec.urdf)
+    coupled = validate.coupled_joints(root)
+    mjcf = validate.is_mjcf(root)
+    model = _parse(text, spec.urdf, mjcf=mjcf)
+    floating = _floating_root(model)
+    if spec.floating_base and not floating:
+        model = _parse(text, spec.urdf, free_flyer=True, mjcf=mjcf)
+        floating = True
+    base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
     model.gravity.linear = np.array(spec.gravity, dtype=float)
 
     tip_frame = _find_frame(model, spec.tip, spec.urdf)
     tip_joint = model.frames[tip_frame].parentJoint
-    chain_ids = [j for j in model.supports[tip_joint].tolist() if j != 0]
+    chain_ids = [j for j in model.supports[tip_joint].tolist() if j not in (0, base_id)]
     if not chain_ids:
         raise ModelError(f"tip frame '{spec.tip}' is attached to the root: no moving joint between them")
 
-    locks = _resolve_locks(model, spec.locks)
-    locked_ids = [j for j in range(1, model.njoints) if j in locks or j not in chain_ids]
-    free_ids = [j for j in chain_ids if j not in locked_ids]
-    if not free_ids:
+    locks = _resolve_locks(model, spec.locks, base_id)
+    locked_ids = [j for j in range(base_id + 1, model.njoints)
+                  if j in locks or (j not in chain_ids and not spec.free_branches)]
+    free_ids = [j for j in range(base_id + 1, model.njoints) if j not in locked_ids]
+    if not [j for j in chain_ids if j in free_ids]:
         raise ModelError(f"every joint between the root and '{spec.tip}' is locked: nothing moves")
-    validate.check_axes(root, spec.urdf, {model.names[j] for j in chain_ids}
+    validate.check_axes(root, spec.urdf, {model.names[j] for j in chain_ids + free_ids}
                         | {model.names[j] for j, v in locks.items() if v != 0.0})
     for j in free_ids:
-        _check_free_joint(model, j, mimic)
+        _check_free_joint(model, j, coupled, on_chain=j in chain_ids)
 
     q_ref = _locked_configuration(model, locked_ids, locks)
     reduced = _reduce(model, locked_ids, q_ref)
@@ -193,7 +256,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     _set_armature(reduced, spec.armature)
     reference_frame = _add_tip_offset(reduced, spec.tip, spec.tip_offset)
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
-    chain = _chain_from_reduced(reduced, reference_frame, spec.gravity, locked, spec.snap_tolerance)
+    chain = _chain_from_reduced(reduced, reference_frame, spec.gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
     validate.check_bodies(chain, spec.urdf)
     return LoadedRobot(
@@ -206,11 +269,17 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     )
 
 
+def _floating_root(model) -> bool:
+    """Whether the file's root joint is a URDF ``floating`` joint (Pinocchio's free-flyer)."""
+    return model.njoints > 1 and model.parents[1] == 0 and model.joints[1].shortname() == "JointModelFreeFlyer"
+
+
 def list_frames(urdf: Path) -> list[str]:
     """Every frame a tip can be (links, joints and other frames), in the model's order."""
     text = validate.read_urdf(urdf)
-    validate.check_structure(validate.parse_xml(text, urdf), urdf)
-    model = _parse(text, urdf)
+    root = validate.parse_xml(text, urdf)
+    validate.check_structure(root, urdf)
+    model = _parse(text, urdf, mjcf=validate.is_mjcf(root))
     return [f.name for f in model.frames if f.name != "universe"]
 
 
@@ -218,11 +287,18 @@ def list_frames(urdf: Path) -> list[str]:
 # Reading and checking
 
 
-def _parse(text: str, path: Path):
+def _parse(text: str, path: Path, free_flyer: bool = False, mjcf: bool = False):
+    """Pinocchio's model of a URDF (from the checked text) or an MJCF file (from its path,
+    so that its ``<include>`` files are found); with ``free_flyer``, under a free joint
+    named ``root_joint``."""
     import pinocchio as pin
 
     try:
-        return pin.buildModelFromXML(text)
+        if mjcf:
+            if free_flyer:
+                return pin.buildModelFromMJCFAndRootJoint(str(path), pin.JointModelFreeFlyer(), "root_joint")
+            return pin.buildModelFromMJCF(str(path))
+        return pin.buildModelFromXML(text, pin.JointModelFreeFlyer()) if free_flyer else pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise ModelError(f"{path}: Pinocchio cannot parse it ({first})") from err
@@ -237,13 +313,16 @@ def _find_frame(model, tip: str, path: Path) -> int:
     return model.getFrameId(tip)
 
 
-def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...]) -> dict[int, float]:
+def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...], base_id: int) -> dict[int, float]:
     """Joint id → locked value, for the joints the user named."""
     resolved: dict[int, float] = {}
     for name, value in locks:
         if not model.existJointName(name):
             raise ModelError(f"unknown joint '{name}' in --lock")
         j = model.getJointId(name)
+        if j == base_id and base_id:
+            raise ModelError(f"--lock names '{name}', the floating base: it cannot be locked "
+                             "(without --floating-base, a URDF floating root joint is the base)")
         resolved[j] = 0.0 if value is None else float(value)
         if not math.isfinite(resolved[j]):
             raise ModelError(f"locked value of joint '{name}' is not finite")
@@ -254,18 +333,20 @@ def _locked_value(model, j: int, locks: dict[int, float]) -> float:
     return locks.get(j, 0.0)
 
 
-def _check_free_joint(model, j: int, mimic: set[str]) -> None:
+def _check_free_joint(model, j: int, coupled: dict[str, str], on_chain: bool = True) -> None:
     name = model.names[j]
     kind = model.joints[j].shortname()
-    if name in mimic:
+    where = "on the chain" if on_chain else "on a free branch (--free-branches)"
+    if name in coupled:
         raise ModelError(
-            f"joint '{name}' is a <mimic> joint on the chain: lock it with --lock {name}[=VALUE]"
+            f"joint '{name}' {where} is {coupled[name]}: mimic coupling is not supported, so it would "
+            f"move independently; lock it with --lock {name}[=VALUE]"
         )
     if kind not in JOINT_KINDS:
         words = _UNSUPPORTED_WORDS.get(kind, kind)
         raise ModelError(
-            f"joint '{name}' is {words} ({kind}); only revolute, continuous and prismatic joints can be "
-            f"on the chain in this version: lock it with --lock {name}[=VALUE]"
+            f"joint '{name}' {where} is {words} ({kind}); only revolute, continuous and prismatic joints "
+            f"can move in this version (a floating joint only at the root): lock it with --lock {name}[=VALUE]"
         )
 
 
@@ -340,20 +421,28 @@ def _reduce(model, locked_ids: list[int], q_ref: np.ndarray):
 # From the reduced model to internal frames with the joint axis on +z
 
 
-def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolerance: float) -> Chain:
+def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolerance: float,
+                        floating: bool = False) -> Chain:
+    """The reduced model in internal frames: the path to the tip first, then the free
+    branches in Pinocchio's (the URDF's depth-first) order, each body's frame turned
+    so that its joint axis is ``+z``."""
     import pinocchio as pin
 
-    n = reduced.njoints - 1
-    if list(reduced.parents[1:]) != list(range(n)):
-        raise ModelError("internal error: the reduced model is not a serial chain")
+    base_id = 1 if floating else 0
+    tip_frame = reduced.frames[reduced.getFrameId(tip)]
+    path = [j for j in reduced.supports[tip_frame.parentJoint].tolist() if j not in (0, base_id)]
+    order = path + [j for j in range(base_id + 1, reduced.njoints) if j not in path]
+    index = {j: k for k, j in enumerate(order)}
+    parents = [index.get(int(reduced.parents[j]), -1) for j in order]
     data = reduced.createData()
     pin.forwardKinematics(reduced, data, pin.neutral(reduced))
+    alignments: list[np.ndarray] = []
     links = []
-    previous_alignment = np.eye(3)
-    for j in range(1, n + 1):
+    for k, j in enumerate(order):
         kind = JOINT_KINDS[reduced.joints[j].shortname()]
         motion = np.asarray(data.joints[j].S).reshape(6)  # Pinocchio's motion subspace is [linear; angular]
         alignment = axis_alignment(motion[:3] if kind == "prismatic" else motion[3:])
+        parent_alignment = alignments[parents[k]] if parents[k] >= 0 else np.eye(3)
         placement = reduced.jointPlacements[j]
         inertia = reduced.inertias[j]
         lo, hi = -math.inf, math.inf
@@ -366,8 +455,8 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
                 kind=kind,
                 armature=float(reduced.armature[reduced.joints[j].idx_v]),
                 placement=_placement(
-                    previous_alignment.T @ placement.rotation @ alignment,
-                    previous_alignment.T @ placement.translation,
+                    parent_alignment.T @ placement.rotation @ alignment,
+                    parent_alignment.T @ placement.translation,
                     snap_tolerance,
                 ),
                 mass=float(inertia.mass),
@@ -377,13 +466,14 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
                 upper=hi,
             )
         )
-        previous_alignment = alignment
-    frame = reduced.frames[reduced.getFrameId(tip)]
+        alignments.append(alignment)
+    tip_alignment = alignments[len(path) - 1]
     tip_placement = _placement(
-        previous_alignment.T @ frame.placement.rotation,
-        previous_alignment.T @ frame.placement.translation,
+        tip_alignment.T @ tip_frame.placement.rotation,
+        tip_alignment.T @ tip_frame.placement.translation,
         snap_tolerance,
     )
+    serial = parents == list(range(-1, len(order) - 1)) and len(path) == len(order)
     return Chain(
         name=reduced.name,
         links=tuple(links),
@@ -391,6 +481,22 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
         tip_placement=tip_placement,
         gravity=tuple(float(g) for g in gravity),
         locked=tuple(locked),
+        parents=() if serial else tuple(parents),
+        path_length=0 if serial else len(path),
+        base=_floating_base(reduced, snap_tolerance) if floating else None,
+    )
+
+
+def _floating_base(reduced, snap_tolerance: float) -> FloatingBase:
+    """The root body under the free-flyer joint (Pinocchio's joint 1)."""
+    inertia = reduced.inertias[1]
+    placement = reduced.jointPlacements[1]
+    return FloatingBase(
+        joint=reduced.names[1],
+        placement=_placement(placement.rotation, placement.translation, snap_tolerance),
+        mass=float(inertia.mass),
+        com=_vec3(inertia.lever),
+        inertia_com=_mat3(inertia.inertia),
     )
 
 

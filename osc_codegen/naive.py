@@ -20,29 +20,34 @@ from .spatial import Sym6, Vec6, cross_force, inertia_congruence, symmetric, tra
 
 
 def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:
-    """M(q) by the composite-rigid-body algorithm (Featherstone, Table 6.2)."""
+    """M(q) by the composite-rigid-body algorithm (Featherstone, Table 6.2), on a tree:
+    ``λ(i)`` is body i's parent."""
     n = chain.n
     composite = list(inertias)
-    for i in reversed(range(1, n)):
-        composite[i - 1] = composite[i - 1] + inertia_congruence(kin.X[i], composite[i])
+    for i in reversed(range(n)):
+        if chain.parent(i) >= 0:
+            composite[chain.parent(i)] = composite[chain.parent(i)] + inertia_congruence(kin.X[i], composite[i])
     M = ca.SX.zeros(n, n)
     for i in range(n):
         F = composite[i].apply(rec.motion_subspace(chain.links[i]))
         M[i, i] = rec.motion_subspace(chain.links[i]).dot(F)
-        for j in reversed(range(1, i + 1)):
+        j = i
+        while chain.parent(j) >= 0:
             F = transform_force_back(kin.X[j], F)
-            M[i, j - 1] = M[j - 1, i] = rec.motion_subspace(chain.links[j - 1]).dot(F)
+            j = chain.parent(j)
+            M[i, j] = M[j, i] = rec.motion_subspace(chain.links[j]).dot(F)
     return M
 
 
 def velocity_torques(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6], qd: ca.SX) -> ca.SX:
     """``C(q, q̇) q̇`` by recursive Newton–Euler at ``q̈ = 0`` without gravity."""
     v, c = rec.link_velocities(chain, kin, qd)
-    a = Vec6(ca.SX.zeros(3), ca.SX.zeros(3))
+    a: list[Vec6] = []
     forces = []
     for i in range(chain.n):
-        a = transform_motion(kin.X[i], a) + c[i]
-        forces.append(inertias[i].apply(a) + cross_force(v[i], inertias[i].apply(v[i])))
+        parent = chain.parent(i)
+        a.append(transform_motion(kin.X[i], a[parent] if parent >= 0 else Vec6(ca.SX.zeros(3), ca.SX.zeros(3))) + c[i])
+        forces.append(inertias[i].apply(a[i]) + cross_force(v[i], inertias[i].apply(v[i])))
     return rec.torques_of_body_forces(chain, kin, forces)
 
 

@@ -17,9 +17,11 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .model import Chain, Link, Placement
+from .model import Chain, FloatingBase, Link, Placement
 from .spatial import (
     Sym6,
+    quaternion_rotation,
+    sym6,
     Transform,
     Vec6,
     compliance_congruence,
@@ -65,6 +67,7 @@ class Kinematics:
 
     X: tuple[Composite, ...]
     X_tip: Transform
+    base: Transform | None = None  # root → floating base, where there is one
 
 
 #: How each body's transform ``X_i = X_J(q_i) X_T,i`` is applied: ``composed`` forms the
@@ -74,13 +77,46 @@ TRANSFORM_VARIANTS = ("composed", "factored")
 
 
 def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed") -> Kinematics:
-    """Base → tip: each body's transform from its parent; each sin and cos once."""
+    """Base → tip: each body's transform from its parent; each sin and cos once. ``q`` is
+    the whole coordinate vector (the floating base's 7 first, where there is one)."""
     X = []
     for i, link in enumerate(chain.links):
-        joint = joint_transform(link, q[i])
+        joint = joint_transform(link, q[chain.q_offset + i])
         fixed = _constant_transform(link.placement)
         X.append(Composite((compose(joint, fixed),) if variant == "composed" else (fixed, joint)))
-    return Kinematics(tuple(X), _constant_transform(chain.tip_placement))
+    base = base_transform(chain.base, q[0:7]) if chain.base is not None else None
+    return Kinematics(tuple(X), _constant_transform(chain.tip_placement), base)
+
+
+def base_transform(base: FloatingBase, q: ca.SX) -> Transform:
+    """Root → floating base for ``q = [x y z qx qy qz qw]``: the pose ``(R(quat), p)`` after
+    the joint's constant placement (the identity, unless a URDF floating joint has an origin)."""
+    R = quaternion_rotation(q[3], q[4], q[5], q[6])
+    Rc, pc = base.placement.arrays()
+    R, p = ca.mtimes(ca.DM(Rc), R), ca.DM(pc) + ca.mtimes(ca.DM(Rc), q[0:3])
+    return Transform(R.T, p)
+
+
+def base_velocity(chain: Chain, qd: ca.SX | None) -> Vec6:
+    """The floating base's spatial velocity ``[ω; v]`` from ``q̇ = [v ω ...]`` (zero
+    where there is no base or no ``qd``)."""
+    if chain.base is None or qd is None:
+        return zero6()
+    return Vec6(qd[3:6], qd[0:3])
+
+
+def base_force(tau: ca.SX | None) -> Vec6:
+    """The wrench ``[n; f]`` on the floating base from ``τ = [f n ...]``."""
+    return zero6() if tau is None else Vec6(tau[3:6], tau[0:3])
+
+
+def generalized_forces(chain: Chain, joint_torques, base: Vec6 | None) -> ca.SX:
+    """``τ`` in the API's order: the base's ``[f; n]`` (floating base only), then the joints'."""
+    tau = ca.vertcat(*joint_torques)
+    if chain.base is None:
+        return tau
+    assert base is not None
+    return ca.vertcat(base.lin, base.ang, tau)
 
 
 def joint_transform(link: Link, q) -> Transform:
@@ -108,6 +144,29 @@ class ArticulatedBody:
     D_inv: tuple[ca.SX, ...]
     Ia: tuple[Sym6, ...]
     I: tuple[Sym6, ...]  # the rigid bodies' own inertias ``I_i``
+    base: "FloatingBody | None" = None
+
+
+@dataclass(frozen=True)
+class FloatingBody:
+    """The floating base's rigid inertia, its articulated inertia ``I^A_0`` (its six
+    joint coordinates free, so ``D_0 = I^A_0`` is a 6×6) and the Cholesky factor of it."""
+
+    I: Sym6
+    IA: Sym6
+    factor: "Cholesky"
+
+    def acceleration(self, force: Vec6) -> Vec6:
+        """``(I^A_0)⁻¹ f`` with the factor."""
+        return vec6_of(solve(self.factor, force.stacked()))
+
+    def compliance(self) -> Sym6:
+        """``Ω_0 = (I^A_0)⁻¹``: the base's compliance (eq. 58 with ``S_0 = 1``)."""
+        return sym6(inverse(self.factor))
+
+
+def vec6_of(v: ca.SX) -> Vec6:
+    return Vec6(v[0:3], v[3:6])
 
 
 #: The payload's layout: mass [kg], centre of mass in the tip frame [m], and the
@@ -119,16 +178,24 @@ def body_inertias(chain: Chain, kin: Kinematics, payload: ca.SX | None = None) -
     """Each body's spatial inertia ``I_i`` at its origin; with ``payload`` (see
     PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``."""
     inertias = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
+    tip_body = chain.path[-1]
     if payload is not None:
         m, c, I = payload[0], payload[1:4], payload[4:10]
         inertia_com = ca.vertcat(ca.horzcat(I[0], I[1], I[2]), ca.horzcat(I[1], I[3], I[4]),
                                  ca.horzcat(I[2], I[4], I[5]))
-        inertias[-1] = inertias[-1] + inertia_congruence(kin.X_tip, rigid_body_inertia(m, c, inertia_com))
+        inertias[tip_body] = inertias[tip_body] + inertia_congruence(kin.X_tip, rigid_body_inertia(m, c, inertia_com))
     return inertias
 
 
+def base_inertia(chain: Chain) -> Sym6 | None:
+    """The floating base's rigid inertia, where there is one."""
+    base = chain.base
+    return None if base is None else rigid_body_inertia(base.mass, base.com, base.inertia_com)
+
+
 def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX | None = None) -> ArticulatedBody:
-    """Eq. 37: ``I^A_{i−1} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the tip to the base.
+    """Eq. 37: ``I^A_{λ(i)} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the leaves to the
+    root (``λ(i)`` the parent; the floating base, where there is one, collects the rest).
 
     ``one`` is the numerator of the reciprocals: 1, or a symbol in a float build (see
     ``functions._build``); ``payload`` a runtime inertia on the tip (see body_inertias)."""
@@ -139,15 +206,21 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
     D: list[ca.SX] = [ca.SX(0)] * n
     D_inv: list[ca.SX] = [ca.SX(0)] * n
     Ia: list[Sym6] = [IA[0]] * n
+    I_base = base_inertia(chain)
+    IA_base = I_base
     for i in reversed(range(n)):
         S = motion_subspace(chain.links[i])
         U[i] = IA[i].apply(S)
         D[i] = S.dot(U[i]) + chain.links[i].armature
         D_inv[i] = one / D[i]
         Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
-        if i > 0:
-            IA[i - 1] = IA[i - 1] + inertia_congruence(kin.X[i], Ia[i])
-    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I))
+        parent = chain.parent(i)
+        if parent >= 0:
+            IA[parent] = IA[parent] + inertia_congruence(kin.X[i], Ia[i])
+        elif IA_base is not None:
+            IA_base = IA_base + inertia_congruence(kin.X[i], Ia[i])
+    base = None if IA_base is None else FloatingBody(I_base, IA_base, cholesky(IA_base.dense(), one=one))
+    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), base)
 
 
 # --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
@@ -178,11 +251,13 @@ def project_compliance(W: Sym6, U: Vec6, D_inv, k: int) -> Sym6:
 
 
 def compliance_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> Sym6:
-    """Eq. 58 from ``Ω_0 = 0``: ``Ω_i = ψ_i* (X_i Ω_{i−1} X_iᵀ) ψ_i + S_i D_i⁻¹ S_iᵀ``;
-    returns the compliance at the tip frame in tip coordinates (eq. 60–61)."""
+    """Eq. 58 from ``Ω_0 = 0`` (a fixed root) or ``Ω_0 = (I^A_0)⁻¹`` (a floating base),
+    along the path to the tip: ``Ω_i = ψ_i* (X_i Ω_{i−1} X_iᵀ) ψ_i + S_i D_i⁻¹ S_iᵀ``;
+    returns the compliance at the tip frame in tip coordinates (eq. 60–61). Free
+    branches enter only through the articulated inertias of the path."""
     zero = ca.SX.zeros(3, 3)
-    W = Sym6(zero, zero, zero)
-    for i in range(chain.n):
+    W = Sym6(zero, zero, zero) if art.base is None else art.base.compliance()
+    for i in chain.path:
         W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i],
                                subspace_index(chain.links[i]))
     return compliance_congruence(kin.X_tip, W)
@@ -201,17 +276,17 @@ class TipMotion:
 
 
 def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[list[Vec6], list[Vec6]]:
-    """Base → tip: each body's spatial velocity ``v_i = X_i v_{i−1} + S_i q̇_i`` and its
+    """Root → leaves: each body's spatial velocity ``v_i = X_i v_{λ(i)} + S_i q̇_i`` and its
     velocity-product acceleration ``c_i = v_i × S_i q̇_i`` (zero where ``qd`` is None)."""
     v: list[Vec6] = []
     c: list[Vec6] = []
-    previous = zero6()
+    root = base_velocity(chain, qd)
     for i in range(chain.n):
-        vJ = motion_subspace(chain.links[i]).scaled(qd[i]) if qd is not None else zero6()
-        v_i = transform_motion(kin.X[i], previous) + vJ
+        parent = chain.parent(i)
+        vJ = motion_subspace(chain.links[i]).scaled(qd[chain.v_offset + i]) if qd is not None else zero6()
+        v_i = transform_motion(kin.X[i], v[parent] if parent >= 0 else root) + vJ
         v.append(v_i)
         c.append(cross_motion(v_i, vJ))
-        previous = v_i
     return v, c
 
 
@@ -220,50 +295,62 @@ def free_tip_acceleration(
     tau: ca.SX | None = None,
 ) -> TipMotion:
     """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
-    eqs. 69–72 base → tip for the accelerations) at joint torques ``tau`` (zero where
-    None). Gravity enters as the base acceleration ``a_0 = −g``; the result is the
-    true tip acceleration."""
+    eqs. 69–72 base → tip for the accelerations) at generalized forces ``tau`` (zero
+    where None). Gravity enters as the base acceleration ``a_0 = −g``; the result is the
+    true tip acceleration. A floating base's acceleration is ``(I^A_0)⁻¹ (τ_0 − p^A_0)``
+    without gravity, which only adds ``g`` to every body's (it falls with them)."""
     n = chain.n
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
     v, c = link_velocities(chain, kin, qd)
 
-    # Bias forces, tip → base (the paper's z(k), eq. 64-66).
+    # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
     pA = [cross_force(v[i], art.I[i].apply(v[i])) for i in range(n)]
+    v_base = base_velocity(chain, qd)
+    pA_base = cross_force(v_base, art.base.I.apply(v_base)) if art.base is not None else None
     u: list[ca.SX] = [ca.SX(0)] * n
     for i in reversed(range(n)):
-        u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[i] if tau is not None else 0)
+        u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[chain.v_offset + i] if tau is not None else 0)
         pa = pA[i] + art.Ia[i].apply(c[i]) + art.U[i].scaled(art.D_inv[i] * u[i])
-        if i > 0:
-            pA[i - 1] = pA[i - 1] + transform_force_back(kin.X[i], pa)
+        parent = chain.parent(i)
+        if parent >= 0:
+            pA[parent] = pA[parent] + transform_force_back(kin.X[i], pa)
+        elif pA_base is not None:
+            pA_base = pA_base + transform_force_back(kin.X[i], pa)
 
-    # Accelerations, base → tip, from a_0 = −g; the true one adds X_{i,0} g back.
-    a = Vec6(ca.SX.zeros(3), -g)
-    g_body = g
-    for i in range(n):
+    # Accelerations, root → tip along the path, from a_0 = −g; the true one adds X_{i,0} g back.
+    if art.base is None:
+        a, g_body = Vec6(ca.SX.zeros(3), -g), g
+    else:
+        a, g_body = art.base.acceleration(base_force(tau) - pA_base), ca.mtimes(kin.base.E, g)
+    for i in chain.path:
         a_prime = transform_motion(kin.X[i], a) + c[i]
         qdd = art.D_inv[i] * (u[i] - art.U[i].dot(a_prime))
         a = a_prime + motion_subspace(chain.links[i]).scaled(qdd)
         g_body = ca.mtimes(kin.X[i].E, g_body)
     a_tip = transform_motion(kin.X_tip, a)
     g_tip = ca.mtimes(kin.X_tip.E, g_body)
-    v_tip = transform_motion(kin.X_tip, v[-1])
+    v_tip = transform_motion(kin.X_tip, v[chain.path[-1]])
     return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
 
 
 def bias_tip_acceleration(chain: Chain, kin: Kinematics, qd: ca.SX) -> TipMotion:
-    """The tip's acceleration at ``q̈ = 0`` (so ``β̇ = J̇ q̇``): ``a_i = X_i a_{i−1} + c_i``."""
+    """The tip's acceleration at ``q̈ = 0`` (so ``β̇ = J̇ q̇``): ``a_i = X_i a_{i−1} + c_i``
+    along the path (a floating base's acceleration is zero too)."""
     v, c = link_velocities(chain, kin, qd)
     a = zero6()
-    for i in range(chain.n):
+    for i in chain.path:
         a = transform_motion(kin.X[i], a) + c[i]
-    return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, v[-1]))
+    return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, v[chain.path[-1]]))
 
 
-def frame_poses(kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
-    """Base → tip: ``(⁰p, ⁰R)`` of every body frame and, last, of the tip frame."""
+def frame_poses(chain: Chain, kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
+    """Root → tip along the path: ``(⁰p, ⁰R)`` of every body frame and, last, of the tip
+    frame (from the floating base's pose, where there is one)."""
     R, p = ca.SX.eye(3), ca.SX.zeros(3)
+    if kin.base is not None:
+        R, p = kin.base.E.T, kin.base.r
     poses = []
-    for X in kin.X + (kin.X_tip,):
+    for X in tuple(kin.X[i] for i in chain.path) + (kin.X_tip,):
         step = flatten(X)
         p = p + ca.mtimes(R, step.r)
         R = ca.mtimes(R, step.E.T)
@@ -271,22 +358,30 @@ def frame_poses(kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
     return poses
 
 
-def tip_pose(kin: Kinematics) -> tuple[ca.SX, ca.SX]:
+def tip_pose(chain: Chain, kin: Kinematics) -> tuple[ca.SX, ca.SX]:
     """``(⁰p_tip, ⁰R_tip)``: the tip's position and axes in the root frame (base → tip)."""
-    return frame_poses(kin)[-1]
+    return frame_poses(chain, kin)[-1]
 
 
 def task_jacobian(chain: Chain, kin: Kinematics, frame: str, rows: list[int]) -> ca.SX:
     """J by forward kinematics, ``[linear; angular]``: in root axes, column i is
     ``[z_i × (p_tip − p_i); z_i]`` for a revolute joint and ``[z_i; 0]`` for a prismatic
-    one (body i's ``z`` axis is its joint axis and its origin lies on it); the local
-    frame rotates it into the tip's axes. The selected rows."""
-    poses = frame_poses(kin)
+    one (body i's ``z`` axis is its joint axis and its origin lies on it), zero off the
+    path; a floating base's six columns are ``[R_b; 0]`` (its linear velocity in its
+    axes) and ``[−(p_tip − p_b)× R_b; R_b]`` (its angular velocity). The local frame
+    rotates it into the tip's axes. The selected rows."""
+    poses = frame_poses(chain, kin)
     p_tip, R_tip = poses[-1]
-    columns = []
-    for link, (p, R) in zip(chain.links, poses[:-1]):
+    columns = [ca.SX.zeros(6)] * chain.n
+    for i, (p, R) in zip(chain.path, poses[:-1]):
         z = R[:, 2]
-        columns.append(ca.vertcat(z, ca.SX.zeros(3)) if link.prismatic else ca.vertcat(ca.cross(z, p_tip - p), z))
+        columns[i] = ca.vertcat(z, ca.SX.zeros(3)) if chain.links[i].prismatic \
+            else ca.vertcat(ca.cross(z, p_tip - p), z)
+    if kin.base is not None:
+        R_b = kin.base.E.T
+        base_columns = [ca.vertcat(R_b, ca.SX.zeros(3, 3)),
+                        ca.vertcat(-ca.mtimes(ca.skew(p_tip - kin.base.r), R_b), R_b)]
+        columns = base_columns + columns
     J = ca.horzcat(*columns)
     if frame == "local":
         J = ca.vertcat(ca.mtimes(R_tip.T, J[0:3, :]), ca.mtimes(R_tip.T, J[3:6, :]))
@@ -304,26 +399,37 @@ def flatten(X: Transform | Composite) -> Transform:
 
 
 def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -> ca.SX:
-    """``g(q)``, the joint torques that hold the robot still against gravity: the
-    recursive Newton–Euler sweeps at ``q̇ = q̈ = 0`` with ``a_0 = −g``."""
+    """``g(q)``, the generalized forces that hold the robot still against gravity: the
+    recursive Newton–Euler sweeps at ``q̇ = q̈ = 0`` with ``a_0 = −g`` (a floating base
+    held still too)."""
     g = ca.SX(ca.DM(chain.gravity))
-    a = Vec6(ca.SX.zeros(3), -g)
+    root = Vec6(ca.SX.zeros(3), -g)
+    base = None
+    if kin.base is not None:
+        root = transform_motion(kin.base, root)
+        base = base_inertia(chain).apply(root)
+    a: list[Vec6] = []
     forces = []
     for i in range(chain.n):
-        a = transform_motion(kin.X[i], a)
-        forces.append(inertias[i].apply(a))
-    return torques_of_body_forces(chain, kin, forces)
+        parent = chain.parent(i)
+        a.append(transform_motion(kin.X[i], a[parent] if parent >= 0 else root))
+        forces.append(inertias[i].apply(a[i]))
+    return torques_of_body_forces(chain, kin, forces, base)
 
 
-def torques_of_body_forces(chain: Chain, kin: Kinematics, forces: list[Vec6]) -> ca.SX:
-    """Newton–Euler's tip → base sweep: ``τ_i = S_iᵀ f_i`` with ``f_{i−1} += X_iᵀ f_i``."""
+def torques_of_body_forces(chain: Chain, kin: Kinematics, forces: list[Vec6], base: Vec6 | None = None) -> ca.SX:
+    """Newton–Euler's leaves → root sweep: ``τ_i = S_iᵀ f_i`` with ``f_{λ(i)} += X_iᵀ f_i``;
+    a floating base's wrench ``base`` collects what reaches the root."""
     forces = list(forces)
-    tau = ca.SX.zeros(chain.n)
+    tau = [ca.SX(0)] * chain.n
     for i in reversed(range(chain.n)):
         tau[i] = motion_subspace(chain.links[i]).dot(forces[i])
-        if i > 0:
-            forces[i - 1] = forces[i - 1] + transform_force_back(kin.X[i], forces[i])
-    return tau
+        parent = chain.parent(i)
+        if parent >= 0:
+            forces[parent] = forces[parent] + transform_force_back(kin.X[i], forces[i])
+        elif base is not None:
+            base = base + transform_force_back(kin.X[i], forces[i])
+    return generalized_forces(chain, tau, base)
 
 
 def classical_acceleration(motion: TipMotion) -> ca.SX:
@@ -434,15 +540,15 @@ def inverse(f: Cholesky) -> ca.SX:
 
 
 def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str, R_tip: ca.SX | None) -> ca.SX:
-    """Eq. 39: ``f_n = X_tipᵀ F``, ``τ_i = S_iᵀ f_i``, ``f_{i−1} = X_iᵀ f_i``.
-    ``F`` is ``[force; moment]`` in the task frame, applied at the tip point."""
+    """Eq. 39: ``f_n = X_tipᵀ F``, ``τ_i = S_iᵀ f_i``, ``f_{i−1} = X_iᵀ f_i`` along the path
+    (zero off it; a floating base takes what reaches the root). ``F`` is
+    ``[force; moment]`` in the task frame, applied at the tip point."""
     force, moment = F[0:3], F[3:6]
     if frame == "world":
         force, moment = ca.mtimes(R_tip.T, force), ca.mtimes(R_tip.T, moment)
     f = transform_force_back(kin.X_tip, Vec6(moment, force))
-    tau = ca.SX.zeros(chain.n)
-    for i in reversed(range(chain.n)):
+    tau = [ca.SX(0)] * chain.n
+    for i in reversed(chain.path):
         tau[i] = motion_subspace(chain.links[i]).dot(f)
-        if i > 0:
-            f = transform_force_back(kin.X[i], f)
-    return tau
+        f = transform_force_back(kin.X[i], f)
+    return generalized_forces(chain, tau, f)

@@ -52,7 +52,10 @@ class ReferenceValues:
 class Reference:
     """Pinocchio evaluated on the reduced model of a :class:`~osc_codegen.model.LoadedRobot`."""
 
-    def __init__(self, model, tip: str, frame: str, task_rows: list[int] | None = None):
+    def __init__(self, model, tip: str, frame: str, task_rows: list[int] | None = None,
+                 joint_order: tuple[str, ...] | None = None):
+        """``joint_order``: the names of the moving joints in osc-codegen's q (the chain's,
+        then free branches'; a floating base is always first); Pinocchio's order if None."""
         import pinocchio as pin
 
         self._pin = pin
@@ -63,29 +66,55 @@ class Reference:
         self.rows = list(range(6)) if task_rows is None else list(task_rows)
         self._tip_joint = model.frames[self.frame_id].parentJoint
         self._tip_placement = model.frames[self.frame_id].placement
+        self.floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+        self._layout = self._coordinates(joint_order)
+        # perm[k]: Pinocchio's velocity index of osc-codegen's velocity k
+        self.perm = np.empty(model.nv, dtype=int)
+        for j, (iq, iv) in self._layout.items():
+            joint = model.joints[j]
+            self.perm[iv:iv + joint.nv] = np.arange(joint.idx_v, joint.idx_v + joint.nv)
+
+    def _coordinates(self, joint_order: tuple[str, ...] | None) -> dict[int, tuple[int, int]]:
+        """Pinocchio joint id → (index in osc-codegen's q, index in its q̇)."""
+        model = self.model
+        offset = 1 if self.floating else 0
+        ids = list(range(1 + offset, model.njoints)) if joint_order is None \
+            else [model.getJointId(name) for name in joint_order]
+        layout = {1: (0, 0)} if self.floating else {}
+        for k, j in enumerate(ids):
+            layout[j] = (7 * offset + k, 6 * offset + k)
+        return layout
 
     @staticmethod
     def of(robot, options) -> "Reference":
         """The reference for a :class:`~osc_codegen.model.LoadedRobot` generated with ``options``."""
-        return Reference(robot.reference, robot.reference_frame, options.frame, options.task_indices)
+        return Reference(robot.reference, robot.reference_frame, options.frame, options.task_indices,
+                         robot.chain.joints)
 
     def pinocchio_q(self, q: np.ndarray) -> np.ndarray:
-        """One coordinate per joint (osc-codegen's q) → Pinocchio's, where a continuous
-        joint has two: ``(cos θ, sin θ)``."""
+        """osc-codegen's q (one coordinate per joint, a floating base's 7 first) →
+        Pinocchio's, where a continuous joint has two: ``(cos θ, sin θ)``."""
         out = np.empty(self.model.nq)
-        for j in range(1, self.model.njoints):
+        for j, (iq, _) in self._layout.items():
             joint = self.model.joints[j]
-            angle = q[joint.idx_v]
-            if joint.nq == 2:
-                out[joint.idx_q], out[joint.idx_q + 1] = np.cos(angle), np.sin(angle)
+            if joint.nq == 7:
+                out[joint.idx_q:joint.idx_q + 7] = q[iq:iq + 7]
+            elif joint.nq == 2:
+                out[joint.idx_q], out[joint.idx_q + 1] = np.cos(q[iq]), np.sin(q[iq])
             else:
-                out[joint.idx_q] = angle
+                out[joint.idx_q] = q[iq]
+        return out
+
+    def pinocchio_v(self, v: np.ndarray) -> np.ndarray:
+        """A velocity (or torque) vector in osc-codegen's order → Pinocchio's."""
+        out = np.empty(self.model.nv)
+        out[self.perm] = v
         return out
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The task rows of the tip frame's Jacobian in the task frame (``[linear; angular]`` order)."""
         J = self._pin.computeFrameJacobian(self.model, self.data, self.pinocchio_q(q), self.frame_id, self.rf)
-        return J[self.rows]
+        return J[self.rows][:, self.perm]
 
     def values(self, q: np.ndarray, qd: np.ndarray, payload: np.ndarray | None = None) -> ReferenceValues:
         """Every reference quantity at ``(q, q̇)``; with ``payload`` (the generated code's
@@ -104,13 +133,15 @@ class Reference:
     def _values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
         pin, model, data = self._pin, self.model, self.data
         J = self.jacobian(q)
-        q = self.pinocchio_q(q)
+        q, v = self.pinocchio_q(q), self.pinocchio_v(qd)
+        perm = self.perm
         M = pin.crba(model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
-        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-        dJ = pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf)[self.rows]
-        h = pin.nonLinearEffects(model, data, q, qd)
-        g = pin.computeGeneralizedGravity(model, data, q)
+        M = M[np.ix_(perm, perm)]
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        dJ = pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf)[self.rows][:, perm]
+        h = pin.nonLinearEffects(model, data, q, v)[perm]
+        g = pin.computeGeneralizedGravity(model, data, q)[perm]
         Minv_JT = np.linalg.solve(M, J.T)
         omega = J @ Minv_JT
         omega = 0.5 * (omega + omega.T)
@@ -137,11 +168,17 @@ class Reference:
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """osc-codegen's q, uniform within the joint limits (clipped to ±π where a limit is
-        wider or absent, as for a continuous joint or a URDF's ``lower="0" upper="0"``)."""
-        lo, hi = np.full(self.model.nv, -np.pi), np.full(self.model.nv, np.pi)
-        for j in range(1, self.model.njoints):
+        wider or absent, as for a continuous joint or a URDF's ``lower="0" upper="0"``); a
+        floating base anywhere in the unit cube with a uniformly random orientation."""
+        nq = self.model.nv + (1 if self.floating else 0)
+        lo, hi = np.full(nq, -np.pi), np.full(nq, np.pi)
+        for j, (iq, _) in self._layout.items():
             joint = self.model.joints[j]
             low, high = self.model.lowerPositionLimit[joint.idx_q], self.model.upperPositionLimit[joint.idx_q]
             if joint.nq == 1 and low < high:
-                lo[joint.idx_v], hi[joint.idx_v] = max(low, -np.pi), min(high, np.pi)
-        return rng.uniform(lo, hi)
+                lo[iq], hi[iq] = max(low, -np.pi), min(high, np.pi)
+        q = rng.uniform(lo, hi)
+        if self.floating:
+            quaternion = rng.normal(size=4)
+            q[0:3], q[3:7] = rng.uniform(-1.0, 1.0, 3), quaternion / np.linalg.norm(quaternion)
+        return q

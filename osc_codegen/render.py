@@ -69,12 +69,14 @@ def render_package(
         "tip": c_comment(chain.tip),
         "frame": options.frame,
         "algorithm": options.algorithm,
-        "nq": chain.n,
-        "nv": chain.n,
+        "nq": chain.nq,
+        "nv": chain.nv,
         "task_dim": options.task_dim,
         "task": " ".join(options.task),
         "pivot_threshold": c_literal(options.pivot_threshold, options.real),
-        "joints": [(c_comment(link.joint), link.kind) for link in chain.links],
+        "joints": [(_coordinate_label(chain, k), c_comment(link.joint), _kind_label(chain, k))
+                   for k, link in enumerate(chain.links)],
+        "base": c_comment(chain.base.joint) if chain.base is not None else None,
         "gravity": " ".join(repr(g) for g in chain.gravity),
         "functions": [_function_context(b, chain, name, options) for b in built],
         "casadi_code": casadi_source(built, name, options.real),
@@ -94,6 +96,17 @@ def render_package(
     if report:
         files["REPORT.md"] = env.get_template("REPORT.md.jinja").render(_report_context(robot, built, manifest))
     return Package(name, files, manifest)
+
+
+def _coordinate_label(chain, k: int) -> str:
+    """Where joint ``k`` sits in q (and, with a floating base, in q̇)."""
+    if chain.base is None:
+        return str(k)
+    return f"{chain.q_offset + k} (qd {chain.v_offset + k})"
+
+
+def _kind_label(chain, k: int) -> str:
+    return chain.links[k].kind + ("" if k in chain.path else ", free branch")
 
 
 def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, report: bool = False) -> Package:
@@ -167,7 +180,7 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         + (["&one"] if real == "float" else []),
         "one": real == "float",
         "res_pointers": results,
-        "outputs": [(a.name, argument_size(a, chain.n, options.task_dim)) for a in spec.outputs],
+        "outputs": [(a.name, argument_size(a, chain, options.task_dim)) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
         "refuse_if": f"!(damping > {c_literal(0.0, real)}) || !(damping <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
         if spec.check == "damped" else None,
@@ -191,11 +204,13 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
     return {
         "name": name,
         "robot": chain.name,
-        "nq": chain.n,
-        "nv": chain.n,
+        "nq": chain.nq,
+        "nv": chain.nv,
         "task_dim": options.task_dim,
         "task": list(options.task),
         "joints": list(chain.joints),
+        "floating_base": chain.base.joint if chain.base is not None else None,
+        "free_branches": [link.joint for k, link in enumerate(chain.links) if k not in chain.path],
         "tip": chain.tip,
         "frame": options.frame,
         "gravity": list(chain.gravity),
@@ -214,11 +229,11 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
                 "arguments": [
-                    {"name": a.name, "direction": "in", "shape": argument_shape(a.size, chain.n, options.task_dim)}
+                    {"name": a.name, "direction": "in", "shape": argument_shape(a.size, chain, options.task_dim)}
                     for a in b.spec.inputs
                 ]
                 + [
-                    {"name": a.name, "direction": "out", "shape": argument_shape(a.size, chain.n, options.task_dim)}
+                    {"name": a.name, "direction": "out", "shape": argument_shape(a.size, chain, options.task_dim)}
                     for a in b.spec.outputs
                 ],
                 "returns": _RETURNS[b.spec.check],

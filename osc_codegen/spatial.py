@@ -227,3 +227,15 @@ def compliance_congruence(X: AnyTransform, W: Sym6) -> Sym6:
 def rotate_sym6(E: ca.SX, W: Sym6) -> Sym6:
     """``diag(E, E) W diag(E, E)ᵀ``: the same operator in rotated axes."""
     return Sym6(rotate_symmetric(E, W.A), ca.mtimes(ca.mtimes(E, W.B), E.T), rotate_symmetric(E, W.C))
+
+
+def quaternion_rotation(x, y, z, w) -> ca.SX:
+    """The rotation of the quaternion ``w + x i + y j + z k`` (Pinocchio's ``[x y z w]``)
+    divided by its squared norm: a proper rotation for any non-zero quaternion, the
+    usual formula for a unit one."""
+    s = 2.0 / (x * x + y * y + z * z + w * w)
+    return ca.vertcat(
+        ca.horzcat(1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)),
+        ca.horzcat(s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w)),
+        ca.horzcat(s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y)),
+    )

@@ -1,4 +1,4 @@
-"""Validation of a URDF before and after Pinocchio parses it.
+"""Validation of a URDF (or an MJCF file) before and after Pinocchio parses it.
 
 Pinocchio's URDF parser (through urdfdom) accepts many broken files without a
 word: an unparsable number becomes 0, a link with two parents is added twice,
@@ -127,13 +127,22 @@ def parse_xml(text: str, path: Path) -> Node:
         parser.Parse(text, True)
     except xml.parsers.expat.ExpatError as err:
         raise _error(f"{path}:{err.lineno}: not well-formed XML ({xml.parsers.expat.errors.messages[err.code]})") from err
-    if not root or root[0].tag != "robot":
-        raise _error(f"{path}: the top element is <{root[0].tag if root else ''}>, not <robot>")
+    if not root or root[0].tag not in ("robot", "mujoco"):
+        raise _error(f"{path}: the top element is <{root[0].tag if root else ''}>, not <robot> (URDF) "
+                     "or <mujoco> (MJCF)")
     return root[0]
+
+
+def is_mjcf(root: Node) -> bool:
+    """Whether the file is MuJoCo's MJCF (top element ``<mujoco>``) rather than URDF."""
+    return root.tag == "mujoco"
 
 
 def check_structure(root: Node, path: Path) -> None:
     """Everything the file must satisfy before Pinocchio sees it."""
+    if is_mjcf(root):
+        _check_mjcf(root, path)
+        return
     _check_xacro(root, path)
     _check_numbers(root, path)
     links = root.findall("link")
@@ -181,13 +190,67 @@ def check_structure(root: Node, path: Path) -> None:
                      f"'{roots[0]}': the joints form a cycle")
 
 
-def mimic_joints(root: Node) -> set[str]:
-    """Joints with a ``<mimic>`` element (Pinocchio makes them independent joints)."""
-    return {j.attrib["name"] for j in root.findall("joint") if j.find("mimic") is not None}
+def coupled_joints(root: Node) -> dict[str, str]:
+    """Joints whose motion another joint dictates, with how, in words: URDF ``<mimic>``
+    joints and MJCF ``<equality><joint joint1=…>`` couplings. Pinocchio's parsers make
+    each an independent joint, so none may move."""
+    if is_mjcf(root):
+        return {node.attrib["joint1"]: f"coupled to '{node.attrib.get('joint2', '?')}' by an MJCF "
+                f"<equality><joint> constraint (line {node.line})"
+                for equality in root.iter() if equality.tag == "equality"
+                for node in equality.findall("joint") if "joint1" in node.attrib}
+    return {j.attrib["name"]: "a <mimic> joint" for j in root.findall("joint") if j.find("mimic") is not None}
+
+
+#: Numeric attributes of MJCF elements the model is built from, and how many numbers each holds.
+_MJCF_NUMERIC = {
+    "body": {"pos": 3, "quat": 4, "euler": 3, "axisangle": 4},
+    "joint": {"pos": 3, "axis": 3, "range": 2, "armature": 1, "ref": 1},
+    "inertial": {"pos": 3, "quat": 4, "euler": 3, "mass": 1, "diaginertia": 3, "fullinertia": 6},
+}
+
+
+def _check_mjcf(root: Node, path: Path) -> None:
+    """The numbers of bodies, joints and inertias are finite; a hinge or slide axis is not
+    zero; the joint count is within :data:`MAX_JOINTS`. (Pinocchio's MJCF parser reads
+    the rest; ``<include>`` files are read by it, not checked here.)"""
+    joints = [node for node in root.iter() if node.tag in ("joint", "freejoint") and node.parent is not None
+              and node.parent.tag == "body"]
+    if len(joints) > MAX_JOINTS:
+        raise _error(f"{path}: {len(joints)} joints, over the limit of {MAX_JOINTS}")
+    for node in root.iter():
+        if node.parent is None or (node.tag == "joint" and node.parent.tag != "body"):
+            continue
+        for key, count in _MJCF_NUMERIC.get(node.tag, {}).items():
+            if key in node.attrib:
+                _check_number_list(node, key, count, path, f"of <{node.parent.tag} name='{node.parent.attrib.get('name', '?')}'>"
+                                   if node.tag == "inertial" else f"'{node.attrib.get('name', '?')}'")
+    for node in joints:
+        if node.tag == "joint" and node.attrib.get("type", "hinge") in ("hinge", "slide") and "axis" in node.attrib:
+            axis = np.array([float(v) for v in node.attrib["axis"].split()])
+            if not np.linalg.norm(axis) > 1e-12:
+                raise _error(f"{path}:{node.line}: joint '{node.attrib.get('name', '?')}' has a zero axis "
+                             f"'{node.attrib['axis']}'")
+
+
+def _check_number_list(node: Node, key: str, count: int, path: Path, owner: str) -> None:
+    raw = node.attrib[key]
+    words = raw.split()
+    where = f"{path}:{node.line}: <{node.tag}> {key}='{raw}' {owner}"
+    if len(words) != count:
+        raise _error(f"{where} needs {count} number{'s' if count > 1 else ''}")
+    for word in words:
+        try:
+            value = float(word)
+        except ValueError:
+            raise _error(f"{where}: '{word}' is not a number") from None
+        if not math.isfinite(value):
+            raise _error(f"{where}: '{word}' is not finite")
 
 
 def check_axes(root: Node, path: Path, names: set[str]) -> None:
-    """Each moving joint in ``names`` needs a finite, non-zero axis (urdfdom accepts ``0 0 0``)."""
+    """Each moving joint in ``names`` needs a finite, non-zero axis (urdfdom accepts ``0 0 0``;
+    an MJCF file's axes are checked with its structure)."""
     for joint in root.findall("joint"):
         name = joint.attrib["name"]
         if name not in names or joint.attrib.get("type") not in MOVING_KINDS:
@@ -235,20 +298,8 @@ def _check_xacro(root: Node, path: Path) -> None:
 def _check_numbers(root: Node, path: Path) -> None:
     for node in root.iter():
         for key, count in _NUMERIC.get(node.tag, {}).items():
-            if key not in node.attrib:
-                continue
-            raw = node.attrib[key]
-            words = raw.split()
-            where = f"{path}:{node.line}: <{node.tag}> {key}='{raw}' of {node.owner()}"
-            if len(words) != count:
-                raise _error(f"{where} needs {count} number{'s' if count > 1 else ''}")
-            for word in words:
-                try:
-                    value = float(word)
-                except ValueError:
-                    raise _error(f"{where}: '{word}' is not a number") from None
-                if not math.isfinite(value):
-                    raise _error(f"{where}: '{word}' is not finite")
+            if key in node.attrib:
+                _check_number_list(node, key, count, path, f"of {node.owner()}")
 
 
 def _unique_names(nodes: list[Node], kind: str, path: Path) -> set[str]:

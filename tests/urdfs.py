@@ -63,3 +63,77 @@ def with_branch(chain: str, kind: str = "continuous") -> str:
         '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>\n'
     )
     return chain.replace("</robot>\n", branch + "</robot>\n")
+
+
+def random_tree(n: int, seed: int, kinds: tuple[str, ...] = ("revolute",), name: str = "random_tree",
+                floating_root: bool = False, path: int = 6) -> str:
+    """A tree of ``n`` moving links: ``link1 … link<path>`` a chain to the tip, each further
+    link hung on a random earlier one (so Pinocchio's depth-first order interleaves the
+    branches with the chain), with random axes, placements and inertias. With
+    ``floating_root``, a ``world`` link holds the base through a URDF ``floating`` joint."""
+    rng = np.random.default_rng(seed)
+    parts = [f'<?xml version="1.0"?>\n<robot name="{name}">\n']
+    if floating_root:
+        parts.append('  <link name="world"/>\n')
+        parts.append('  <joint name="base_free" type="floating">\n    <parent link="world"/>\n'
+                     '    <child link="base"/>\n  </joint>\n')
+        parts.append(f'  <link name="base">\n{_inertial(rng)}  </link>\n')
+    else:
+        parts.append('  <link name="base"/>\n')
+    for i in range(1, n + 1):
+        parent = "base" if i == 1 else f"link{i - 1 if i <= path else rng.integers(1, i)}"
+        axis = rng.normal(size=3) if i % 2 else np.eye(3)[i % 3]
+        kind = kinds[(i - 1) % len(kinds)]
+        limit = '    <limit lower="-2.5" upper="2.5" effort="100" velocity="2"/>\n' if kind != "continuous" else ""
+        parts.append(f'  <link name="link{i}">\n{_inertial(rng)}  </link>\n')
+        parts.append(
+            f'  <joint name="joint{i}" type="{kind}">\n'
+            f'    <parent link="{parent}"/>\n    <child link="link{i}"/>\n'
+            f'    <origin xyz="{_fmt(rng.uniform(-0.3, 0.3, 3))}" rpy="{_fmt(rng.uniform(-np.pi, np.pi, 3))}"/>\n'
+            f'    <axis xyz="{_fmt(axis / np.linalg.norm(axis))}"/>\n{limit}  </joint>\n'
+        )
+    parts.append(f'  <link name="tip">\n{_inertial(rng)}  </link>\n')
+    parts.append(
+        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{path}"/>\n    <child link="tip"/>\n'
+        f'    <origin xyz="0.05 0.02 0.1" rpy="0.3 -0.2 0.1"/>\n  </joint>\n'
+    )
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+def mjcf_from_urdf(urdf_text: str, path) -> None:
+    """Write the MJCF that MuJoCo's own URDF importer makes of ``urdf_text`` (meshes
+    dropped, fixed links kept as bodies so that their frames survive) to ``path``."""
+    import re
+
+    import mujoco
+
+    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", urdf_text, flags=re.S)
+    text = text.replace("</robot>", '<mujoco><compiler fusestatic="false" discardvisual="false" '
+                        'balanceinertia="false"/></mujoco></robot>')
+    mujoco.mj_saveLastXML(str(path), mujoco.MjModel.from_xml_string(text))
+
+
+FLOATING_MJCF = """<mujoco model="floating_arm">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="torso" pos="0 0 0.5">
+      <freejoint name="free"/>
+      <inertial pos="0.01 0 0" mass="8" diaginertia="0.2 0.3 0.25"/>
+      <body name="upper" pos="0.1 0 0.2" quat="0.9 0.1 0.3 0.2">
+        <joint name="shoulder" type="hinge" axis="0.2 1 0.1" range="-2 2"/>
+        <inertial pos="0 0 0.15" mass="2" diaginertia="0.03 0.03 0.004"/>
+        <body name="lower" pos="0 0 0.3">
+          <joint name="slide" type="slide" axis="0 0 1" range="-0.1 0.1"/>
+          <inertial pos="0 0.02 0.1" quat="1 0.2 0 0" mass="1.2" diaginertia="0.01 0.012 0.003"/>
+          <body name="wrist" pos="0 0 0.25">
+            <joint name="wrist" type="hinge" axis="1 0 0" range="-2 2"/>
+            <inertial pos="0.03 0 0.04" mass="0.6" diaginertia="0.002 0.003 0.0025"/>
+            <site name="tool" pos="0 0.01 0.08"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
