@@ -14,6 +14,7 @@ from pathlib import Path
 from . import __version__
 from .examples import EXAMPLES
 from .functions import ALGORITHMS, GenerationOptions, build_functions, parse_task
+from .split import STAGE_OPERATIONS
 from .model import ModelError, RobotSpec, c_identifier, list_frames, load_robot
 from .output import OutputError, diff_folder, write_folder
 from .render import render_package
@@ -61,6 +62,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--functions", default=None, metavar="F,F,...",
                    help="generate only these functions (e.g. osc,pose,jacobian,joint_gravity for a "
                    "controller): smaller C that compiles faster (default: all)")
+    p.add_argument("--stage-operations", type=int, default=STAGE_OPERATIONS, metavar="N",
+                   help=f"cut a function of more than N operations into equal stages of at most N "
+                   f"(default {STAGE_OPERATIONS}; 0: never): the compiler's time then grows linearly with "
+                   "the robot instead of quadratically, at some 10%% of run time (only long chains and "
+                   "trees reach it)")
     p.add_argument("--report", action="store_true",
                    help="also write REPORT.md: robot, options, conventions and each function's operations "
                    "(deterministic, so --check with the same options stays clean)")
@@ -161,7 +167,8 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--name '{name}' is not a C identifier")
     options = GenerationOptions(frame=args.frame, pivot_threshold=threshold, real=args.real,
                                 task=parse_task(_task(args)), payload=args.payload,
-                                algorithm=args.algorithm, functions=_functions(args.functions))
+                                algorithm=args.algorithm, functions=_functions(args.functions),
+                                stage_operations=_stage_operations(args.stage_operations))
     with progress.stage(f"tracing the recursions ({robot.chain.n} joints)"):
         built = build_functions(robot.chain, options, name)
     with progress.stage("rendering C"):
@@ -210,6 +217,12 @@ def _functions(text: str | None) -> tuple[str, ...]:
     if not keys:
         raise UsageError("--functions needs at least one function name")
     return keys
+
+
+def _stage_operations(value: int) -> int:
+    if value < 0 or 0 < value < 1000:
+        raise UsageError(f"--stage-operations {value}: give 0 (never cut) or at least 1000")
+    return value
 
 
 def _task(args: argparse.Namespace) -> str:

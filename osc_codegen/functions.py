@@ -17,6 +17,7 @@ from . import naive
 from . import recursions as rec
 from .frames import reframe
 from .model import Chain, ModelError
+from .split import STAGE_OPERATIONS, split_function
 from .spatial import Sym6, rotate_sym6, rotate_symmetric
 
 #: The task axes in their fixed order, ``[linear; angular]``.
@@ -85,7 +86,8 @@ _TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic join
 _PAYLOAD = Argument("payload", "10", "tip payload: mass [kg], centre of mass (3) [m] in the task frame, "
                     "inertia about it Ixx Ixy Ixz Iyy Iyz Izz [kg m^2]")
 _A_DES = Argument("a_des", "task_dim", "commanded task acceleration [m/s^2; rad/s^2] in the task frame")
-_TAU0 = Argument("tau0", "nv", "posture torque, applied in the task's dynamically consistent null space")
+_TAU0 = Argument("tau0", "nv", "posture torque, applied in the task's dynamically consistent null space "
+                 "(none where TASK_DIM = NV: then it has no effect)")
 _TAU_OSC = Argument("tau", "nv", "joint torques of the law [N m] (forces [N] for prismatic joints)", "osc_tau")
 _TAU_OSC_DAMPED = Argument("tau", "nv", "joint torques of the damped law [N m, N]", "osc_tau")
 _POS = Argument("pos", "3", "tip position in the root frame [m]")
@@ -150,6 +152,7 @@ class GenerationOptions:
     algorithm: str = "recursive"  # one of ALGORITHMS; "naive" only as a baseline and cross-check
     frames: str = "auto"  # internal frames: "urdf", "dh" (frames.reframe), or "auto": the cheaper
     functions: tuple[str, ...] = ()  # the keys of FUNCTIONS to generate; () for all of them
+    stage_operations: int = STAGE_OPERATIONS  # longer functions are cut into stages (split.py); 0: never
 
     @property
     def task_dim(self) -> int:
@@ -218,6 +221,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     if options.algorithm == "naive" and chain.base is not None:
         raise ModelError("--algorithm naive (the baseline) has no floating base: use the recursions (the default)")
     check_joint_inertias(chain)
+    check_task_reachable(chain, options)
     symbols = {"q": ca.SX.sym("q", chain.nq), "qd": ca.SX.sym("qd", chain.nv), "f": ca.SX.sym("f", m),
                "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", chain.nv),
                "payload": ca.SX.sym("payload", 10),
@@ -230,7 +234,9 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
         for label, framed in framings.items()
         for variant in rec.TRANSFORM_VARIANTS
     ]
-    return min(candidates, key=lambda built: sum(b.ops for b in built))
+    cheapest = min(candidates, key=lambda built: sum(b.ops for b in built))
+    # Counted as traced; the long ones are then cut into stages for the compiler (split.py).
+    return tuple(replace(b, function=split_function(b.function, options.stage_operations)) for b in cheapest)
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
@@ -301,11 +307,14 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
     jacobian = rec.task_jacobian(chain, kin, frame, rows)
+    # Without a null space (as many task axes as velocities) τ₀ drops out of the law exactly,
+    # 1 − Jᵀ J̄ᵀ = 0: it is left out, which saves the cancellation τ₀ − Jᵀ Λ J M⁻¹ τ₀.
+    tau0 = symbols["tau0"] if m < chain.nv else None
     if options.algorithm == "recursive":
         tau = _task_torques(chain, kin, rows, frame, R_task)(symbols["f"])
-        parts = _recursive_parts(chain, kin, options, symbols, one, R_tip)
+        parts = _recursive_parts(chain, kin, options, symbols, one, R_tip, tau0)
     else:
-        parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias)
+        parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias, tau0)
         tau = parts.torques(symbols["f"])
     basis = parts.basis
     damping = symbols["damping"]
@@ -319,7 +328,8 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             "mu": -basis.to_task(rec.solve(factor, parts.velocity)),
             "p": -basis.to_task(rec.solve(factor, parts.gravity)),
             "tau": tau,
-            "osc_tau": symbols["tau0"] + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
+            "osc_tau": (tau0 if tau0 is not None else 0)
+            + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
             "pos": position,
             "rot": ca.reshape(R_tip, 9, 1),
             "J": ca.reshape(jacobian, m * chain.nv, 1),
@@ -335,7 +345,8 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
 class _TaskParts:
     """What the factor of Ω is combined with, all in the factor's coordinates (``basis``):
     Ω, the task accelerations ``S β̇`` without torques (velocity part, gravity part) and at
-    ``τ = τ₀`` with both (the law's), the map ``f → (S J)ᵀ f``, and the body inertias."""
+    ``τ = τ₀`` with both (the law's; ``τ = 0`` where there is no null space), the map
+    ``f → (S J)ᵀ f``, and the body inertias."""
 
     omega: ca.SX
     velocity: ca.SX
@@ -360,7 +371,7 @@ def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str
 
 
 def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
-                     one, R_tip: ca.SX) -> _TaskParts:
+                     one, R_tip: ca.SX, tau0: ca.SX | None) -> _TaskParts:
     """The paper's sweeps. For a world-frame task of whole blocks (x,y,z and/or rx,ry,rz)
     the factor works in the tip's axes: ``Ω_world = R̂ Ω_tip R̂ᵀ`` with ``R̂ = diag(R, ..)``
     orthogonal, so Ω_tip's factor serves (``Ω + d·1`` alike), μ and p are rotated as
@@ -370,7 +381,7 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptio
     W = rec.compliance_sweep(chain, kin, art)
     motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
                rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
-               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=symbols["tau0"]))
+               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0))
     tip_basis = _tip_basis(rows, R_tip) if frame == "world" else None
     if tip_basis is None:
         R_task = R_tip if frame == "world" else None
@@ -385,7 +396,7 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptio
 
 
 def _naive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
-                 one, jacobian: ca.SX, bias: ca.SX) -> _TaskParts:
+                 one, jacobian: ca.SX, bias: ca.SX, tau0: ca.SX | None) -> _TaskParts:
     """The naive route (naive.py), in the task's coordinates: J M⁻¹ Jᵀ with M's factor."""
     inertias = rec.body_inertias(chain, kin, symbols["payload"] if options.payload else None)
     joints = naive.joint_space(chain, kin, inertias, jacobian, symbols["qd"], one)
@@ -393,7 +404,7 @@ def _naive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, 
         omega=joints.compliance(),
         velocity=joints.tip_acceleration(-joints.c, bias),
         gravity=-ca.mtimes(jacobian, joints.solve(joints.g)),
-        posture=joints.tip_acceleration(symbols["tau0"] - joints.c - joints.g, bias),
+        posture=joints.tip_acceleration((tau0 if tau0 is not None else 0) - joints.c - joints.g, bias),
         torques=lambda task_force: ca.mtimes(jacobian.T, task_force),
         inertias=inertias,
         basis=_TaskBasis(),
@@ -463,12 +474,7 @@ def check_joint_inertias(chain: Chain, samples: int = 8) -> None:
     art = rec.articulated_inertias(chain, rec.link_transforms(chain, q))
     outputs = [ca.vertcat(*art.D)] + ([art.base.factor.pivots] if art.base is not None else [])
     D = ca.Function("D", [q], outputs)
-    rng = np.random.default_rng(0)
-    lo = np.array([max(link.lower, -np.pi) for link in chain.links])
-    hi = np.array([min(link.upper, np.pi) for link in chain.links])
-    base_q = [0.0] * 6 + [1.0] if chain.base is not None else []
-    for joints in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(samples)]:
-        sample = np.concatenate([base_q, joints])
+    for joints, sample in _samples(chain, samples):
         results = D(sample)
         values = np.array(results[0] if chain.base is not None else results).ravel()
         scale = max(float(np.nanmax(np.abs(values))), 1e-300)
@@ -485,6 +491,43 @@ def check_joint_inertias(chain: Chain, samples: int = 8) -> None:
                     f"the floating base '{chain.base.joint}': its articulated inertia is not positive definite "
                     f"at joint positions {np.round(joints, 3).tolist()} (the robot has no mass or no rotational inertia)"
                 )
+
+
+def _samples(chain: Chain, count: int):
+    """q = 0 and ``count`` seeded random poses within the limits, clipped to ±π (where a URDF
+    writes none or ``lower="0" upper="0"``, ±π); a floating base at rest."""
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    limited = [link.lower < link.upper for link in chain.links]
+    lo = np.array([max(link.lower, -np.pi) if ok else -np.pi for link, ok in zip(chain.links, limited)])
+    hi = np.array([min(link.upper, np.pi) if ok else np.pi for link, ok in zip(chain.links, limited)])
+    base_q = [0.0] * 6 + [1.0] if chain.base is not None else []
+    for joints in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(count)]:
+        yield joints, np.concatenate([base_q, joints])
+
+
+def check_task_reachable(chain: Chain, options: GenerationOptions, samples: int = 8) -> None:
+    """Refuse a task whose compliance Ω (the selected block, in the task frame) is singular
+    at q = 0 and at every seeded random pose: some task direction cannot be moved by the
+    joints (an axis along which the chain has no reach), so every call would return 1."""
+    import numpy as np
+
+    q = ca.SX.sym("q", chain.nq)
+    kin = rec.link_transforms(chain, q)
+    W = rec.compliance_sweep(chain, kin, rec.articulated_inertias(chain, kin))
+    R_tip = rec.tip_pose(chain, kin)[1] if options.frame == "world" else None
+    rows = options.task_indices
+    omega = ca.Function("omega", [q], [rec.task_compliance(W, options.frame, R_tip)[rows, rows]])
+    for _, sample in _samples(chain, samples):
+        eigenvalues = np.linalg.eigvalsh(np.array(omega(sample)))
+        if eigenvalues.min() > 1e-12 * max(float(np.abs(eigenvalues).max()), 1e-300):
+            return
+    raise ModelError(
+        f"the task {','.join(options.task)} at '{chain.tip}' ({options.frame} frame) is singular at every pose "
+        f"tried: the joints cannot move the tip along some task axis, so Lambda does not exist; choose other "
+        f"axes with --task"
+    )
 
 
 def count_operations(function: ca.Function) -> int:

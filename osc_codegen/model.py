@@ -251,10 +251,12 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         _check_free_joint(model, j, coupled, on_chain=j in chain_ids)
 
     q_ref = _locked_configuration(model, locked_ids, locks)
+    _rename_shadowed_frames(model)
+    tip = model.frames[tip_frame].name  # the user's name, or it with '#body' where a joint shares it
     reduced = _reduce(model, locked_ids, q_ref)
     reduced.gravity.linear = np.array(spec.gravity, dtype=float)
     _set_armature(reduced, spec.armature)
-    reference_frame = _add_tip_offset(reduced, spec.tip, spec.tip_offset)
+    reference_frame = _add_tip_offset(reduced, tip, spec.tip_offset)
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
     chain = _chain_from_reduced(reduced, reference_frame, spec.gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
@@ -310,7 +312,35 @@ def _find_frame(model, tip: str, path: Path) -> int:
         close = [n for n in names if tip.lower() in n.lower() or n.lower() in tip.lower()]
         hint = f"; similar: {', '.join(close[:5])}" if close else ""
         raise ModelError(f"unknown tip frame '{tip}' in {path.name} (see --list-frames){hint}")
-    return model.getFrameId(tip)
+    return frame_id(model, tip, warn=True)
+
+
+#: Where several frames share a name (a URDF link and a joint may), the first kind here wins.
+_FRAME_PREFERENCE = ("BODY", "OP_FRAME", "FIXED_JOINT", "JOINT", "SENSOR")
+
+
+def frame_id(model, name: str, warn: bool = False) -> int:
+    """The id of the frame ``name``; where several frames have it, the link's (a URDF link
+    and joint of one name usually share their pose; with ``warn``, say so where they do not)."""
+    import pinocchio as pin
+
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    if len(ids) <= 1:
+        return ids[0] if ids else int(model.getFrameId(name))
+
+    def kind(i: int) -> str:
+        return str(model.frames[i].type).rsplit(".", 1)[-1]
+
+    ids.sort(key=lambda i: _FRAME_PREFERENCE.index(kind(i)) if kind(i) in _FRAME_PREFERENCE else len(_FRAME_PREFERENCE))
+    if warn:
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, pin.neutral(model))
+        chosen = data.oMf[ids[0]]
+        others = [i for i in ids[1:] if not np.allclose(data.oMf[i].homogeneous, chosen.homogeneous, atol=1e-12)]
+        if others:
+            warnings.warn(f"'{name}' names frames of kinds {', '.join(kind(i) for i in ids)} at different places; "
+                          f"the {kind(ids[0]).lower()} frame is used", stacklevel=3)
+    return ids[0]
 
 
 def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...], base_id: int) -> dict[int, float]:
@@ -372,9 +402,9 @@ def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...]) -> str:
 
     if len(offset) != 6 or not all(math.isfinite(v) for v in offset):
         raise ModelError(f"--tip-offset needs six finite numbers (x y z roll pitch yaw), got {list(offset)}")
-    frame = reduced.frames[reduced.getFrameId(tip)]
+    frame = reduced.frames[frame_id(reduced, tip)]
     local = pin.SE3(pin.rpy.rpyToMatrix(*offset[3:]), np.array(offset[:3], dtype=float))
-    reduced.addFrame(pin.Frame(TIP_FRAME, frame.parentJoint, reduced.getFrameId(tip), frame.placement * local,
+    reduced.addFrame(pin.Frame(TIP_FRAME, frame.parentJoint, frame_id(reduced, tip), frame.placement * local,
                                pin.FrameType.OP_FRAME))
     return TIP_FRAME
 
@@ -417,6 +447,21 @@ def _reduce(model, locked_ids: list[int], q_ref: np.ndarray):
     return pin.buildReducedModel(model, locked_ids, q_ref)
 
 
+def _rename_shadowed_frames(model) -> None:
+    """Pinocchio's buildReducedModel fails where a URDF link and joint share a name ("Several
+    frames match the filter"): welding the joint adds a frame of the joint's name beside the
+    link's. Each frame that shares a name and is not a joint's gets its kind appended
+    (``LF_HAA`` → ``LF_HAA#body``; ``#`` never occurs in a URDF name Pinocchio reads here,
+    and names reach C only inside comments)."""
+    count: dict[str, int] = {}
+    for frame in model.frames:
+        count[frame.name] = count.get(frame.name, 0) + 1
+    for i, frame in enumerate(model.frames):
+        kind = str(frame.type).rsplit(".", 1)[-1]
+        if count[frame.name] > 1 and kind not in ("JOINT", "FIXED_JOINT"):
+            model.frames[i].name = f"{frame.name}#{kind.lower()}"
+
+
 # ---------------------------------------------------------------------------
 # From the reduced model to internal frames with the joint axis on +z
 
@@ -429,7 +474,7 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
     import pinocchio as pin
 
     base_id = 1 if floating else 0
-    tip_frame = reduced.frames[reduced.getFrameId(tip)]
+    tip_frame = reduced.frames[frame_id(reduced, tip)]
     path = [j for j in reduced.supports[tip_frame.parentJoint].tolist() if j not in (0, base_id)]
     order = path + [j for j in range(base_id + 1, reduced.njoints) if j not in path]
     index = {j: k for k, j in enumerate(order)}

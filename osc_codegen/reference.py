@@ -41,6 +41,8 @@ class ReferenceValues:
         ``J̄ᵀ = Λ J M⁻¹`` (Λ damped where ``damping`` is given)."""
         lam, mu, p = (self.lambda_, self.mu, self.p) if damping is None else self.damped(damping)
         J = self.jacobian
+        if J.shape[0] == J.shape[1]:  # no null space: 1 − Jᵀ J̄ᵀ = 0 exactly
+            return J.T @ (lam @ a_des + mu + p)
         JbarT = lam @ np.linalg.solve(self.mass_matrix, J.T).T
         return J.T @ (lam @ a_des + mu + p) + tau0 - J.T @ (JbarT @ tau0)
 
@@ -61,7 +63,9 @@ class Reference:
         self._pin = pin
         self.model = model
         self.data = model.createData()
-        self.frame_id = model.getFrameId(tip)
+        from .model import frame_id
+
+        self.frame_id = frame_id(model, tip)
         self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
         self.rows = list(range(6)) if task_rows is None else list(task_rows)
         self._tip_joint = model.frames[self.frame_id].parentJoint
@@ -114,7 +118,11 @@ class Reference:
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The task rows of the tip frame's Jacobian in the task frame (``[linear; angular]`` order)."""
         J = self._pin.computeFrameJacobian(self.model, self.data, self.pinocchio_q(q), self.frame_id, self.rf)
-        return J[self.rows][:, self.perm]
+        return self._columns(J)[self.rows][:, self.perm]
+
+    def _columns(self, J) -> np.ndarray:
+        """A 6 × nv array (Pinocchio returns a 6 × 1 Jacobian as a vector)."""
+        return np.asarray(J).reshape(6, self.model.nv)
 
     def values(self, q: np.ndarray, qd: np.ndarray, payload: np.ndarray | None = None) -> ReferenceValues:
         """Every reference quantity at ``(q, q̇)``; with ``payload`` (the generated code's
@@ -139,7 +147,7 @@ class Reference:
         M = np.triu(M) + np.triu(M, 1).T
         M = M[np.ix_(perm, perm)]
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        dJ = pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf)[self.rows][:, perm]
+        dJ = self._columns(pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf))[self.rows][:, perm]
         h = pin.nonLinearEffects(model, data, q, v)[perm]
         g = pin.computeGeneralizedGravity(model, data, q)[perm]
         Minv_JT = np.linalg.solve(M, J.T)

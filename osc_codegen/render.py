@@ -188,11 +188,12 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check == "factor" else c_literal(0.0, real),
         "n_arg": max(1, int(f.sz_arg())),
         "n_res": max(1, int(f.sz_res())),
-        # CasADi's generated code for SX functions keeps its work in local variables:
-        # its own *_work() reports sz_iw = sz_w = 0 (sz_w() is its interpreter's size).
-        # The sanitizer test would catch a write past these one-element arrays.
-        "n_iw": 1,
-        "n_w": 1,
+        # CasADi's generated code for an SX function keeps its work in local variables
+        # (its sz_w() is its interpreter's size, unused in C); a function cut into stages
+        # (split.py) is an MX function whose work vector carries the values between them.
+        # The sanitizer test would catch a write past these arrays.
+        "n_iw": max(1, int(f.sz_iw())) if f.is_a("MXFunction") else 1,
+        "n_w": max(1, int(f.sz_w())) if f.is_a("MXFunction") else 1,
     }
 
 
@@ -224,6 +225,8 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "transform_variant": built[0].variant,
         "algorithm": options.algorithm,
         "frames": built[0].frames,
+        "stage_operations": options.stage_operations,
+        "staged": [b.spec.key for b in built if b.function.is_a("MXFunction")],
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
         "functions": {
             b.spec.key: {

@@ -143,6 +143,8 @@ def check_structure(root: Node, path: Path) -> None:
     if is_mjcf(root):
         _check_mjcf(root, path)
         return
+    if not root.attrib.get("name"):
+        raise _error(f"{path}:{root.line}: <robot> has no name attribute (URDF requires one)")
     _check_xacro(root, path)
     _check_numbers(root, path)
     links = root.findall("link")

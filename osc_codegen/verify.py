@@ -106,7 +106,9 @@ class Comparison:
 
 
 def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
-    return float(np.linalg.norm(value - reference) / np.linalg.norm(reference))
+    """``‖value − reference‖ / ‖reference‖``; the absolute error where the reference is 0."""
+    scale = float(np.linalg.norm(reference))
+    return float(np.linalg.norm(value - reference)) / (scale if scale > 0.0 else 1.0)
 
 
 def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples: int, seed: int = 0,

@@ -9,11 +9,12 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import ROBOTS
+from conftest import ROBOTS, STAGED
 from osc_codegen.functions import FUNCTIONS
 from osc_codegen.verify import STRICT_FLAGS, GeneratedLibrary, compile_shared
 
 COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
+C_ROBOTS = (*ROBOTS, STAGED)  # the C's own checks also run on functions cut into stages
 LIBM = {"sin", "cos", "sqrt", "sincos"}
 
 
@@ -35,26 +36,26 @@ def test_both_compilers_are_available():
 
 
 @pytest.mark.parametrize("compiler", COMPILERS)
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_compiles_cleanly_under_strict_flags(generator, robot, compiler, tmp_path):
     _object(generator, robot, compiler, tmp_path)  # -Werror: any warning fails
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_only_the_api_functions_are_external(generator, robot, tmp_path):
     g, obj = _object(generator, robot, "gcc", tmp_path)
     defined = {s[-1] for s in _symbols(obj, "-g", "--defined-only")}
     assert defined == {f"{g.package.name}_{k}" for k in g.package.manifest["functions"]}
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_only_sin_cos_sqrt_are_needed_from_outside(generator, robot, tmp_path):
     _, obj = _object(generator, robot, "gcc", tmp_path)
     undefined = {s[-1] for s in _symbols(obj, "-u")}
     assert undefined <= LIBM, undefined - LIBM
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_no_writable_static_data(generator, robot, tmp_path):
     _, obj = _object(generator, robot, "gcc", tmp_path)
     writable = [s for s in _symbols(obj) if len(s) >= 2 and s[-2] in "bBdDgGsSC"]
@@ -147,14 +148,14 @@ EXTRA_STRICT = ("-Wconversion", "-Wdouble-promotion", "-Wshadow")
 
 
 @pytest.mark.parametrize("compiler", COMPILERS)
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_compiles_cleanly_under_conversion_and_shadow_warnings(generator, robot, compiler, tmp_path):
     g = generator.example(robot)
     subprocess.run([compiler, *STRICT_FLAGS, *EXTRA_STRICT, "-O1", "-c", str(g.folder / f"{g.package.name}.c"),
                     "-o", str(tmp_path / "x.o")], check=True, capture_output=True, text=True)
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(generator, robot, tmp_path):
     from osc_codegen.verify import harness_input, harness_source, parse_harness_output
 
@@ -185,11 +186,13 @@ def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(gener
                 np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-9 * max(1.0, np.nanmax(np.abs(ref), initial=0)))
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", C_ROBOTS)
 def test_stack_use_is_static_and_small(generator, robot, tmp_path):
     from osc_codegen.verify import stack_usage
 
     g = generator.example(robot)
     usage = stack_usage(g.folder, g.package.manifest, tmp_path)  # raises on a dynamic frame
     assert set(usage) == set(g.package.manifest["functions"])
-    assert max(usage.values()) <= 8 * 1024, usage  # the README's table: about 2 KiB at most
+    # the README's table: about 2 KiB at most in one block; cut into stages, the values carried
+    # between them sit in a work array on the stack too (Panda cut at 1000 operations: 10 KiB)
+    assert max(usage.values()) <= (16 if robot == STAGED else 8) * 1024, usage

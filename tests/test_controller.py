@@ -47,8 +47,8 @@ def test_posture_torque_leaves_the_task_acceleration_unchanged(generator, robot)
         _, (tau,) = g.library.call("osc", q, qd, a_des, rng.normal(size=g.library.nv) * 50.0)
         if g.library.nv > g.library.task_dim:
             assert not np.allclose(tau, without)  # the posture torque acts in the null space
-        else:  # a square Jacobian leaves no null space: the posture torque has no effect
-            np.testing.assert_allclose(tau, without, atol=1e-8 * np.abs(without).max())
+        else:  # a square Jacobian leaves no null space: the posture torque drops out exactly
+            np.testing.assert_array_equal(tau, without)
         np.testing.assert_allclose(ref.task_acceleration(tau), ref.task_acceleration(without), atol=1e-8)
 
 

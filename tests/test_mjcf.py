@@ -11,14 +11,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import assert_matches_pinocchio
 from osc_codegen.cli import main
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.functions import parse_task
 from osc_codegen.model import RobotSpec, list_frames
-from osc_codegen.verify import compare_with_pinocchio
 from urdfs import FLOATING_MJCF, mjcf_from_urdf
 
-TOLERANCE = 1e-9
 PANDA_LOCKS = (("panda_finger_joint1", None), ("panda_finger_joint2", None))
 
 
@@ -30,10 +29,7 @@ def panda_mjcf(tmp_path_factory):
 
 
 def _assert_matches(g, samples=100, seed=0):
-    result = compare_with_pinocchio(g.library, g.reference, samples, seed=seed)
-    assert result.samples - result.ill_conditioned >= samples // 2, result
-    assert not result.failed_calls, result.failed_calls
-    assert max(result.max_error.values()) <= TOLERANCE, result.max_error
+    return assert_matches_pinocchio(g, samples, seed)
 
 
 @pytest.mark.parametrize("frame", ["world", "local"])

@@ -12,24 +12,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import ROBOTS
+from conftest import ROBOTS, assert_matches_pinocchio
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.functions import parse_task
 from osc_codegen.model import RobotSpec
-from osc_codegen.verify import compare_with_pinocchio
 from urdfs import random_chain
 
-TOLERANCE = 1e-9
 SAMPLES = 200
 OTHERS = [name for name in EXAMPLES if name not in ROBOTS]
 
 
 def _assert_matches(g, samples=SAMPLES, seed=0):
-    result = compare_with_pinocchio(g.library, g.reference, samples, seed=seed)
-    assert result.samples - result.ill_conditioned >= samples // 2, result
-    assert not result.failed_calls, result.failed_calls
-    assert max(result.max_error.values()) <= TOLERANCE, result.max_error
-    return result
+    return assert_matches_pinocchio(g, samples, seed)
 
 
 @pytest.mark.parametrize("robot", OTHERS)

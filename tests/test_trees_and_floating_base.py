@@ -12,22 +12,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import assert_matches_pinocchio
 from osc_codegen.cli import main
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.functions import parse_task
 from osc_codegen.model import ModelError, RobotSpec, load_robot
-from osc_codegen.verify import compare_with_pinocchio
 from urdfs import random_tree, with_branch, random_chain
 
-TOLERANCE = 1e-9
 
 
 def _assert_matches(g, samples=100, seed=0):
-    result = compare_with_pinocchio(g.library, g.reference, samples, seed=seed)
-    assert result.samples - result.ill_conditioned >= samples // 2, result
-    assert not result.failed_calls, result.failed_calls
-    assert max(result.max_error.values()) <= TOLERANCE, result.max_error
-    return result
+    return assert_matches_pinocchio(g, samples, seed)
 
 
 RANDOM_TREES = [

@@ -190,3 +190,36 @@ def test_every_real_robot_passes_validation(relative):
     root = validate.parse_xml(validate.read_urdf(path), path)
     validate.check_structure(root, path)
     validate.check_axes(root, path, {j.attrib["name"] for j in root.findall("joint")})
+
+
+def test_robot_without_a_name_is_refused(capsys, tmp_path):
+    _refused(capsys, tmp_path, GOOD.replace('<robot name="random_chain">', "<robot>"), "robot.urdf:2", "no name")
+
+
+def test_task_axis_the_joints_cannot_move_is_refused(capsys, tmp_path):
+    """One joint about z with the tip on its axis: the tip can only turn about z."""
+    text = ('<?xml version="1.0"?>\n<robot name="rotor">\n  <link name="base"/>\n'
+            '  <link name="rotor"><inertial><mass value="0.1"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" '
+            'iyz="0" izz="2e-3"/></inertial></link>\n'
+            '  <joint name="spin" type="continuous"><parent link="base"/><child link="rotor"/>'
+            '<axis xyz="0 0 1"/></joint>\n</robot>\n')
+    urdf = tmp_path / "rotor.urdf"
+    urdf.write_text(text)
+    code = main([str(urdf), "--tip", "rotor", "--task", "z", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 1 and "task z at 'rotor'" in err and "singular at every pose" in err
+    assert not (tmp_path / "o").exists()
+    assert main([str(urdf), "--tip", "rotor", "--task", "rz", "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    # one velocity: Pinocchio hands back its 6 x 1 Jacobian as a vector, the check still runs
+    assert main(["verify", str(tmp_path / "o"), "--urdf", str(urdf), "--samples", "20"]) == 0
+
+
+def test_tip_name_shared_by_a_link_and_a_joint_takes_the_link(capsys, tmp_path):
+    """URDF lets a link and a joint share a name; Pinocchio then has two frames of it."""
+    text = GOOD.replace('<joint name="joint3"', '<joint name="link5"').replace("tip_joint", "tip_fixed")
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_text(text)
+    with pytest.warns(UserWarning, match="'link5' names frames of kinds BODY, JOINT"):
+        from osc_codegen.model import RobotSpec, load_robot
+        robot = load_robot(RobotSpec(urdf, "link5"))
+    assert len(robot.chain.path) == 5

@@ -34,23 +34,32 @@ def random_chain(n: int, seed: int, kinds: tuple[str, ...] = ("revolute",), name
     axes = [np.eye(3)[k % 3] * (1 if k % 2 == 0 else -1) for k in range(3)]
     for i in range(1, n + 1):
         axis = axes[i % 3] if i % 2 else rng.normal(size=3)
-        axis = axis / np.linalg.norm(axis)
-        kind = kinds[(i - 1) % len(kinds)]
-        limit = '    <limit lower="-2.5" upper="2.5" effort="100" velocity="2"/>\n' if kind != "continuous" else ""
-        parts.append(f'  <link name="link{i}">\n{_inertial(rng)}  </link>\n')
-        parts.append(
-            f'  <joint name="joint{i}" type="{kind}">\n'
-            f'    <parent link="{"base" if i == 1 else f"link{i - 1}"}"/>\n    <child link="link{i}"/>\n'
-            f'    <origin xyz="{_fmt(rng.uniform(-0.3, 0.3, 3))}" rpy="{_fmt(rng.uniform(-np.pi, np.pi, 3))}"/>\n'
-            f'    <axis xyz="{_fmt(axis)}"/>\n{limit}  </joint>\n'
-        )
-    parts.append(f'  <link name="tip">\n{_inertial(rng)}  </link>\n')
-    parts.append(
-        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{n}"/>\n    <child link="tip"/>\n'
-        f'    <origin xyz="0.05 0.02 0.1" rpy="0.3 -0.2 0.1"/>\n  </joint>\n'
-    )
-    parts.append("</robot>\n")
+        parts.append(_moving_link(rng, i, "base" if i == 1 else f"link{i - 1}", kinds[(i - 1) % len(kinds)], axis))
+    parts.append(_tip(rng, f"link{n}"))
     return "".join(parts)
+
+
+def _moving_link(rng: np.random.Generator, i: int, parent: str, kind: str, axis: np.ndarray) -> str:
+    """``link<i>`` with a random inertia, on a ``kind`` joint ``joint<i>`` about ``axis``
+    at a random placement in ``parent``."""
+    limit = '    <limit lower="-2.5" upper="2.5" effort="100" velocity="2"/>\n' if kind != "continuous" else ""
+    return (
+        f'  <link name="link{i}">\n{_inertial(rng)}  </link>\n'
+        f'  <joint name="joint{i}" type="{kind}">\n'
+        f'    <parent link="{parent}"/>\n    <child link="link{i}"/>\n'
+        f'    <origin xyz="{_fmt(rng.uniform(-0.3, 0.3, 3))}" rpy="{_fmt(rng.uniform(-np.pi, np.pi, 3))}"/>\n'
+        f'    <axis xyz="{_fmt(axis / np.linalg.norm(axis))}"/>\n{limit}  </joint>\n'
+    )
+
+
+def _tip(rng: np.random.Generator, parent: str) -> str:
+    """The fixed ``tip`` link with a random inertia on ``parent``, and the end of the file."""
+    return (
+        f'  <link name="tip">\n{_inertial(rng)}  </link>\n'
+        f'  <joint name="tip_joint" type="fixed">\n    <parent link="{parent}"/>\n    <child link="tip"/>\n'
+        f'    <origin xyz="0.05 0.02 0.1" rpy="0.3 -0.2 0.1"/>\n  </joint>\n'
+        "</robot>\n"
+    )
 
 
 def with_branch(chain: str, kind: str = "continuous") -> str:
@@ -83,21 +92,8 @@ def random_tree(n: int, seed: int, kinds: tuple[str, ...] = ("revolute",), name:
     for i in range(1, n + 1):
         parent = "base" if i == 1 else f"link{i - 1 if i <= path else rng.integers(1, i)}"
         axis = rng.normal(size=3) if i % 2 else np.eye(3)[i % 3]
-        kind = kinds[(i - 1) % len(kinds)]
-        limit = '    <limit lower="-2.5" upper="2.5" effort="100" velocity="2"/>\n' if kind != "continuous" else ""
-        parts.append(f'  <link name="link{i}">\n{_inertial(rng)}  </link>\n')
-        parts.append(
-            f'  <joint name="joint{i}" type="{kind}">\n'
-            f'    <parent link="{parent}"/>\n    <child link="link{i}"/>\n'
-            f'    <origin xyz="{_fmt(rng.uniform(-0.3, 0.3, 3))}" rpy="{_fmt(rng.uniform(-np.pi, np.pi, 3))}"/>\n'
-            f'    <axis xyz="{_fmt(axis / np.linalg.norm(axis))}"/>\n{limit}  </joint>\n'
-        )
-    parts.append(f'  <link name="tip">\n{_inertial(rng)}  </link>\n')
-    parts.append(
-        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{path}"/>\n    <child link="tip"/>\n'
-        f'    <origin xyz="0.05 0.02 0.1" rpy="0.3 -0.2 0.1"/>\n  </joint>\n'
-    )
-    parts.append("</robot>\n")
+        parts.append(_moving_link(rng, i, parent, kinds[(i - 1) % len(kinds)], axis))
+    parts.append(_tip(rng, f"link{path}"))
     return "".join(parts)
 
 

@@ -107,7 +107,7 @@ int b1_description_dynamics_damped(const double *q, const double *qd, double dam
  *   q [B1_DESCRIPTION_NQ]: joint coordinates [rad, m], base to tip
  *   qd [B1_DESCRIPTION_NV]: joint velocities [rad/s, m/s]
  *   a_des [B1_DESCRIPTION_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [B1_DESCRIPTION_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [B1_DESCRIPTION_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [B1_DESCRIPTION_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int b1_description_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -116,7 +116,7 @@ int b1_description_osc(const double *q, const double *qd, const double *a_des, c
  *   q [B1_DESCRIPTION_NQ]: joint coordinates [rad, m], base to tip
  *   qd [B1_DESCRIPTION_NV]: joint velocities [rad/s, m/s]
  *   a_des [B1_DESCRIPTION_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [B1_DESCRIPTION_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [B1_DESCRIPTION_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [B1_DESCRIPTION_NV]: joint torques of the damped law [N m, N]
  */

@@ -112,7 +112,7 @@ int baxter_dynamics_damped(const double *q, const double *qd, double damping, do
  *   q [BAXTER_NQ]: joint coordinates [rad, m], base to tip
  *   qd [BAXTER_NV]: joint velocities [rad/s, m/s]
  *   a_des [BAXTER_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [BAXTER_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [BAXTER_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [BAXTER_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int baxter_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -121,7 +121,7 @@ int baxter_osc(const double *q, const double *qd, const double *a_des, const dou
  *   q [BAXTER_NQ]: joint coordinates [rad, m], base to tip
  *   qd [BAXTER_NV]: joint velocities [rad/s, m/s]
  *   a_des [BAXTER_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [BAXTER_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [BAXTER_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [BAXTER_NV]: joint torques of the damped law [N m, N]
  */

@@ -101,7 +101,7 @@ int kinova_dynamics_damped(const double *q, const double *qd, double damping, do
  *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
  *   a_des [KINOVA_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [KINOVA_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [KINOVA_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [KINOVA_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int kinova_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -110,7 +110,7 @@ int kinova_osc(const double *q, const double *qd, const double *a_des, const dou
  *   q [KINOVA_NQ]: joint coordinates [rad, m], base to tip
  *   qd [KINOVA_NV]: joint velocities [rad/s, m/s]
  *   a_des [KINOVA_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [KINOVA_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [KINOVA_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [KINOVA_NV]: joint torques of the damped law [N m, N]
  */

@@ -102,7 +102,7 @@ int panda_dynamics_damped(const double *q, const double *qd, double damping, dou
  *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   qd [PANDA_NV]: joint velocities [rad/s, m/s]
  *   a_des [PANDA_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [PANDA_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [PANDA_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [PANDA_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int panda_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -111,7 +111,7 @@ int panda_osc(const double *q, const double *qd, const double *a_des, const doub
  *   q [PANDA_NQ]: joint coordinates [rad, m], base to tip
  *   qd [PANDA_NV]: joint velocities [rad/s, m/s]
  *   a_des [PANDA_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [PANDA_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [PANDA_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [PANDA_NV]: joint torques of the damped law [N m, N]
  */

@@ -100,7 +100,7 @@ int so101_new_calib_dynamics_damped(const double *q, const double *qd, double da
  *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s, m/s]
  *   a_des [SO101_NEW_CALIB_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [SO101_NEW_CALIB_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [SO101_NEW_CALIB_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [SO101_NEW_CALIB_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int so101_new_calib_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -109,7 +109,7 @@ int so101_new_calib_osc(const double *q, const double *qd, const double *a_des, 
  *   q [SO101_NEW_CALIB_NQ]: joint coordinates [rad, m], base to tip
  *   qd [SO101_NEW_CALIB_NV]: joint velocities [rad/s, m/s]
  *   a_des [SO101_NEW_CALIB_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [SO101_NEW_CALIB_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [SO101_NEW_CALIB_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [SO101_NEW_CALIB_NV]: joint torques of the damped law [N m, N]
  */

@@ -103,7 +103,7 @@ int tiago_dynamics_damped(const double *q, const double *qd, double damping, dou
  *   q [TIAGO_NQ]: joint coordinates [rad, m], base to tip
  *   qd [TIAGO_NV]: joint velocities [rad/s, m/s]
  *   a_des [TIAGO_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [TIAGO_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [TIAGO_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [TIAGO_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int tiago_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -112,7 +112,7 @@ int tiago_osc(const double *q, const double *qd, const double *a_des, const doub
  *   q [TIAGO_NQ]: joint coordinates [rad, m], base to tip
  *   qd [TIAGO_NV]: joint velocities [rad/s, m/s]
  *   a_des [TIAGO_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [TIAGO_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [TIAGO_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [TIAGO_NV]: joint torques of the damped law [N m, N]
  */

@@ -101,7 +101,7 @@ int ur5_dynamics_damped(const double *q, const double *qd, double damping, doubl
  *   q [UR5_NQ]: joint coordinates [rad, m], base to tip
  *   qd [UR5_NV]: joint velocities [rad/s, m/s]
  *   a_des [UR5_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [UR5_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [UR5_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   tau [UR5_NV]: joint torques of the law [N m] (forces [N] for prismatic joints)
  */
 int ur5_osc(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau);
@@ -110,7 +110,7 @@ int ur5_osc(const double *q, const double *qd, const double *a_des, const double
  *   q [UR5_NQ]: joint coordinates [rad, m], base to tip
  *   qd [UR5_NV]: joint velocities [rad/s, m/s]
  *   a_des [UR5_TASK_DIM]: commanded task acceleration [m/s^2; rad/s^2] in the task frame
- *   tau0 [UR5_NV]: posture torque, applied in the task's dynamically consistent null space
+ *   tau0 [UR5_NV]: posture torque, applied in the task's dynamically consistent null space (none where TASK_DIM = NV: then it has no effect)
  *   damping [by value]: added to Omega's diagonal before inverting; finite, > 0
  *   tau [UR5_NV]: joint torques of the damped law [N m, N]
  */

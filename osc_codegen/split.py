@@ -1,0 +1,134 @@
+"""Long functions as a chain of stages, so that the C compiler's time stays linear (issue 4).
+
+A traced function is one straight-line block of tens of thousands of operations
+for a long chain. gcc's register allocation is quadratic in such a block (a
+dynamics function of 48 joints, 43,000 operations, takes 42 s at -O2; of 24,
+9 s), while the same operations cut into blocks of a few thousand compile in
+about linear time. :func:`split_function` cuts the function's own instruction
+sequence (CasADi's algorithm, in order) into stages of at most ``limit``
+operations (equal stages, as few as the limit allows): each stage is an SX function of the inputs and of the values that
+earlier stages computed and it reads; an MX function calls them in turn. Every
+operation is still computed once, in the same order; only the values that cross
+a cut go through the work vector. Functions within the limit are left alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+#: A function with more operations than this is cut into equal stages of at most this many.
+#: gcc -O2 compiles a block of this size in about 2 s; below it nothing changes (every
+#: function of a 7-joint arm is a third of it). 0 turns the cutting off.
+STAGE_OPERATIONS = 10000
+
+_NOT_OPERATIONS = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
+
+
+@dataclass
+class _Stage:
+    instructions: list[int] = field(default_factory=list)
+    imports: list[int] = field(default_factory=list)  # values (producing instructions) from earlier stages
+    exports: list[int] = field(default_factory=list)  # values later stages or the outputs read
+
+
+def split_function(function: ca.Function, limit: int = STAGE_OPERATIONS) -> ca.Function:
+    """``function`` as equal stages of at most ``limit`` operations each (itself if it has
+    no more, if ``limit`` is 0, or if it is not an SX function)."""
+    if limit <= 0 or not function.is_a("SXFunction"):
+        return function
+    n = function.n_instructions()
+    ops = [function.instruction_id(k) for k in range(n)]
+    total = sum(op not in _NOT_OPERATIONS for op in ops)
+    if total <= limit:
+        return function
+    count = -(-total // limit)
+    sources = _sources(function, ops)
+    stage_of, stages = _cut(ops, -(-total // count))
+    _link(ops, sources, stage_of, stages)
+    return _compose(function, ops, sources, stages)
+
+
+def _sources(function: ca.Function, ops: list[int]) -> list[list[int]]:
+    """For each instruction, the instructions whose values it reads (through the work slots)."""
+    last_writer: dict[int, int] = {}
+    sources = []
+    for k, op in enumerate(ops):
+        if op == ca.OP_INPUT:
+            sources.append([])
+        else:
+            sources.append([last_writer[slot] for slot in function.instruction_input(k)])
+        if op != ca.OP_OUTPUT:
+            last_writer[function.instruction_output(k)[0]] = k
+    return sources
+
+
+def _cut(ops: list[int], limit: int) -> tuple[list[int], list[_Stage]]:
+    stage_of, stages, count = [], [_Stage()], 0
+    for k, op in enumerate(ops):
+        if op not in _NOT_OPERATIONS:
+            if count == limit:
+                stages.append(_Stage())
+                count = 0
+            count += 1
+        stages[-1].instructions.append(k)
+        stage_of.append(len(stages) - 1)
+    return stage_of, stages
+
+
+def _link(ops: list[int], sources: list[list[int]], stage_of: list[int], stages: list[_Stage]) -> None:
+    """Which values cross a cut, and which the outputs read. Inputs and constants never
+    cross: each stage reads the inputs itself and writes its own constants."""
+    for k, reads in enumerate(sources):
+        for v in reads:
+            if ops[v] in (ca.OP_INPUT, ca.OP_CONST) or (stage_of[v] == stage_of[k] and ops[k] != ca.OP_OUTPUT):
+                continue
+            if ops[k] != ca.OP_OUTPUT and v not in stages[stage_of[k]].imports:
+                stages[stage_of[k]].imports.append(v)
+            if v not in stages[stage_of[v]].exports:
+                stages[stage_of[v]].exports.append(v)
+
+
+def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], stages: list[_Stage]) -> ca.Function:
+    """The stages as SX functions, called in turn by one MX function of the same signature."""
+    name = function.name()
+    inputs_sx = [ca.SX.sym(function.name_in(i), function.sparsity_in(i)) for i in range(function.n_in())]
+    inputs_mx = [ca.MX.sym(function.name_in(i), function.sparsity_in(i)) for i in range(function.n_in())]
+
+    def leaf(v: int, inputs):
+        """An input's nonzero or a constant, in SX or MX."""
+        if ops[v] == ca.OP_INPUT:
+            i, nz = function.instruction_input(v)
+            return inputs[i].nz[nz]
+        return function.instruction_constant(v)
+
+    values: dict[int, ca.MX] = {}  # a value → the MX stage output that holds it
+    for index, stage in enumerate(stages):
+        carried = ca.SX.sym("carried", len(stage.imports))
+        expression: dict[int, ca.SX] = {v: carried[j] for j, v in enumerate(stage.imports)}
+        for k in stage.instructions:
+            op = ops[k]
+            if op in (ca.OP_INPUT, ca.OP_CONST, ca.OP_OUTPUT):
+                continue
+            args = [expression[v] if v in expression else ca.SX(leaf(v, inputs_sx)) for v in sources[k]]
+            expression[k] = ca.SX.binary(op, *args) if len(args) == 2 else ca.SX.unary(op, args[0])
+        stage_function = ca.Function(f"{name}_stage{index}", [*inputs_sx, carried],
+                                     [ca.vertcat(*[expression[v] for v in stage.exports])])
+        result = stage_function(*inputs_mx, ca.vertcat(*[values[v] for v in stage.imports]))
+        for j, v in enumerate(stage.exports):
+            values[v] = result[j]
+
+    outputs = []
+    for i in range(function.n_out()):
+        entries: list = [0.0] * function.nnz_out(i)
+        outputs.append(entries)
+    for k, op in enumerate(ops):
+        if op == ca.OP_OUTPUT:
+            i, nz = function.instruction_output(k)
+            v = sources[k][0]
+            outputs[i][nz] = values[v] if v in values else leaf(v, inputs_mx)
+    results = [ca.MX(function.sparsity_out(i), ca.vertcat(*[ca.MX(e) if not isinstance(e, ca.MX) else e
+                                                              for e in entries]))
+               for i, entries in enumerate(outputs)]
+    return ca.Function(name, inputs_mx, results, function.name_in(), function.name_out())
