@@ -91,7 +91,9 @@ def _link(ops: list[int], sources: list[list[int]], stage_of: list[int], stages:
 
 
 def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], stages: list[_Stage]) -> ca.Function:
-    """The stages as SX functions, called in turn by one MX function of the same signature."""
+    """The stages as SX functions, called in turn by one MX function of the same signature.
+    A stage takes the inputs and, whole, the output vector of each earlier stage it reads
+    from: the MX function passes those vectors where they lie, with no copy."""
     name = function.name()
     inputs_sx = [ca.SX.sym(function.name_in(i), function.sparsity_in(i)) for i in range(function.n_in())]
     inputs_mx = [ca.MX.sym(function.name_in(i), function.sparsity_in(i)) for i in range(function.n_in())]
@@ -103,32 +105,30 @@ def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], st
             return inputs[i].nz[nz]
         return function.instruction_constant(v)
 
-    values: dict[int, ca.MX] = {}  # a value → the MX stage output that holds it
+    where: dict[int, tuple[int, int]] = {}  # a value → (the stage that exports it, its place there)
+    results: list[ca.MX] = []  # each stage's output vector
     for index, stage in enumerate(stages):
-        carried = ca.SX.sym("carried", len(stage.imports))
-        expression: dict[int, ca.SX] = {v: carried[j] for j, v in enumerate(stage.imports)}
+        sources_of = sorted({where[v][0] for v in stage.imports})
+        earlier = {p: ca.SX.sym(f"stage{p}", len(stages[p].exports)) for p in sources_of}
+        expression: dict[int, ca.SX] = {v: earlier[where[v][0]][where[v][1]] for v in stage.imports}
         for k in stage.instructions:
             op = ops[k]
             if op in (ca.OP_INPUT, ca.OP_CONST, ca.OP_OUTPUT):
                 continue
             args = [expression[v] if v in expression else ca.SX(leaf(v, inputs_sx)) for v in sources[k]]
             expression[k] = ca.SX.binary(op, *args) if len(args) == 2 else ca.SX.unary(op, args[0])
-        stage_function = ca.Function(f"{name}_stage{index}", [*inputs_sx, carried],
+        stage_function = ca.Function(f"{name}_stage{index}", [*inputs_sx, *earlier.values()],
                                      [ca.vertcat(*[expression[v] for v in stage.exports])])
-        result = stage_function(*inputs_mx, ca.vertcat(*[values[v] for v in stage.imports]))
+        results.append(stage_function(*inputs_mx, *[results[p] for p in sources_of]))
         for j, v in enumerate(stage.exports):
-            values[v] = result[j]
+            where[v] = (index, j)
 
-    outputs = []
-    for i in range(function.n_out()):
-        entries: list = [0.0] * function.nnz_out(i)
-        outputs.append(entries)
+    outputs = [[ca.MX(0.0)] * function.nnz_out(i) for i in range(function.n_out())]
     for k, op in enumerate(ops):
         if op == ca.OP_OUTPUT:
             i, nz = function.instruction_output(k)
             v = sources[k][0]
-            outputs[i][nz] = values[v] if v in values else leaf(v, inputs_mx)
-    results = [ca.MX(function.sparsity_out(i), ca.vertcat(*[ca.MX(e) if not isinstance(e, ca.MX) else e
-                                                              for e in entries]))
-               for i, entries in enumerate(outputs)]
-    return ca.Function(name, inputs_mx, results, function.name_in(), function.name_out())
+            outputs[i][nz] = results[where[v][0]][where[v][1]] if v in where else ca.MX(leaf(v, inputs_mx))
+    return ca.Function(name, inputs_mx, [ca.MX(function.sparsity_out(i), ca.vertcat(*entries))
+                                         for i, entries in enumerate(outputs)],
+                       function.name_in(), function.name_out())
