@@ -38,6 +38,7 @@ from .spatial import (
     transform_motion,
     unit_z_angular,
     unit_z_linear,
+    vec6,
     zero6,
 )
 
@@ -158,15 +159,12 @@ class FloatingBody:
 
     def acceleration(self, force: Vec6) -> Vec6:
         """``(I^A_0)⁻¹ f`` with the factor."""
-        return vec6_of(solve(self.factor, force.stacked()))
+        return vec6(solve(self.factor, force.stacked()))
 
     def compliance(self) -> Sym6:
         """``Ω_0 = (I^A_0)⁻¹``: the base's compliance (eq. 58 with ``S_0 = 1``)."""
         return sym6(inverse(self.factor))
 
-
-def vec6_of(v: ca.SX) -> Vec6:
-    return Vec6(v[0:3], v[3:6])
 
 
 #: The payload's layout: mass [kg], centre of mass in the tip frame [m], and the

@@ -5,11 +5,12 @@ for a long chain. gcc's register allocation is quadratic in such a block (a
 dynamics function of 48 joints, 43,000 operations, takes 42 s at -O2; of 24,
 9 s), while the same operations cut into blocks of a few thousand compile in
 about linear time. :func:`split_function` cuts the function's own instruction
-sequence (CasADi's algorithm, in order) into stages of at most ``limit``
-operations (equal stages, as few as the limit allows): each stage is an SX function of the inputs and of the values that
-earlier stages computed and it reads; an MX function calls them in turn. Every
-operation is still computed once, in the same order; only the values that cross
-a cut go through the work vector. Functions within the limit are left alone.
+sequence (CasADi's algorithm, in order) into as few equal stages of at most
+``limit`` operations as it can: each stage is an SX function of the inputs and
+of the values that earlier stages computed and it reads; an MX function calls
+them in turn. Every operation is still computed once, in the same order; only
+the values that cross a cut go through the work vector. Functions within the
+limit are left alone.
 """
 
 from __future__ import annotations
