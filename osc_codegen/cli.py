@@ -84,7 +84,8 @@ def _model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
     None (``verify`` then takes it from the folder's manifest)."""
     p.add_argument("--tip", help="the frame (link, joint or other frame) whose task space is computed")
     p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
-                   help="joints held rigid at 0 or at V (rad or m); joints off the chain are always locked")
+                   help="joints held rigid at 0 or at V (rad or m); joints off the chain are locked too, "
+                   "unless --free-branches")
     p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81) if defaults else None,
                    metavar=("GX", "GY", "GZ"), help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
     p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=0.0 if defaults else None,
