@@ -220,8 +220,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
         )
     if options.algorithm == "naive" and chain.base is not None:
         raise ModelError("--algorithm naive (the baseline) has no floating base: use the recursions (the default)")
-    check_joint_inertias(chain)
-    check_task_reachable(chain, options)
+    check_dynamics(chain, options)
     symbols = {"q": ca.SX.sym("q", chain.nq), "qd": ca.SX.sym("qd", chain.nv), "f": ca.SX.sym("f", m),
                "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", chain.nv),
                "payload": ca.SX.sym("payload", 10),
@@ -463,20 +462,29 @@ def casadi_name(prefix: str, key: str) -> str:
     return "_".join(["osc", *words, key])
 
 
-def check_joint_inertias(chain: Chain, samples: int = 8) -> None:
-    """Refuse a joint whose ``D_i = S_iᵀ I^A_i S_i`` (eq. 37) is zero or negative: its body
-    and everything it carries have no inertia about its axis, so M is singular; and a
-    floating base whose articulated inertia ``I^A_0`` (its ``D``) is not positive definite.
-    ``D_i`` depends on q; it is evaluated at q = 0 and at ``samples`` seeded random poses."""
+def check_dynamics(chain: Chain, options: GenerationOptions, samples: int = 8) -> None:
+    """What must hold for the functions to exist, from one trace evaluated at q = 0 and at
+    ``samples`` seeded random poses (it depends on q):
+
+    - every joint's ``D_i = S_iᵀ I^A_i S_i`` (eq. 37) is positive at every pose, else its body
+      and everything it carries have no inertia about its axis and M is singular;
+    - a floating base's articulated inertia ``I^A_0`` (its ``D``) is positive definite;
+    - the task's compliance Ω (the selected block, in the task frame) is regular at some
+      pose, else a task direction cannot be moved by the joints and every call returns 1."""
     import numpy as np
 
     q = ca.SX.sym("q", chain.nq)
-    art = rec.articulated_inertias(chain, rec.link_transforms(chain, q))
-    outputs = [ca.vertcat(*art.D)] + ([art.base.factor.pivots] if art.base is not None else [])
-    D = ca.Function("D", [q], outputs)
+    kin = rec.link_transforms(chain, q)
+    art = rec.articulated_inertias(chain, kin)
+    R_tip = rec.tip_pose(chain, kin)[1] if options.frame == "world" else None
+    rows = options.task_indices
+    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), options.frame, R_tip)[rows, rows]
+    pivots = art.base.factor.pivots if art.base is not None else ca.SX(1.0)
+    evaluate = ca.Function("check", [q], [ca.vertcat(*art.D), pivots, omega])
+    reachable = False
     for joints, sample in _samples(chain, samples):
-        results = D(sample)
-        values = np.array(results[0] if chain.base is not None else results).ravel()
+        D, base_pivots, omega_value = (np.array(x) for x in evaluate(sample))
+        values = D.ravel()
         scale = max(float(np.nanmax(np.abs(values))), 1e-300)
         for link, value in zip(chain.links, values):
             if not value > 1e-12 * scale:
@@ -484,13 +492,20 @@ def check_joint_inertias(chain: Chain, samples: int = 8) -> None:
                     f"joint '{link.joint}': D = S^T I^A S is {value:.3g} at q = {np.round(joints, 3).tolist()}: "
                     "the bodies it moves have no inertia about its axis, so the mass matrix is singular"
                 )
-        if chain.base is not None:
-            pivots = np.array(results[1]).ravel()
-            if not pivots.min() > 1e-12 * max(float(np.nanmax(np.abs(pivots))), 1e-300):
-                raise ModelError(
-                    f"the floating base '{chain.base.joint}': its articulated inertia is not positive definite "
-                    f"at joint positions {np.round(joints, 3).tolist()} (the robot has no mass or no rotational inertia)"
-                )
+        base_pivots = base_pivots.ravel()
+        if not base_pivots.min() > 1e-12 * max(float(np.nanmax(np.abs(base_pivots))), 1e-300):
+            raise ModelError(
+                f"the floating base '{chain.base.joint}': its articulated inertia is not positive definite "
+                f"at joint positions {np.round(joints, 3).tolist()} (the robot has no mass or no rotational inertia)"
+            )
+        eigenvalues = np.linalg.eigvalsh(omega_value)
+        reachable = reachable or eigenvalues.min() > 1e-12 * max(float(np.abs(eigenvalues).max()), 1e-300)
+    if not reachable:
+        raise ModelError(
+            f"the task {','.join(options.task)} at '{chain.tip}' ({options.frame} frame) is singular at every pose "
+            f"tried: the joints cannot move the tip along some task axis, so Lambda does not exist; choose other "
+            f"axes with --task"
+        )
 
 
 def _samples(chain: Chain, count: int):
@@ -505,29 +520,6 @@ def _samples(chain: Chain, count: int):
     base_q = [0.0] * 6 + [1.0] if chain.base is not None else []
     for joints in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(count)]:
         yield joints, np.concatenate([base_q, joints])
-
-
-def check_task_reachable(chain: Chain, options: GenerationOptions, samples: int = 8) -> None:
-    """Refuse a task whose compliance Ω (the selected block, in the task frame) is singular
-    at q = 0 and at every seeded random pose: some task direction cannot be moved by the
-    joints (an axis along which the chain has no reach), so every call would return 1."""
-    import numpy as np
-
-    q = ca.SX.sym("q", chain.nq)
-    kin = rec.link_transforms(chain, q)
-    W = rec.compliance_sweep(chain, kin, rec.articulated_inertias(chain, kin))
-    R_tip = rec.tip_pose(chain, kin)[1] if options.frame == "world" else None
-    rows = options.task_indices
-    omega = ca.Function("omega", [q], [rec.task_compliance(W, options.frame, R_tip)[rows, rows]])
-    for _, sample in _samples(chain, samples):
-        eigenvalues = np.linalg.eigvalsh(np.array(omega(sample)))
-        if eigenvalues.min() > 1e-12 * max(float(np.abs(eigenvalues).max()), 1e-300):
-            return
-    raise ModelError(
-        f"the task {','.join(options.task)} at '{chain.tip}' ({options.frame} frame) is singular at every pose "
-        f"tried: the joints cannot move the tip along some task axis, so Lambda does not exist; choose other "
-        f"axes with --task"
-    )
 
 
 def count_operations(function: ca.Function) -> int:

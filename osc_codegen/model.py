@@ -319,6 +319,11 @@ def _find_frame(model, tip: str, path: Path) -> int:
 _FRAME_PREFERENCE = ("BODY", "OP_FRAME", "FIXED_JOINT", "JOINT", "SENSOR")
 
 
+def _frame_kind(frame) -> str:
+    """``BODY``, ``JOINT``, ``FIXED_JOINT``, ``OP_FRAME`` or ``SENSOR``."""
+    return str(frame.type).rsplit(".", 1)[-1]
+
+
 def frame_id(model, name: str, warn: bool = False) -> int:
     """The id of the frame ``name``; where several frames have it, the link's (a URDF link
     and joint of one name usually share their pose; with ``warn``, say so where they do not)."""
@@ -329,7 +334,7 @@ def frame_id(model, name: str, warn: bool = False) -> int:
         return ids[0] if ids else int(model.getFrameId(name))
 
     def kind(i: int) -> str:
-        return str(model.frames[i].type).rsplit(".", 1)[-1]
+        return _frame_kind(model.frames[i])
 
     ids.sort(key=lambda i: _FRAME_PREFERENCE.index(kind(i)) if kind(i) in _FRAME_PREFERENCE else len(_FRAME_PREFERENCE))
     if warn:
@@ -457,7 +462,7 @@ def _rename_shadowed_frames(model) -> None:
     for frame in model.frames:
         count[frame.name] = count.get(frame.name, 0) + 1
     for i, frame in enumerate(model.frames):
-        kind = str(frame.type).rsplit(".", 1)[-1]
+        kind = _frame_kind(frame)
         if count[frame.name] > 1 and kind not in ("JOINT", "FIXED_JOINT"):
             model.frames[i].name = f"{frame.name}#{kind.lower()}"
 

@@ -25,8 +25,7 @@ def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.S
     n = chain.n
     composite = list(inertias)
     for i in reversed(range(n)):
-        if chain.parent(i) >= 0:
-            composite[chain.parent(i)] = composite[chain.parent(i)] + inertia_congruence(kin.X[i], composite[i])
+        rec.add_to_parent(chain, composite, None, i, inertia_congruence(kin.X[i], composite[i]))
     M = ca.SX.zeros(n, n)
     for i in range(n):
         F = composite[i].apply(rec.motion_subspace(chain.links[i]))

@@ -111,6 +111,17 @@ def base_force(tau: ca.SX | None) -> Vec6:
     return zero6() if tau is None else Vec6(tau[3:6], tau[0:3])
 
 
+def add_to_parent(chain: Chain, items: list, base, i: int, value):
+    """``value`` (an inertia or a force, already in the parent's coordinates) added to body
+    i's parent in ``items`` or, where i hangs from the root, to ``base`` (None for a fixed
+    root, which takes nothing); returns ``base``."""
+    parent = chain.parent(i)
+    if parent >= 0:
+        items[parent] = items[parent] + value
+        return base
+    return None if base is None else base + value
+
+
 def generalized_forces(chain: Chain, joint_torques, base: Vec6 | None) -> ca.SX:
     """``τ`` in the API's order: the base's ``[f; n]`` (floating base only), then the joints'."""
     tau = ca.vertcat(*joint_torques)
@@ -212,11 +223,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
         D[i] = S.dot(U[i]) + chain.links[i].armature
         D_inv[i] = one / D[i]
         Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
-        parent = chain.parent(i)
-        if parent >= 0:
-            IA[parent] = IA[parent] + inertia_congruence(kin.X[i], Ia[i])
-        elif IA_base is not None:
-            IA_base = IA_base + inertia_congruence(kin.X[i], Ia[i])
+        IA_base = add_to_parent(chain, IA, IA_base, i, inertia_congruence(kin.X[i], Ia[i]))
     base = None if IA_base is None else FloatingBody(I_base, IA_base, cholesky(IA_base.dense(), one=one))
     return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), base)
 
@@ -309,11 +316,7 @@ def free_tip_acceleration(
     for i in reversed(range(n)):
         u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[chain.v_offset + i] if tau is not None else 0)
         pa = pA[i] + art.Ia[i].apply(c[i]) + art.U[i].scaled(art.D_inv[i] * u[i])
-        parent = chain.parent(i)
-        if parent >= 0:
-            pA[parent] = pA[parent] + transform_force_back(kin.X[i], pa)
-        elif pA_base is not None:
-            pA_base = pA_base + transform_force_back(kin.X[i], pa)
+        pA_base = add_to_parent(chain, pA, pA_base, i, transform_force_back(kin.X[i], pa))
 
     # Accelerations, root → tip along the path, from a_0 = −g; the true one adds X_{i,0} g back.
     if art.base is None:
@@ -422,11 +425,7 @@ def torques_of_body_forces(chain: Chain, kin: Kinematics, forces: list[Vec6], ba
     tau = [ca.SX(0)] * chain.n
     for i in reversed(range(chain.n)):
         tau[i] = motion_subspace(chain.links[i]).dot(forces[i])
-        parent = chain.parent(i)
-        if parent >= 0:
-            forces[parent] = forces[parent] + transform_force_back(kin.X[i], forces[i])
-        elif base is not None:
-            base = base + transform_force_back(kin.X[i], forces[i])
+        base = add_to_parent(chain, forces, base, i, transform_force_back(kin.X[i], forces[i]))
     return generalized_forces(chain, tau, base)
 
 
