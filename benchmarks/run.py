@@ -331,6 +331,14 @@ NAIVE_UP_TO = 48
 COMPILE_UP_TO = 12
 
 
+def _compile_seconds(folder: Path, package, name: str) -> float:
+    """gcc ``-O2 -c`` on the package's C file, wall-clock seconds."""
+    write_folder(folder, package.files)
+    start = time.perf_counter()
+    subprocess.run(["gcc", "-std=c99", "-O2", "-c", str(folder / f"{name}.c"), "-o", str(folder / "x.o")], check=True)
+    return time.perf_counter() - start
+
+
 def scaling(sizes=SCALING) -> list[dict]:
     sys.path.insert(0, str(REPO / "tests"))
     from urdfs import random_chain  # the test suite's random chains
@@ -359,12 +367,11 @@ def scaling(sizes=SCALING) -> list[dict]:
                 row[algorithm] = ops["lambda"], ops["dynamics"] + ops["jtf"]
                 row.setdefault("compile_seconds", None)
                 if algorithm == "recursive" and n <= COMPILE_UP_TO:
-                    folder = Path(scratch) / f"chain{n}"
-                    write_folder(folder, package.files)
-                    start = time.perf_counter()
-                    subprocess.run(["gcc", "-std=c99", "-O2", "-c", str(folder / f"chain{n}.c"), "-o",
-                                    str(folder / "x.o")], check=True)
-                    row["compile_seconds"] = time.perf_counter() - start
+                    row["compile_seconds"] = _compile_seconds(Path(scratch) / f"chain{n}", package, f"chain{n}")
+            # What a controller links: the full set only (--functions dynamics,jtf), at every n.
+            options = GenerationOptions(frame="world", functions=("dynamics", "jtf"))
+            package = render_package(loaded, build_functions(loaded.chain, options, f"full{n}"), options, f"full{n}")
+            row["full_set_compile_seconds"] = _compile_seconds(Path(scratch) / f"full{n}", package, f"full{n}")
             rows.append(row)
             print(f"n = {n}: {row}", file=sys.stderr)
     return rows
@@ -372,13 +379,13 @@ def scaling(sizes=SCALING) -> list[dict]:
 
 def scaling_table(rows: list[dict]) -> str:
     lines = ["| n | Λ ops (recursive) | Λ ops (naive) | Λ, μ, p, Jᵀf ops (recursive) | (naive) | ratio | "
-             "generation s | gcc -O2 s |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "generation s | gcc -O2 s | gcc -O2 s, full set |", "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         naive = r["naive"] or ("-", "-")
         ratio = f"{r['recursive'][1] / naive[1]:.2f}" if r["naive"] else "-"
         compile_s = f"{r['compile_seconds']:.1f}" if r["compile_seconds"] is not None else "-"
         lines.append(f"| {r['n']} | {r['recursive'][0]} | {naive[0]} | {r['recursive'][1]} | {naive[1]} | "
-                     f"{ratio} | {r['recursive_seconds']:.1f} | {compile_s} |")
+                     f"{ratio} | {r['recursive_seconds']:.1f} | {compile_s} | {r['full_set_compile_seconds']:.1f} |")
     by_n = {r["n"]: r for r in rows}
     if 12 in by_n and 96 in by_n:
         lines.append("")

@@ -299,10 +299,14 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     the factor of Ω and one force sweep, Λ never formed."""
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
-    kin = rec.link_transforms(chain, q, variant)
-    position, R_tip = rec.tip_pose(chain, kin)
-    R_task = R_tip if frame == "world" else None
-    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, R_task)[rows]
+    kin = rec.link_transforms(chain, q, variant, one)
+    poses = rec.frame_poses(chain, kin)
+    position, R_tip = poses[-1]
+    # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the
+    # point in the last body's axes, which R_last (root ← last body) takes to the root.
+    at_point, R_last = rec.at_tip_point(kin), poses[-2][1]
+    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, at_point, qd), frame, R_last)[rows] \
+        if frame == "world" else rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, None)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
     jacobian = rec.task_jacobian(chain, kin, frame, rows)
@@ -310,8 +314,8 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     # 1 − Jᵀ J̄ᵀ = 0: it is left out, which saves the cancellation τ₀ − Jᵀ Λ J M⁻¹ τ₀.
     tau0 = symbols["tau0"] if m < chain.nv else None
     if options.algorithm == "recursive":
-        tau = _task_torques(chain, kin, rows, frame, R_task)(symbols["f"])
-        parts = _recursive_parts(chain, kin, options, symbols, one, R_tip, tau0)
+        tau = _task_torques(chain, kin, rows, frame)(symbols["f"])
+        parts = _recursive_parts(chain, kin, options, symbols, one, R_last, tau0)
     else:
         parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias, tau0)
         tau = parts.torques(symbols["f"])
@@ -322,7 +326,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
         factor = rec.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
             else rec.cholesky(parts.omega, one=one)
         traced[damped] = {
-            "lambda": ca.reshape(basis.matrix_to_task(rec.inverse(factor)), m * m, 1),
+            "lambda": ca.reshape(basis.inverse_to_task(factor), m * m, 1),
             "omega": ca.reshape(basis.matrix_to_task(parts.omega), m * m, 1),
             "mu": -basis.to_task(rec.solve(factor, parts.velocity)),
             "p": -basis.to_task(rec.solve(factor, parts.gravity)),
@@ -356,27 +360,30 @@ class _TaskParts:
     basis: "_TaskBasis | _TipBasis"
 
 
-def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str,
-                  R: ca.SX | None) -> Callable[[ca.SX], ca.SX]:
+def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str) -> Callable[[ca.SX], ca.SX]:
     """``f ↦ (S J)ᵀ f`` by eq. 39: ``f`` fills the selected rows of the tip force."""
 
     def torques(task_force: ca.SX) -> ca.SX:
         force = ca.SX.zeros(len(TASK_AXES))
         for k, row in enumerate(rows):
             force[row] = task_force[k]
-        return rec.joint_torques(chain, kin, force, frame, R)
+        return rec.joint_torques(chain, kin, force, frame)
 
     return torques
 
 
 def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
-                     one, R_tip: ca.SX, tau0: ca.SX | None) -> _TaskParts:
-    """The paper's sweeps. For a world-frame task of whole blocks (x,y,z and/or rx,ry,rz)
-    the factor works in the tip's axes: ``Ω_world = R̂ Ω_tip R̂ᵀ`` with ``R̂ = diag(R, ..)``
-    orthogonal, so Ω_tip's factor serves (``Ω + d·1`` alike), μ and p are rotated as
-    vectors at the end, and the law never rotates at all."""
+                     one, R_last: ca.SX, tau0: ca.SX | None) -> _TaskParts:
+    """The paper's sweeps. A world-frame task ends them at the tip point in the last body's
+    axes (``R_last``: root ← last body), never in the tip's. For one of whole blocks
+    (x,y,z and/or rx,ry,rz) the factor works in those axes: ``Ω_world = R̂ Ω R̂ᵀ`` with
+    ``R̂ = diag(R_last, ..)`` orthogonal, so Ω's factor serves (``Ω + d·1`` alike), μ and p
+    are rotated as vectors at the end, and the law never rotates at all."""
     rows, frame, qd = options.task_indices, options.frame, symbols["qd"]
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
+    R_tip = None
+    if frame == "world":
+        kin, R_tip = rec.at_tip_point(kin), R_last
     W = rec.compliance_sweep(chain, kin, art)
     motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
                rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
@@ -386,11 +393,11 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptio
         R_task = R_tip if frame == "world" else None
         omega = rec.task_compliance(W, frame, R_task)[rows, rows]
         accelerations = [rec.task_acceleration(motion, frame, R_task)[rows] for motion in motions]
-        torques, basis = _task_torques(chain, kin, rows, frame, R_task), _TaskBasis()
+        torques, basis = _task_torques(chain, kin, rows, frame), _TaskBasis()
     else:
         omega = rec.task_compliance(W, "local", None)[rows, rows]
         accelerations = [rec.classical_acceleration(motion)[rows] for motion in motions]
-        torques, basis = _task_torques(chain, kin, rows, "local", None), tip_basis
+        torques, basis = _task_torques(chain, kin, rows, "local"), tip_basis
     return _TaskParts(omega, *accelerations, torques, list(art.I), basis)
 
 
@@ -425,6 +432,10 @@ class _TaskBasis:
     def matrix_to_task(M: ca.SX) -> ca.SX:
         return M
 
+    @staticmethod
+    def inverse_to_task(factor: rec.Cholesky) -> ca.SX:
+        return rec.inverse(factor)
+
 
 @dataclass(frozen=True)
 class _TipBasis:
@@ -444,6 +455,13 @@ class _TipBasis:
         if self.blocks == 1:
             return rotate_symmetric(self.R, M)
         return rotate_sym6(self.R, Sym6(M[0:3, 0:3], M[0:3, 3:6], M[3:6, 3:6])).dense()
+
+    def inverse_to_task(self, factor: rec.Cholesky) -> ca.SX:
+        """``R̂ Ω⁻¹ R̂ᵀ = Nᵀ N`` with ``N = L⁻¹ R̂ᵀ``: the rotation multiplies the
+        triangular ``L⁻¹`` (its zeros cost nothing), not the full Λ."""
+        Linv = rec.triangular_inverse(factor)
+        N = ca.horzcat(*[ca.mtimes(Linv[:, 3 * b:3 * b + 3], self.R.T) for b in range(self.blocks)])
+        return rec.gram(N)
 
 
 def _tip_basis(rows: list[int], R_tip: ca.SX) -> _TipBasis | None:

@@ -13,7 +13,7 @@ one entry). The task-space results are reordered to ``[linear; angular]``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 
@@ -23,6 +23,8 @@ from .spatial import (
     quaternion_rotation,
     sym6,
     Transform,
+    Turn,
+    axis_turn,
     Vec6,
     compliance_congruence,
     Composite,
@@ -34,7 +36,9 @@ from .spatial import (
     rotate_sym6,
     rotation_z_transpose,
     symmetric,
+    transform_force,
     transform_force_back,
+    transform_point_back,
     transform_motion,
     unit_z_angular,
     unit_z_linear,
@@ -58,7 +62,7 @@ TASK_FRAMES = ("world", "local")
 def _constant_transform(placement: Placement) -> Transform:
     """The Plücker transform for a Pinocchio placement ``(R, p)``: ``E = Rᵀ``, ``r = p``."""
     R, p = placement.arrays()
-    return Transform(ca.SX(ca.DM(R.T)), ca.SX(ca.DM(p)))
+    return Transform(ca.SX(ca.DM(R.T)), ca.SX(ca.DM(p)), axis_turn(R.T))
 
 
 @dataclass(frozen=True)
@@ -77,12 +81,13 @@ class Kinematics:
 TRANSFORM_VARIANTS = ("composed", "factored")
 
 
-def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed") -> Kinematics:
+def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed", one=1.0) -> Kinematics:
     """Base → tip: each body's transform from its parent; each sin and cos once. ``q`` is
-    the whole coordinate vector (the floating base's 7 first, where there is one)."""
+    the whole coordinate vector (the floating base's 7 first, where there is one); ``one``
+    as in articulated_inertias."""
     X = []
     for i, link in enumerate(chain.links):
-        joint = joint_transform(link, q[chain.q_offset + i])
+        joint = joint_transform(link, q[chain.q_offset + i], one)
         fixed = _constant_transform(link.placement)
         X.append(Composite((compose(joint, fixed),) if variant == "composed" else (fixed, joint)))
     base = base_transform(chain.base, q[0:7]) if chain.base is not None else None
@@ -131,7 +136,7 @@ def generalized_forces(chain: Chain, joint_torques, base: Vec6 | None) -> ca.SX:
     return ca.vertcat(base.lin, base.ang, tau)
 
 
-def joint_transform(link: Link, q) -> Transform:
+def joint_transform(link: Link, q, one=1.0) -> Transform:
     """``X_J(q)`` with the link's constant screw ``(R_z(θ), slide·e_z)`` (frames.reframe)
     folded in: a rotation by ``q + θ`` about ``z`` (each sin and cos once) after the
     shift, or a shift by ``q + slide`` along ``z`` after the turn."""
@@ -139,7 +144,8 @@ def joint_transform(link: Link, q) -> Transform:
         E = ca.SX.eye(3) if link.theta == 0.0 else rotation_z_transpose(math.cos(link.theta), math.sin(link.theta))
         return Transform(E, ca.vertcat(0, 0, q + link.slide if link.slide else q))
     angle = q + link.theta if link.theta else q
-    return Transform(rotation_z_transpose(ca.cos(angle), ca.sin(angle)), ca.vertcat(0, 0, link.slide))
+    c, s = ca.cos(angle), ca.sin(angle)
+    return Transform(rotation_z_transpose(c, s), ca.vertcat(0, 0, link.slide), Turn.of(2, c, s, one))
 
 
 # --- articulated inertias, eq. 37 (tip → base) ------------------------------
@@ -222,7 +228,9 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
         U[i] = IA[i].apply(S)
         D[i] = S.dot(U[i]) + chain.links[i].armature
         D_inv[i] = one / D[i]
-        Ia[i] = IA[i].minus_outer(U[i], D_inv[i])
+        # I^a_i S_i = U_i (1 − S_iᵀ U_i / D_i): zero exactly where D_i has no armature.
+        null = subspace_index(chain.links[i]) if chain.links[i].armature == 0 else None
+        Ia[i] = IA[i].minus_outer(U[i], D_inv[i], null)
         IA_base = add_to_parent(chain, IA, IA_base, i, inertia_congruence(kin.X[i], Ia[i]))
     base = None if IA_base is None else FloatingBody(I_base, IA_base, cholesky(IA_base.dense(), one=one))
     return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), base)
@@ -352,11 +360,17 @@ def frame_poses(chain: Chain, kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
         R, p = kin.base.E.T, kin.base.r
     poses = []
     for X in tuple(kin.X[i] for i in chain.path) + (kin.X_tip,):
-        step = flatten(X)
-        p = p + ca.mtimes(R, step.r)
-        R = ca.mtimes(R, step.E.T)
+        for step in (X.factors if isinstance(X, Composite) else (X,)):
+            p = p + ca.mtimes(R, step.r)
+            R = ca.mtimes(R, step.E.T)
         poses.append((p, R))
     return poses
+
+
+def at_tip_point(kin: Kinematics) -> Kinematics:
+    """The same kinematics with a tip frame at the tip point in the last body's axes
+    (``X_tip`` without its rotation), for quantities that are rotated to the root anyway."""
+    return replace(kin, X_tip=Transform(ca.SX.eye(3), kin.X_tip.r))
 
 
 def tip_pose(chain: Chain, kin: Kinematics) -> tuple[ca.SX, ca.SX]:
@@ -387,16 +401,6 @@ def task_jacobian(chain: Chain, kin: Kinematics, frame: str, rows: list[int]) ->
     if frame == "local":
         J = ca.vertcat(ca.mtimes(R_tip.T, J[0:3, :]), ca.mtimes(R_tip.T, J[3:6, :]))
     return J[rows, :]
-
-
-def flatten(X: Transform | Composite) -> Transform:
-    """One transform for a composite's factors (the transform itself if it is one)."""
-    if isinstance(X, Transform):
-        return X
-    out = X.factors[0]
-    for factor in X.factors[1:]:
-        out = compose(factor, out)
-    return out
 
 
 def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -> ca.SX:
@@ -522,30 +526,55 @@ def solve(f: Cholesky, b: ca.SX) -> ca.SX:
     return back_substitution(f, forward_substitution(f, b))
 
 
-def inverse(f: Cholesky) -> ca.SX:
-    """``Λ = Ω⁻¹ = L⁻ᵀ L⁻¹`` (eq. 12), from the triangular inverse ``L⁻¹``."""
+def triangular_inverse(f: Cholesky) -> ca.SX:
+    """``L⁻¹``, lower triangular."""
     m = f.L.shape[0]
     Linv = ca.SX.zeros(m, m)
     for j in range(m):
         Linv[j, j] = f.inv_diag[j]
         for i in range(j + 1, m):
             Linv[i, j] = -sum((f.L[i, k] * Linv[k, j] for k in range(j, i)), ca.SX(0)) * f.inv_diag[i]
-    return symmetric(lambda i, j: sum((Linv[k, i] * Linv[k, j] for k in range(max(i, j), m)), ca.SX(0)), m)
+    return Linv
+
+
+def gram(N: ca.SX) -> ca.SX:
+    """``Nᵀ N``, symmetric; the structural zeros of ``N`` cost nothing."""
+    return symmetric(lambda i, j: ca.dot(N[:, i], N[:, j]), N.shape[1])
+
+
+def inverse(f: Cholesky) -> ca.SX:
+    """``Λ = Ω⁻¹ = L⁻ᵀ L⁻¹`` (eq. 12), from the triangular inverse ``L⁻¹``."""
+    return gram(triangular_inverse(f))
 
 
 # --- joint torques for a tip force, eq. 39 (tip → base) -----------------------
 
 
-def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str, R_tip: ca.SX | None) -> ca.SX:
-    """Eq. 39: ``f_n = X_tipᵀ F``, ``τ_i = S_iᵀ f_i``, ``f_{i−1} = X_iᵀ f_i`` along the path
-    (zero off it; a floating base takes what reaches the root). ``F`` is
-    ``[force; moment]`` in the task frame, applied at the tip point."""
+def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str) -> ca.SX:
+    """Eq. 39, ``τ_i = S_iᵀ f_i`` with ``f_i`` the tip force ``F`` (``[force; moment]`` in
+    the task frame, applied at the tip point) moved to body i; zero off the path, and a
+    floating base takes the wrench that reaches it.
+
+    ``local``: ``f_n = X_tipᵀ F`` and ``f_{i−1} = X_iᵀ f_i``, tip → base. ``world``: the
+    same forces base → tip, ``f_i = X_i* f_{i−1}`` from the wrench about the root origin
+    ``[n + p × f; f]``, so that only the tip point ``p`` is needed (tip → base by
+    transform_point_back), never the tip's rotation."""
     force, moment = F[0:3], F[3:6]
-    if frame == "world":
-        force, moment = ca.mtimes(R_tip.T, force), ca.mtimes(R_tip.T, moment)
-    f = transform_force_back(kin.X_tip, Vec6(moment, force))
     tau = [ca.SX(0)] * chain.n
-    for i in reversed(chain.path):
+    if frame == "local":
+        f = transform_force_back(kin.X_tip, Vec6(moment, force))
+        for i in reversed(chain.path):
+            tau[i] = motion_subspace(chain.links[i]).dot(f)
+            f = transform_force_back(kin.X[i], f)
+        return generalized_forces(chain, tau, f)
+    p = ca.SX.zeros(3)
+    for X in (kin.X_tip, *(kin.X[i] for i in reversed(chain.path))):
+        p = transform_point_back(X, p)
+    f = Vec6(moment + ca.cross(p if kin.base is None else transform_point_back(kin.base, p), force), force)
+    if kin.base is not None:
+        f = transform_force(kin.base, f)
+    base = f
+    for i in chain.path:
+        f = transform_force(kin.X[i], f)
         tau[i] = motion_subspace(chain.links[i]).dot(f)
-        f = transform_force_back(kin.X[i], f)
-    return generalized_forces(chain, tau, f)
+    return generalized_forces(chain, tau, base)

@@ -9,18 +9,115 @@ joint axis or an exact rotation cost nothing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 
 
 @dataclass(frozen=True)
+class Turn:
+    """A rotation about coordinate axis ``k``, ``E = R_k(θ)ᵀ`` for ``σ = 1`` (``R_k(θ)``
+    for ``σ = −1``), given by ``c = cos θ``, ``s = sin θ`` and the double angle
+    ``c₂ = c² − s²``, ``s₂ = 2cs``. With ``(i, j)`` the other two axes in cyclic
+    order, ``E`` maps ``(x_i, x_j)`` to ``(c x_i + σ s x_j, c x_j − σ s x_i)``.
+
+    A symmetric 3×3 turned so changes in its ``i-j`` block by the double angle only,
+    ``a' = m + h c₂ + σ b s₂`` with ``m, h = (a ± d)/2`` (11 operations instead of 21),
+    the antisymmetric part of a general block does not change at all, and the
+    ``k`` row and column turn as plane vectors."""
+
+    axis: int
+    c: ca.SX
+    s: ca.SX
+    c2: ca.SX
+    s2: ca.SX
+    half_c2: ca.SX
+    half_s2: ca.SX
+    sign: int = 1
+
+    @staticmethod
+    def of(axis: int, c, s, one=1.0) -> "Turn":
+        """``one``: 1, or in a float build the float input 1 (see recursions'
+        ``articulated_inertias``): CasADi prints ``2 x`` as ``2.*x``, a double literal, and
+        ``x + x·one`` is the same sum in single precision."""
+        c2, half_s2 = c * c - s * s, c * s
+        return Turn(axis, c, s, c2, half_s2 + half_s2 * one, 0.5 * c2, half_s2)
+
+    def transposed(self) -> "Turn":
+        return replace(self, sign=-self.sign)
+
+    def _plus(self, a, b):
+        """``a + σ b``."""
+        return a + b if self.sign > 0 else a - b
+
+    def _minus(self, a, b):
+        """``a − σ b``."""
+        return a - b if self.sign > 0 else a + b
+
+    def plane(self, x, y) -> tuple:
+        """The ``(i, j)`` entries of ``E v`` from ``(v_i, v_j) = (x, y)``."""
+        return self._plus(self.c * x, self.s * y), self._minus(self.c * y, self.s * x)
+
+    def _block(self, a, b, d) -> tuple:
+        """The symmetric ``i-j`` block ``[[a, b], [b, d]]`` turned: ``(a', b', d')``."""
+        diff, m = a - d, 0.5 * (a + d)
+        x = self._plus(diff * self.half_c2, b * self.s2)
+        return m + x, self._minus(b * self.c2, diff * self.half_s2), m - x
+
+    def symmetric(self, A: ca.SX) -> ca.SX:
+        """``E A Eᵀ`` for a symmetric ``A``."""
+        k, (i, j) = self.axis, self._pair()
+        a, b, d = self._block(A[i, i], A[i, j], A[j, j])
+        x, y = self.plane(A[i, k], A[j, k])
+        out = ca.SX.zeros(3, 3)
+        out[i, i], out[j, j], out[k, k] = a, d, A[k, k]
+        out[i, j], out[i, k], out[j, k] = b, x, y
+        out[j, i], out[k, i], out[k, j] = b, x, y
+        return out
+
+    def general(self, B: ca.SX) -> ca.SX:
+        """``E B Eᵀ``: the ``i-j`` block's symmetric part turns by the double angle, its
+        antisymmetric part is unchanged."""
+        k, (i, j) = self.axis, self._pair()
+        half_sum, half_diff = 0.5 * (B[i, j] + B[j, i]), 0.5 * (B[i, j] - B[j, i])
+        a, b, d = self._block(B[i, i], half_sum, B[j, j])
+        out = ca.SX.zeros(3, 3)
+        out[i, i], out[j, j], out[k, k] = a, d, B[k, k]
+        out[i, j], out[j, i] = b + half_diff, b - half_diff
+        out[i, k], out[j, k] = self.plane(B[i, k], B[j, k])
+        out[k, i], out[k, j] = self.plane(B[k, i], B[k, j])
+        return out
+
+    def _pair(self) -> tuple[int, int]:
+        return (self.axis + 1) % 3, (self.axis + 2) % 3
+
+
+def axis_turn(E) -> "Turn | None":
+    """``E`` (numbers) as a :class:`Turn` where it is a rotation about a coordinate axis
+    by an angle whose sine and cosine are both non-zero (a quarter or half turn is a
+    signed permutation, already free as a matrix)."""
+    import numpy as np
+
+    E = np.asarray(E, dtype=float)
+    for k in range(3):
+        i, j = (k + 1) % 3, (k + 2) % 3
+        unit = np.zeros(3)
+        unit[k] = 1.0
+        if np.array_equal(E[k, :], unit) and np.array_equal(E[:, k], unit) and E[i, i] == E[j, j] \
+                and E[i, j] == -E[j, i] and E[i, i] != 0.0 and E[i, j] != 0.0:
+            return Turn.of(k, ca.SX(float(E[i, i])), ca.SX(float(E[i, j])))
+    return None
+
+
+@dataclass(frozen=True)
 class Transform:
     """Plücker transform ``ᵇX_a``: ``E`` rotates a-coordinates into b-coordinates,
-    ``r`` is b's origin in a-coordinates. ``X = [[E, 0], [-E r×, E]]`` on motions."""
+    ``r`` is b's origin in a-coordinates. ``X = [[E, 0], [-E r×, E]]`` on motions.
+    ``turn``, where ``E`` is a rotation about a coordinate axis: the same, structured."""
 
     E: ca.SX
     r: ca.SX
+    turn: Turn | None = None
 
 
 @dataclass(frozen=True)
@@ -120,6 +217,24 @@ def transform_motion(X: AnyTransform, m: Vec6) -> Vec6:
     return Vec6(ca.mtimes(X.E, m.ang), ca.mtimes(X.E, m.lin - ca.cross(X.r, m.ang)))
 
 
+def transform_force(X: AnyTransform, f: Vec6) -> Vec6:
+    """``X* f = [E (n − r × f); E f]``: a force in a-coordinates moved to b."""
+    if isinstance(X, Composite):
+        for factor in X.factors:
+            f = transform_force(factor, f)
+        return f
+    return Vec6(ca.mtimes(X.E, f.ang - ca.cross(X.r, f.lin)), ca.mtimes(X.E, f.lin))
+
+
+def transform_point_back(X: AnyTransform, p: ca.SX) -> ca.SX:
+    """``r + Eᵀ p``: a point in b-coordinates expressed in a-coordinates."""
+    if isinstance(X, Composite):
+        for factor in reversed(X.factors):
+            p = transform_point_back(factor, p)
+        return p
+    return X.r + ca.mtimes(X.E.T, p)
+
+
 def transform_force_back(X: AnyTransform, f: Vec6) -> Vec6:
     """``Xᵀ f = [Eᵀ n + r × Eᵀ f; Eᵀ f]``: a force in b-coordinates moved to a."""
     if isinstance(X, Composite):
@@ -164,13 +279,14 @@ class Sym6:
     def __add__(self, other: "Sym6") -> "Sym6":
         return Sym6(self.A + other.A, self.B + other.B, self.C + other.C)
 
-    def minus_outer(self, u: Vec6, k) -> "Sym6":
-        """``self − k u uᵀ`` (a rank-one update)."""
-        return Sym6(
-            symmetric(lambda i, j: self.A[i, j] - k * u.ang[i] * u.ang[j], 3),
-            self.B - k * ca.mtimes(u.ang, u.lin.T),
-            symmetric(lambda i, j: self.C[i, j] - k * u.lin[i] * u.lin[j], 3),
-        )
+    def minus_outer(self, u: Vec6, k, null: int | None = None) -> "Sym6":
+        """``self − k u uᵀ`` (a rank-one update). ``null``: an index whose row and column
+        of the result are zero in exact arithmetic (``u = self e_null`` and ``k = 1/u_null``);
+        they are made structural zeros instead of rounding residues."""
+        M, v = self.dense(), u.stacked()
+        kv = [k * v[i] for i in range(6)]
+        N = symmetric(lambda i, j: 0 if null in (i, j) else M[i, j] - kv[i] * v[j], 6)
+        return sym6(N)
 
     def dense(self) -> ca.SX:
         return ca.vertcat(ca.horzcat(self.A, self.B), ca.horzcat(self.B.T, self.C))
@@ -197,10 +313,14 @@ def inertia_congruence(X: AnyTransform, I: Sym6) -> Sym6:
         for factor in reversed(X.factors):
             I = inertia_congruence(factor, I)
         return I
-    Et = X.E.T
-    A = rotate_symmetric(Et, I.A)
-    B = ca.mtimes(ca.mtimes(Et, I.B), X.E)
-    C = rotate_symmetric(Et, I.C)
+    if X.turn is not None:
+        back = X.turn.transposed()
+        A, B, C = back.symmetric(I.A), back.general(I.B), back.symmetric(I.C)
+    else:
+        Et = X.E.T
+        A = rotate_symmetric(Et, I.A)
+        B = ca.mtimes(ca.mtimes(Et, I.B), X.E)
+        C = rotate_symmetric(Et, I.C)
     rx = ca.skew(X.r)
     rxC = ca.mtimes(rx, C)
     rxBt = ca.mtimes(rx, B.T)
@@ -221,6 +341,8 @@ def compliance_congruence(X: AnyTransform, W: Sym6) -> Sym6:
     rxQ = ca.mtimes(rx, W.B)
     rxPrx = ca.mtimes(rx, Prx)
     C = symmetric(lambda i, j: W.C[i, j] - rxQ[i, j] - rxQ[j, i] - rxPrx[i, j], 3)
+    if X.turn is not None:
+        return Sym6(X.turn.symmetric(W.A), X.turn.general(Q), X.turn.symmetric(C))
     return Sym6(rotate_symmetric(X.E, W.A), ca.mtimes(ca.mtimes(X.E, Q), X.E.T), rotate_symmetric(X.E, C))
 
 

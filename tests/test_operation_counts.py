@@ -41,11 +41,11 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 
 #: Operation counts of the default output today (a regression fails; an improvement
-#: lowers them). At 6–7 joints the naive route is cheaper in operations (Panda Λ 2,649,
-#: full set 4,910; UR5 1,623 and 2,954) though slower in time: BENCHMARKS.md.
+#: lowers them). At 6–7 joints the naive route costs about as much (Panda Λ 2,286, full
+#: set 4,451; UR5 1,296 and 2,644, each in its cheaper frames): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 2925, "coriolis": 3789, "gravity": 3003, "jtf": 400, "dynamics": 4681, "osc": 4131},
-    "ur5": {"lambda": 1847, "coriolis": 2274, "gravity": 1711, "jtf": 224, "dynamics": 2952, "osc": 2421},
+    "panda": {"lambda": 2425, "coriolis": 3347, "gravity": 2580, "jtf": 216, "dynamics": 4140, "osc": 3681},
+    "ur5": {"lambda": 1235, "coriolis": 1810, "gravity": 1236, "jtf": 133, "dynamics": 2257, "osc": 1932},
 }
 
 

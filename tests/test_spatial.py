@@ -1,0 +1,86 @@
+"""The spatial algebra's structured shortcuts (issue 4) agree with the dense products they
+replace; the end-to-end numbers are checked against Pinocchio elsewhere."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from osc_codegen import recursions as rec
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.model import load_robot
+from osc_codegen.spatial import (
+    Composite,
+    Transform,
+    Turn,
+    Vec6,
+    axis_turn,
+    compose,
+    transform_force,
+    transform_force_back,
+    transform_point_back,
+)
+
+
+def _rotation(axis: int, angle: float) -> np.ndarray:
+    """``R_axis(angle)``."""
+    c, s = np.cos(angle), np.sin(angle)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def _numbers(x: ca.SX) -> np.ndarray:
+    return np.array(ca.DM(x))
+
+
+@pytest.mark.parametrize("axis", range(3))
+def test_turn_equals_the_dense_rotation_of_symmetric_and_general_blocks(axis):
+    rng = np.random.default_rng(axis)
+    A = rng.normal(size=(3, 3))
+    A = A + A.T
+    B = rng.normal(size=(3, 3))
+    angle = rng.uniform(-np.pi, np.pi)
+    E = _rotation(axis, angle).T
+    turn = Turn.of(axis, ca.SX(np.cos(angle)), ca.SX(np.sin(angle)))
+    for t, M in ((turn, E), (turn.transposed(), E.T)):
+        assert np.abs(_numbers(t.symmetric(ca.SX(A))) - M @ A @ M.T).max() < 1e-14
+        assert np.abs(_numbers(t.general(ca.SX(B))) - M @ B @ M.T).max() < 1e-14
+
+
+def test_axis_turn_takes_rotations_about_one_axis_and_leaves_signed_permutations_as_matrices():
+    for axis in range(3):
+        turn = axis_turn(_rotation(axis, 0.3).T)
+        assert turn is not None and turn.axis == axis
+        assert axis_turn(_rotation(axis, np.pi / 2).round()) is None  # free as a matrix
+    assert axis_turn(_rotation(0, 0.3) @ _rotation(2, 0.4)) is None
+
+
+def test_force_transforms_both_ways_invert_each_other_and_points_move_like_composition():
+    rng = np.random.default_rng(3)
+    X1 = Transform(ca.SX(_rotation(0, 0.4).T), ca.SX(rng.normal(size=3)))
+    X2 = Transform(ca.SX(_rotation(2, -1.1).T), ca.SX(rng.normal(size=3)))
+    X = Composite((X1, X2))
+    f = Vec6(ca.SX(rng.normal(size=3)), ca.SX(rng.normal(size=3)))
+    back = transform_force(X, transform_force_back(X, f))
+    assert np.abs(_numbers(back.stacked() - f.stacked())).max() < 1e-14
+    p = ca.SX(rng.normal(size=3))
+    both = compose(X2, X1)
+    assert np.abs(_numbers(transform_point_back(X, p) - (both.r + ca.mtimes(both.E.T, p)))).max() < 1e-14
+
+
+def test_articulated_inertia_has_a_structural_zero_row_along_the_joint_axis_only_without_armature():
+    chain = load_robot(EXAMPLES["ur5"].spec()).chain
+    kin = rec.link_transforms(chain, ca.SX.sym("q", chain.nq))
+    art = rec.articulated_inertias(chain, kin)
+    for i, link in enumerate(chain.links):
+        k = rec.subspace_index(link)
+        Ia = art.Ia[i].dense()
+        assert all(Ia[k, j].is_zero() and Ia[j, k].is_zero() for j in range(6))
+    from dataclasses import replace
+
+    geared = replace(chain, links=tuple(replace(link, armature=0.1) for link in chain.links))
+    Ia = rec.articulated_inertias(geared, kin).Ia[0].dense()
+    assert not Ia[2, 2].is_zero()
