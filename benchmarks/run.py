@@ -34,6 +34,7 @@ import subprocess
 import sys
 import sysconfig
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +50,10 @@ from osc_codegen.reference import Reference  # noqa: E402
 from osc_codegen.render import generate_package, render_package  # noqa: E402
 
 ROBOTS = ("panda", "ur5", "kinova")
+#: The table's rows: the robots as they are, then Panda and UR5 with ``--snap-angles``
+#: (the documented option, off by default; Pinocchio keeps the unsnapped model).
+SNAP = 1e-9
+ROWS = {**{robot: (robot, 0.0) for robot in ROBOTS}, "panda_snapped": ("panda", SNAP), "ur5_snapped": ("ur5", SNAP)}
 FLAG_SETS = {"-O2": ("-O2",), "-O3 -march=native": ("-O3", "-march=native")}
 INPUTS = 64
 PIN_DEFINES = ("BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
@@ -245,8 +250,8 @@ def prepare(build: Path) -> tuple[str, dict]:
     if src.exists():
         shutil.rmtree(src)
     ops, blocks, models, includes = {}, [], [], []
-    for robot in ROBOTS:
-        loaded = load_robot(EXAMPLES[robot].spec())
+    for robot, (example, snap) in ROWS.items():
+        loaded = load_robot(replace(EXAMPLES[example].spec(), snap_tolerance=snap))
         for algorithm, suffix in (("recursive", "rec"), ("naive", "naive")):
             options = GenerationOptions(frame="world", algorithm=algorithm)
             name = f"{robot}_{suffix}"
@@ -261,7 +266,7 @@ def prepare(build: Path) -> tuple[str, dict]:
         models.append(model_source(robot, loaded.reference, loaded.reference_frame))
         blocks.append(ROBOT_BLOCK % {"robot": robot, "nv": loaded.chain.n, "inputs": INPUTS, "q": _numbers(q),
                                      "qpin": _numbers(reference.pinocchio_q(x) for x in q), "qd": _numbers(qd)})
-    main = "int main() {\n" + "".join(f"  bench_{r}();\n" for r in ROBOTS) + "  return 0;\n}\n"
+    main = "int main() {\n" + "".join(f"  bench_{r}();\n" for r in ROWS) + "  return 0;\n}\n"
     program = PROGRAM_HEAD % {"includes": "\n".join(includes)} + "\n".join(models) + "\n".join(blocks) + main
     return program, ops
 
@@ -301,6 +306,11 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, gcc {gcc}"
 
 
+def row_label(row: str) -> str:
+    example, snap = ROWS[row]
+    return f"{example}, `--snap-angles {snap:g}`" if snap else example
+
+
 def timing_tables(results: dict[str, list[dict]], ops: dict) -> str:
     lines = []
     for label, rows in results.items():
@@ -310,16 +320,18 @@ def timing_tables(results: dict[str, list[dict]], ops: dict) -> str:
         lines.append("| robot | function | osc-codegen ns | naive ns | Pinocchio ns | Pinocchio Delassus ns "
                      "| vs Pinocchio | vs naive | ops (naive) |")
         lines.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-        for robot in ROBOTS:
+        for robot in ROWS:
+            if (robot, "rec_lambda") not in ns:
+                continue  # a results.json from before the row existed
             for key in KEYS:
                 rec, naive, pin = ns[(robot, f"rec_{key}")], ns[(robot, f"naive_{key}")], ns[(robot, f"pin_{key}")]
                 delassus = f"{ns[(robot, 'pin_delassus')]:.0f}" if key == "lambda" else "-"
-                lines.append(f"| {robot} | `{key}` | {rec:.0f} | {naive:.0f} | {pin:.0f} | {delassus} | "
+                lines.append(f"| {row_label(robot)} | `{key}` | {rec:.0f} | {naive:.0f} | {pin:.0f} | {delassus} | "
                              f"{pin / rec:.1f}x | {naive / rec:.2f}x | "
                              f"{ops[f'{robot}_rec'][key]} ({ops[f'{robot}_naive'][key]}) |")
         lines.append("")
         lines.append("Largest relative difference of the generated Λ, μ to Pinocchio's on the timed inputs: "
-                     + ", ".join(f"{r} {c:.1e}" for r, c in checks.items()) + ".\n")
+                     + ", ".join(f"{row_label(r)} {c:.1e}" for r, c in checks.items() if r in ROWS) + ".\n")
     return "\n".join(lines)
 
 

@@ -439,7 +439,8 @@ class _TaskBasis:
 
 @dataclass(frozen=True)
 class _TipBasis:
-    """``R̂ = diag(R, ...)``, one ``R`` per selected whole block: tip axes → root axes."""
+    """``R̂ = diag(R, ...)``, one ``R`` per selected whole block: the last body's axes (at
+    the tip point) → root axes."""
 
     R: ca.SX
     blocks: int  # 1 or 2

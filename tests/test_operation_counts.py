@@ -56,6 +56,16 @@ def test_operation_counts_do_not_regress(robot):
         assert ops[key] <= ceiling, (key, ops[key], ceiling)
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_full_set_costs_fewer_operations_than_the_naive_route(robot):
+    # Λ, μ, p and Jᵀf against the naive route in its own cheaper frames (BENCHMARKS.md):
+    # Panda 4,356 against 4,451, UR5 2,390 against 2,644. (Issue 4 asks for 0.7: not met.)
+    chain = load_robot(EXAMPLES[robot].spec()).chain
+    recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
+    assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
+    assert recursive["jtf"] <= naive["jtf"] and recursive["osc"] < naive["osc"]
+
+
 def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joints(chains):
     # The product (every frame and variant traced) against the baseline in the URDF's frames,
     # as benchmarks/run.py compares them: about 0.7 at 12 joints, 0.25 at 48.
