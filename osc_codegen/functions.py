@@ -462,7 +462,7 @@ class _TipBasis:
         triangular ``L⁻¹`` (its zeros cost nothing), not the full Λ."""
         Linv = rec.triangular_inverse(factor)
         N = ca.horzcat(*[ca.mtimes(Linv[:, 3 * b:3 * b + 3], self.R.T) for b in range(self.blocks)])
-        return rec.gram(N)
+        return rec.gram(N, factor.inv_diag)
 
 
 def _tip_basis(rows: list[int], R_tip: ca.SX) -> _TipBasis | None:

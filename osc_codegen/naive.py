@@ -1,9 +1,11 @@
 """The naive route, for comparison only (issue 4): what a controller computes today.
 
 The task Jacobian by forward kinematics (recursions.task_jacobian), the joint-space mass matrix by the
-composite-rigid-body algorithm (O(n²)), its Cholesky factor, ``Ω = J M⁻¹ Jᵀ`` by
-``n``-dimensional solves (O(n³) in all), the bias torques by recursive
-Newton–Euler. Traced in CasADi like the recursions, so the two routes are
+composite-rigid-body algorithm (O(n²)), its square-root-free Cholesky factor
+``M = L D Lᵀ``, ``Ω = J M⁻¹ Jᵀ = Yᵀ D⁻¹ Y`` with ``Y = L⁻¹ Jᵀ`` (one triangular solve
+per task row; O(n³) in all), the bias torques by recursive Newton–Euler. It is as
+strong as it can be made (the same spatial algebra, the same frame search), so that
+the comparison means something. Traced in CasADi like the recursions, so the two routes are
 generated, counted and timed the same way. ``osc-codegen --algorithm naive``
 emits it; the default is always the paper's recursions.
 """
@@ -64,10 +66,9 @@ class JointSpace:
         return ca.horzcat(*[rec.solve(self.factor, b[:, k]) for k in range(b.shape[1])])
 
     def compliance(self) -> ca.SX:
-        """``Ω = J M⁻¹ Jᵀ`` (symmetric by construction)."""
-        Y = self.solve(self.J.T)
-        m = self.J.shape[0]
-        return symmetric(lambda i, j: ca.dot(self.J[i, :].T, Y[:, j]), m)
+        """``Ω = J M⁻¹ Jᵀ = Yᵀ D⁻¹ Y`` with ``Y = L⁻¹ Jᵀ`` (one triangular solve per row of J)."""
+        Y = ca.horzcat(*[rec.forward_substitution(self.factor, self.J[i, :].T) for i in range(self.J.shape[0])])
+        return rec.gram(Y, self.factor.inv_diag)
 
     def tip_acceleration(self, tau: ca.SX, bias: ca.SX) -> ca.SX:
         """``J M⁻¹ τ + J̇ q̇``."""
