@@ -181,7 +181,6 @@ class BuiltFunction:
     spec: FunctionSpec
     function: ca.Function
     ops: int
-    variant: str  # the transform variant traced (see recursions.TRANSFORM_VARIANTS)
     frames: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
 
 
@@ -204,9 +203,9 @@ def argument_size(arg: Argument, chain: Chain, task_dim: int) -> int:
 def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tuple[BuiltFunction, ...]:
     """Trace the recursions for ``chain`` and build one CasADi function per public function.
 
-    Every transform variant is traced in both internal frames (the URDF's, and the
-    DH-like frames of :mod:`osc_codegen.frames`); the one with the fewest operations
-    in all is kept."""
+    The recursions are traced in both internal frames (the URDF's, and the DH-like
+    frames of :mod:`osc_codegen.frames`); the one with the fewest operations in all is
+    kept."""
     if options.algorithm not in ALGORITHMS:
         raise ValueError(f"unknown algorithm '{options.algorithm}' (choose from {', '.join(ALGORITHMS)})")
     if options.frame not in rec.TASK_FRAMES:
@@ -228,23 +227,19 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     framings = {"urdf": chain, "dh": reframe(chain)}
     if options.frames != "auto":
         framings = {options.frames: framings[options.frames]}
-    candidates = [
-        _build(framed, options, prefix, symbols, variant, label)
-        for label, framed in framings.items()
-        for variant in rec.TRANSFORM_VARIANTS
-    ]
+    candidates = [_build(framed, options, prefix, symbols, label) for label, framed in framings.items()]
     cheapest = min(candidates, key=lambda built: sum(b.ops for b in built))
     # Counted as traced; the long ones are then cut into stages for the compiler (split.py).
     return tuple(replace(b, function=split_function(b.function, options.stage_operations)) for b in cheapest)
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
-           variant: str, frames: str = "urdf") -> tuple[BuiltFunction, ...]:
+           frames: str = "urdf") -> tuple[BuiltFunction, ...]:
     # CasADi prints a reciprocal as `1./x`, a double literal, so in a float build C would
     # divide in double precision. There the numerator is a float input that the C wrapper
     # sets to 1, and every operation stays in single precision.
     one = symbols["one"] if options.real == "float" else 1.0
-    traced = _trace(chain, options, symbols, variant, one)
+    traced = _trace(chain, options, symbols, one)
     built = []
     for spec in function_specs(options):
         results = traced[spec.check == "damped"]
@@ -264,7 +259,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
             names,
             {"cse": True},
         )
-        built.append(BuiltFunction(spec, function, count_operations(function), variant, frames))
+        built.append(BuiltFunction(spec, function, count_operations(function), frames))
     return tuple(built)
 
 
@@ -283,7 +278,7 @@ def function_specs(options: GenerationOptions) -> tuple[FunctionSpec, ...]:
     return tuple(replace(spec, inputs=(spec.inputs[0], _PAYLOAD, *spec.inputs[1:])) for spec in specs)
 
 
-def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], variant: str,
+def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX],
            one=1.0) -> dict[bool, dict[str, ca.SX]]:
     """Every output expression, traced once (common subexpressions are shared);
     ``[False]`` with Ω itself, ``[True]`` with ``Ω + damping·1``. ``one`` is the
@@ -299,7 +294,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     the factor of Ω and one force sweep, Λ never formed."""
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
-    kin = rec.link_transforms(chain, q, variant, one)
+    kin = rec.link_transforms(chain, q, one)
     poses = rec.frame_poses(chain, kin)
     position, R_tip = poses[-1]
     # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, replace
 
 import casadi as ca
+import numpy as np
 
 from .model import Chain, FloatingBase, Link, Placement
 from .spatial import (
@@ -75,23 +76,30 @@ class Kinematics:
     base: Transform | None = None  # root → floating base, where there is one
 
 
-#: How each body's transform ``X_i = X_J(q_i) X_T,i`` is applied: ``composed`` forms the
-#: product (one symbolic rotation), ``factored`` applies the constant part and the
-#: joint rotation in turn (each keeps its zeros). Neither wins everywhere.
-TRANSFORM_VARIANTS = ("composed", "factored")
-
-
-def link_transforms(chain: Chain, q: ca.SX, variant: str = "composed", one=1.0) -> Kinematics:
-    """Base → tip: each body's transform from its parent; each sin and cos once. ``q`` is
-    the whole coordinate vector (the floating base's 7 first, where there is one); ``one``
-    as in articulated_inertias."""
+def link_transforms(chain: Chain, q: ca.SX, one=1.0) -> Kinematics:
+    """Base → tip: each body's transform from its parent, ``X_i = X_J(q_i) X_T,i``; each
+    sin and cos once. Where the constant part is sparse (a turn about one axis, a signed
+    permutation) the two factors are applied in turn, so that each keeps its zeros and the
+    joint's turn its structure; where it is dense they are multiplied out
+    (_dense_rotation). Chosen per body, this beat tracing every body one way or the other
+    and keeping the cheaper on every robot and random chain tried (16 December 2026).
+    ``q`` is the whole coordinate vector (the floating base's 7 first, where there is
+    one); ``one`` as in articulated_inertias."""
     X = []
     for i, link in enumerate(chain.links):
         joint = joint_transform(link, q[chain.q_offset + i], one)
         fixed = _constant_transform(link.placement)
-        X.append(Composite((compose(joint, fixed),) if variant == "composed" else (fixed, joint)))
+        X.append(Composite((compose(joint, fixed),) if _dense_rotation(link.placement) else (fixed, joint)))
     base = base_transform(chain.base, q[0:7]) if chain.base is not None else None
     return Kinematics(tuple(X), _constant_transform(chain.tip_placement), base)
+
+
+def _dense_rotation(placement: Placement) -> bool:
+    """More non-zero entries than a turn about one axis has (5): then the joint's turn is
+    folded into the constant rotation (one dense symbolic rotation, instead of a dense
+    constant one and a turn in turn, which costs more: Baxter's URDF frames)."""
+    R, _ = placement.arrays()
+    return int(np.count_nonzero(R)) > 5
 
 
 def base_transform(base: FloatingBase, q: ca.SX) -> Transform:

@@ -68,7 +68,7 @@ def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
 
 
 def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joints(chains):
-    # The product (every frame and variant traced) against the baseline in the URDF's frames,
+    # The product (both internal frames traced) against the baseline in the URDF's frames,
     # as benchmarks/run.py compares them: about 0.7 at 12 joints, 0.25 at 48.
     recursive, naive = _ops(chains[12]), _ops(chains[12], algorithm="naive", frames="urdf")
     for key in ("lambda", "coriolis", "gravity", "dynamics", "osc"):
