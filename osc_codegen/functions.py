@@ -298,10 +298,9 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX],
     poses = rec.frame_poses(chain, kin)
     position, R_tip = poses[-1]
     # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the
-    # point in the last body's axes, which R_last (root ← last body) takes to the root.
-    at_point, R_last = rec.at_tip_point(kin), poses[-2][1]
-    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, at_point, qd), frame, R_last)[rows] \
-        if frame == "world" else rec.task_acceleration(rec.bias_tip_acceleration(chain, kin, qd), frame, None)[rows]
+    # point in the last body's axes, which R_task (root ← last body) takes to the root.
+    task_kin, R_task = (rec.at_tip_point(kin), poses[-2][1]) if frame == "world" else (kin, None)
+    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, task_kin, qd), frame, R_task)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
     jacobian = rec.task_jacobian(chain, kin, frame, rows)
@@ -310,7 +309,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX],
     tau0 = symbols["tau0"] if m < chain.nv else None
     if options.algorithm == "recursive":
         tau = _task_torques(chain, kin, rows, frame)(symbols["f"])
-        parts = _recursive_parts(chain, kin, options, symbols, one, R_last, tau0)
+        parts = _recursive_parts(chain, kin, task_kin, options, symbols, one, R_task, tau0)
     else:
         parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias, tau0)
         tau = parts.torques(symbols["f"])
@@ -367,25 +366,24 @@ def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str
     return torques
 
 
-def _recursive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
-                     one, R_last: ca.SX, tau0: ca.SX | None) -> _TaskParts:
-    """The paper's sweeps. A world-frame task ends them at the tip point in the last body's
-    axes (``R_last``: root ← last body), never in the tip's. For one of whole blocks
-    (x,y,z and/or rx,ry,rz) the factor works in those axes: ``Ω_world = R̂ Ω R̂ᵀ`` with
-    ``R̂ = diag(R_last, ..)`` orthogonal, so Ω's factor serves (``Ω + d·1`` alike), μ and p
-    are rotated as vectors at the end, and the law never rotates at all."""
+def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics, options: GenerationOptions,
+                     symbols: dict[str, ca.SX], one, R_task: ca.SX | None, tau0: ca.SX | None) -> _TaskParts:
+    """The paper's sweeps. ``kin`` carries the payload (in tip axes) into the articulated
+    inertias; the sweeps after them use ``task_kin``: a world-frame task ends them at the
+    tip point in the last body's axes (``R_task``: root ← last body), never in the tip's.
+    For one of whole blocks (x,y,z and/or rx,ry,rz) the factor works in those axes:
+    ``Ω_world = R̂ Ω R̂ᵀ`` with ``R̂ = diag(R_task, ..)`` orthogonal, so Ω's factor serves
+    (``Ω + d·1`` alike), μ and p are rotated as vectors at the end, and the law never
+    rotates at all."""
     rows, frame, qd = options.task_indices, options.frame, symbols["qd"]
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
-    R_tip = None
-    if frame == "world":
-        kin, R_tip = rec.at_tip_point(kin), R_last
+    kin = task_kin
     W = rec.compliance_sweep(chain, kin, art)
     motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
                rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
                rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0))
-    tip_basis = _tip_basis(rows, R_tip) if frame == "world" else None
+    tip_basis = _tip_basis(rows, R_task) if frame == "world" else None
     if tip_basis is None:
-        R_task = R_tip if frame == "world" else None
         omega = rec.task_compliance(W, frame, R_task)[rows, rows]
         accelerations = [rec.task_acceleration(motion, frame, R_task)[rows] for motion in motions]
         torques, basis = _task_torques(chain, kin, rows, frame), _TaskBasis()

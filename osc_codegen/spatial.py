@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import casadi as ca
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -96,8 +97,6 @@ def axis_turn(E) -> "Turn | None":
     """``E`` (numbers) as a :class:`Turn` where it is a rotation about a coordinate axis
     by an angle whose sine and cosine are both non-zero (a quarter or half turn is a
     signed permutation, already free as a matrix)."""
-    import numpy as np
-
     E = np.asarray(E, dtype=float)
     for k in range(3):
         i, j = (k + 1) % 3, (k + 2) % 3
@@ -313,14 +312,7 @@ def inertia_congruence(X: AnyTransform, I: Sym6) -> Sym6:
         for factor in reversed(X.factors):
             I = inertia_congruence(factor, I)
         return I
-    if X.turn is not None:
-        back = X.turn.transposed()
-        A, B, C = back.symmetric(I.A), back.general(I.B), back.symmetric(I.C)
-    else:
-        Et = X.E.T
-        A = rotate_symmetric(Et, I.A)
-        B = ca.mtimes(ca.mtimes(Et, I.B), X.E)
-        C = rotate_symmetric(Et, I.C)
+    A, B, C = _rotate_blocks(X.E.T, X.turn.transposed() if X.turn is not None else None, I)
     rx = ca.skew(X.r)
     rxC = ca.mtimes(rx, C)
     rxBt = ca.mtimes(rx, B.T)
@@ -341,14 +333,19 @@ def compliance_congruence(X: AnyTransform, W: Sym6) -> Sym6:
     rxQ = ca.mtimes(rx, W.B)
     rxPrx = ca.mtimes(rx, Prx)
     C = symmetric(lambda i, j: W.C[i, j] - rxQ[i, j] - rxQ[j, i] - rxPrx[i, j], 3)
-    if X.turn is not None:
-        return Sym6(X.turn.symmetric(W.A), X.turn.general(Q), X.turn.symmetric(C))
-    return Sym6(rotate_symmetric(X.E, W.A), ca.mtimes(ca.mtimes(X.E, Q), X.E.T), rotate_symmetric(X.E, C))
+    return Sym6(*_rotate_blocks(X.E, X.turn, Sym6(W.A, Q, C)))
 
 
 def rotate_sym6(E: ca.SX, W: Sym6) -> Sym6:
     """``diag(E, E) W diag(E, E)ᵀ``: the same operator in rotated axes."""
-    return Sym6(rotate_symmetric(E, W.A), ca.mtimes(ca.mtimes(E, W.B), E.T), rotate_symmetric(E, W.C))
+    return Sym6(*_rotate_blocks(E, None, W))
+
+
+def _rotate_blocks(E: ca.SX, turn: Turn | None, W: Sym6) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """``E A Eᵀ, E B Eᵀ, E C Eᵀ`` for W's blocks; by the double angle where ``turn`` is ``E``."""
+    if turn is not None:
+        return turn.symmetric(W.A), turn.general(W.B), turn.symmetric(W.C)
+    return rotate_symmetric(E, W.A), ca.mtimes(ca.mtimes(E, W.B), E.T), rotate_symmetric(E, W.C)
 
 
 def quaternion_rotation(x, y, z, w) -> ca.SX:
