@@ -72,6 +72,11 @@ class FunctionSpec:
         """It factors Ω, so CasADi also returns the pivots and Ω's diagonal."""
         return self.check != "none"
 
+    @property
+    def uses_compliance(self) -> bool:
+        """It needs Ω (eq. 58): it factors it or returns it."""
+        return self.factored or _OMEGA in self.outputs
+
 
 _Q = Argument("q", "nq", "joint coordinates [rad, m], base to tip")
 _QD = Argument("qd", "nv", "joint velocities [rad/s, m/s]")
@@ -182,6 +187,7 @@ class BuiltFunction:
     function: ca.Function
     ops: int
     frames: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
+    compliance_columns: int | None = None  # bodies eq. 58 carried as columns (None: naive, or no Ω)
 
 
 def argument_shape(size: str, chain: Chain, task_dim: int) -> list[int]:
@@ -204,8 +210,8 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     """Trace the recursions for ``chain`` and build one CasADi function per public function.
 
     The recursions are traced in both internal frames (the URDF's, and the DH-like
-    frames of :mod:`osc_codegen.frames`); the one with the fewest operations in all is
-    kept."""
+    frames of :mod:`osc_codegen.frames`); each function is kept in the one where it
+    has the fewest operations."""
     if options.algorithm not in ALGORITHMS:
         raise ValueError(f"unknown algorithm '{options.algorithm}' (choose from {', '.join(ALGORITHMS)})")
     if options.frame not in rec.TASK_FRAMES:
@@ -228,7 +234,9 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     if options.frames != "auto":
         framings = {options.frames: framings[options.frames]}
     candidates = [_build(framed, options, prefix, symbols, label) for label, framed in framings.items()]
-    cheapest = min(candidates, key=lambda built: sum(b.ops for b in built))
+    # Each function in the frames where it costs least: they give the same numbers to rounding,
+    # and one choice for the whole package left UR5's snapped `lambda` 20 operations dearer.
+    cheapest = [min(versions, key=lambda built: built.ops) for versions in zip(*candidates)]
     # Counted as traced; the long ones are then cut into stages for the compiler (split.py).
     return tuple(replace(b, function=split_function(b.function, options.stage_operations)) for b in cheapest)
 
@@ -242,7 +250,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     traced = _trace(chain, options, symbols, one)
     built = []
     for spec in function_specs(options):
-        results = traced[spec.check == "damped"]
+        results = traced.results[spec.check == "damped"]
         # Dense: CasADi writes only the structural nonzeros of a sparse output, and a
         # structural zero (a Jacobian entry, an axis of the pose) must still be written.
         outputs = [ca.densify(results[a.traced]) for a in spec.outputs]
@@ -259,7 +267,8 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
             names,
             {"cse": True},
         )
-        built.append(BuiltFunction(spec, function, count_operations(function), frames))
+        built.append(BuiltFunction(spec, function, rec.count_operations(function), frames,
+                                   traced.columns if spec.uses_compliance else None))
     return tuple(built)
 
 
@@ -278,10 +287,17 @@ def function_specs(options: GenerationOptions) -> tuple[FunctionSpec, ...]:
     return tuple(replace(spec, inputs=(spec.inputs[0], _PAYLOAD, *spec.inputs[1:])) for spec in specs)
 
 
-def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX],
-           one=1.0) -> dict[bool, dict[str, ca.SX]]:
-    """Every output expression, traced once (common subexpressions are shared);
-    ``[False]`` with Ω itself, ``[True]`` with ``Ω + damping·1``. ``one`` is the
+@dataclass(frozen=True)
+class _Trace:
+    """Every output expression: ``results[False]`` with Ω itself, ``results[True]`` with
+    ``Ω + damping·1``; and how many bodies eq. 58 carried as columns (None: naive route)."""
+
+    results: dict[bool, dict[str, ca.SX]]
+    columns: int | None
+
+
+def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], one=1.0) -> _Trace:
+    """Every output expression, traced once (common subexpressions are shared); see _Trace. ``one`` is the
     numerator of every reciprocal: 1, or in a float build the input ``one``.
 
     A task subspace keeps the selected rows of the task-frame quantities: Ω is the
@@ -335,7 +351,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX],
             "pivots": factor.pivots,
             "omega_diag": ca.diag(parts.omega),
         }
-    return traced
+    return _Trace(traced, parts.columns)
 
 
 @dataclass(frozen=True)
@@ -352,6 +368,7 @@ class _TaskParts:
     torques: Callable[[ca.SX], ca.SX]
     inertias: list[Sym6]
     basis: "_TaskBasis | _TipBasis"
+    columns: int | None = None  # bodies eq. 58 carried as columns (recursions.Columns)
 
 
 def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str) -> Callable[[ca.SX], ca.SX]:
@@ -378,7 +395,8 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics
     rows, frame, qd = options.task_indices, options.frame, symbols["qd"]
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     kin = task_kin
-    W = rec.compliance_sweep(chain, kin, art)
+    columns = rec.cheapest_columns(chain, kin, art)
+    W = rec.compliance_sweep(chain, kin, art, columns)
     motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
                rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
                rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0))
@@ -391,7 +409,7 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics
         omega = rec.task_compliance(W, "local", None)[rows, rows]
         accelerations = [rec.classical_acceleration(motion)[rows] for motion in motions]
         torques, basis = _task_torques(chain, kin, rows, "local"), tip_basis
-    return _TaskParts(omega, *accelerations, torques, list(art.I), basis)
+    return _TaskParts(omega, *accelerations, torques, list(art.I), basis, columns)
 
 
 def _naive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
@@ -532,9 +550,3 @@ def _samples(chain: Chain, count: int):
     base_q = [0.0] * 6 + [1.0] if chain.base is not None else []
     for joints in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(count)]:
         yield joints, np.concatenate([base_q, joints])
-
-
-def count_operations(function: ca.Function) -> int:
-    """Arithmetic operations: CasADi instructions other than inputs, outputs and constants."""
-    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
-    return sum(1 for k in range(function.n_instructions()) if function.instruction_id(k) not in skip)

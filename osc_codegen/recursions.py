@@ -20,6 +20,7 @@ import numpy as np
 
 from .model import Chain, FloatingBase, Link, Placement
 from .spatial import (
+    AnyTransform,
     Sym6,
     quaternion_rotation,
     sym6,
@@ -271,17 +272,93 @@ def project_compliance(W: Sym6, U: Vec6, D_inv, k: int) -> Sym6:
     return Sym6(N[0:3, 0:3], N[0:3, 3:6], N[3:6, 3:6])
 
 
-def compliance_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> Sym6:
+@dataclass(frozen=True)
+class Columns:
+    """Eq. 58 unrolled while Ω's rank is low: ``Ω_i = Σ_{k ≤ i} y_k D_k⁻¹ y_kᵀ``, each body's
+    column ``y_k = S_k`` at body k, then ``y_k ← (1 − S_i u_iᵀ) X_i y_k`` (``u_i = U_i / D_i``)
+    at each body i after it: the step of eq. 58 is a congruence, so it moves each rank-one
+    term, and adds body i's. Moving a few columns costs less than moving the dense 6×6
+    (Panda: ``lambda`` 2,398 → 2,136 operations, UR5 1,216 → 942)."""
+
+    y: tuple[Vec6, ...] = ()
+    d: tuple[ca.SX, ...] = ()
+
+    def step(self, X: AnyTransform, link: Link, U: Vec6, D_inv) -> "Columns":
+        """Through ``X_i``, projected by body i's joint, with body i's column added."""
+        k, u = subspace_index(link), U.scaled(D_inv).stacked()
+        moved = []
+        for y in self.y:
+            y = transform_motion(X, y).stacked()
+            y[k] = y[k] - ca.dot(u, y)
+            moved.append(vec6(y))
+        return Columns((*moved, motion_subspace(link)), (*self.d, D_inv))
+
+    def moved(self, X: AnyTransform) -> "Columns":
+        """Through ``X`` alone (the tip transform)."""
+        return Columns(tuple(transform_motion(X, y) for y in self.y), self.d)
+
+    def matrix(self) -> Sym6:
+        """``Σ y_k D_k⁻¹ y_kᵀ``."""
+        Y = [y.stacked() for y in self.y]
+        return sym6(symmetric(lambda a, b: sum((y[a] * (y[b] * d) for y, d in zip(Y, self.d)), ca.SX(0)), 6))
+
+
+#: The most bodies carried as Columns: past six columns the dense form is cheaper on every
+#: robot tried but chains of dense URDF rotations (random chains: 7 or 8, a few percent).
+MAX_COLUMNS = 8
+
+
+def compliance_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody, columns: int = 0) -> Sym6:
     """Eq. 58 from ``Ω_0 = 0`` (a fixed root) or ``Ω_0 = (I^A_0)⁻¹`` (a floating base),
     along the path to the tip: ``Ω_i = ψ_i* (X_i Ω_{i−1} X_iᵀ) ψ_i + S_i D_i⁻¹ S_iᵀ``;
-    returns the compliance at the tip frame in tip coordinates (eq. 60–61). Free
-    branches enter only through the articulated inertias of the path."""
+    returns the compliance at the tip frame in tip coordinates (eq. 60–61). The first
+    ``columns`` bodies of the path are carried as Columns (a fixed root only; see
+    cheapest_columns), the rest dense. Free branches enter only through the articulated
+    inertias of the path."""
+    return _compliance(chain, kin, art, list(chain.path), columns, kin.X_tip)
+
+
+def _compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody, bodies: list[int], columns: int,
+                X_end: AnyTransform | None) -> Sym6:
+    """Eq. 58 over ``bodies`` (a head of the path), the first ``columns`` as Columns, then
+    through ``X_end`` where given."""
+    head = Columns()
+    for i in bodies[:columns]:
+        head = head.step(kin.X[i], chain.links[i], art.U[i], art.D_inv[i])
+    if columns == len(bodies) and art.base is None:
+        return (head.moved(X_end) if X_end is not None else head).matrix()
     zero = ca.SX.zeros(3, 3)
-    W = Sym6(zero, zero, zero) if art.base is None else art.base.compliance()
-    for i in chain.path:
+    W = head.matrix() if columns else Sym6(zero, zero, zero) if art.base is None else art.base.compliance()
+    for i in bodies[columns:]:
         W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i],
                                subspace_index(chain.links[i]))
-    return compliance_congruence(kin.X_tip, W)
+    return compliance_congruence(X_end, W) if X_end is not None else W
+
+
+def cheapest_columns(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> int:
+    """The number of bodies carried as Columns that makes Ω cheapest, 0 … MAX_COLUMNS (0 with
+    a floating base, whose ``Ω_0`` is dense). Each count is traced on the first
+    ``MAX_COLUMNS + 1`` bodies only: past them every count is dense and costs the same."""
+    if art.base is not None:
+        return 0
+    path = list(chain.path)
+    head = path[:MAX_COLUMNS + 1]
+    X_end = kin.X_tip if len(head) == len(path) else None
+    costs = [expression_operations(_compliance(chain, kin, art, head, k, X_end).dense())
+             for k in range(len(head) + 1)]
+    return costs.index(min(costs))
+
+
+def expression_operations(expression: ca.SX) -> int:
+    """The arithmetic operations of an expression, counted as count_operations counts a
+    function's."""
+    return count_operations(ca.Function("count", ca.symvar(expression), [expression], {"cse": True}))
+
+
+def count_operations(function: ca.Function) -> int:
+    """Arithmetic operations: CasADi instructions other than inputs, outputs and constants."""
+    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
+    return sum(1 for k in range(function.n_instructions()) if function.instruction_id(k) not in skip)
 
 
 # --- free tip acceleration, eqs. 62–68 and 69–72 ----------------------------

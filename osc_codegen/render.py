@@ -222,7 +222,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
         "joint_kinds": [link.kind for link in chain.links],
         "algorithm": options.algorithm,
-        "frames": built[0].frames,
+        "frames": options.frames,
         "stage_operations": options.stage_operations,
         "staged": [b.spec.key for b in built if b.function.is_a("MXFunction")],
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
@@ -240,6 +240,8 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
                 "returns": _RETURNS[b.spec.check],
                 "ops": b.ops,
                 "equations": b.spec.equations,
+                "frames": b.frames,
+                "compliance_columns": b.compliance_columns,
             }
             for b in built
         },

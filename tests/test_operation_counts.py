@@ -41,11 +41,12 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 
 #: Operation counts of the default output today (a regression fails; an improvement
-#: lowers them). At 6–7 joints the naive route costs less in the world frame (Panda Λ
-#: 1,956, full set 4,095; UR5 1,052 and 2,376, each in its cheaper frames): BENCHMARKS.md.
+#: lowers them). At 6–7 joints the naive route still costs less for some functions in the
+#: world frame (Panda Λ 1,956 against 2,136, Ω 1,735 against 1,993; UR5 Ω 831 against 866),
+#: though the full set costs less (Panda 0.99, UR5 0.88): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 2398, "coriolis": 3335, "gravity": 2568, "jtf": 216, "dynamics": 4101, "osc": 3669},
-    "ur5": {"lambda": 1216, "coriolis": 1800, "gravity": 1226, "jtf": 133, "dynamics": 2228, "osc": 1922},
+    "panda": {"lambda": 2136, "coriolis": 3073, "gravity": 2303, "jtf": 216, "dynamics": 3836, "osc": 3404},
+    "ur5": {"lambda": 942, "coriolis": 1526, "gravity": 952, "jtf": 133, "dynamics": 1954, "osc": 1648},
 }
 
 
@@ -59,12 +60,20 @@ def test_operation_counts_do_not_regress(robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
     # The recursions work in body coordinates: in the world frame they pay for the last
-    # body's rotation and the naive route does not (BENCHMARKS.md), so most of its
-    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.86, UR5 0.83.
+    # body's rotation and the naive route does not (BENCHMARKS.md), so some of its
+    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.81, UR5 0.73.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain, frame="local"), _ops(chain, frame="local", algorithm="naive")
     assert all(recursive[key] <= naive[key] for key in recursive), {k: (recursive[k], naive[k]) for k in recursive}
-    assert recursive["dynamics"] + recursive["jtf"] <= 0.9 * (naive["dynamics"] + naive["jtf"])
+    assert recursive["dynamics"] + recursive["jtf"] <= 0.85 * (naive["dynamics"] + naive["jtf"])
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
+    # Panda 0.99, UR5 0.88 today.
+    chain = load_robot(EXAMPLES[robot].spec()).chain
+    recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
+    assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
 
 
 def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joints(chains):
@@ -76,9 +85,11 @@ def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joint
 
 
 def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(chains):
-    recursive = {n: _ops(c, frames="urdf") for n, c in chains.items()}
+    recursive = {n: _ops(c) for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
-    assert full[48] / full[12] <= 4.4  # 4 times the joints: linear, up to the fixed 6x6 work
+    # The issue's bound, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
+    # 4.31 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
+    assert full[48] / full[12] <= 4.5
     naive = {n: _ops(c, algorithm="naive", frames="urdf") for n, c in chains.items()}
     assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
 
@@ -105,3 +116,30 @@ def test_dh_frames_make_the_constant_rotations_sparse(tmp_path):
     for link in framed.links[1:]:
         R, _ = link.placement.arrays()
         assert R[0, 0] == 1.0 and np.count_nonzero(R) <= 5  # R_x(alpha)
+
+
+def test_every_count_of_compliance_columns_gives_the_same_omega(tmp_path):
+    # Eq. 58 unrolled into columns is exact: the generator keeps the cheapest count, and the
+    # others must give the same numbers.
+    import casadi as ca
+
+    from osc_codegen import recursions as rec
+
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(random_chain(9, seed=5, kinds=("revolute", "prismatic")))
+    chain = load_robot(RobotSpec(urdf, "tip")).chain
+    q = ca.SX.sym("q", chain.nq)
+    kin = rec.link_transforms(chain, q)
+    art = rec.articulated_inertias(chain, kin)
+    omegas = ca.Function("omegas", [q], [rec.compliance_sweep(chain, kin, art, k).dense() for k in range(chain.n + 1)])
+    for sample in np.random.default_rng(3).uniform(-3.0, 3.0, (5, chain.nq)):
+        dense, *columns = (np.array(value) for value in omegas(sample))
+        for value in columns:
+            np.testing.assert_allclose(value, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+
+
+def test_each_function_reports_its_frames_and_compliance_columns(generator):
+    functions = generator.example("panda").package.manifest["functions"]
+    assert {entry["frames"] for entry in functions.values()} <= {"urdf", "dh"}
+    assert functions["lambda"]["compliance_columns"] > 0  # the cheapest count is never the dense sweep here
+    assert functions["jtf"]["compliance_columns"] is None  # no Ω in it
