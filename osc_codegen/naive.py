@@ -18,7 +18,7 @@ import casadi as ca
 
 from . import recursions as rec
 from .model import Chain
-from .spatial import Sym6, Vec6, cross_force, inertia_congruence, symmetric, transform_force_back, transform_motion
+from .spatial import Sym6, Vec6, inertia_congruence, symmetric, transform_force_back, transform_motion
 
 
 def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:
@@ -48,7 +48,7 @@ def velocity_torques(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6], qd
     for i in range(chain.n):
         parent = chain.parent(i)
         a.append(transform_motion(kin.X[i], a[parent] if parent >= 0 else Vec6(ca.SX.zeros(3), ca.SX.zeros(3))) + c[i])
-        forces.append(inertias[i].apply(a[i]) + cross_force(v[i], inertias[i].apply(v[i])))
+        forces.append(inertias[i].apply(a[i]) + inertias[i].bias_force(v[i]))
     return rec.torques_of_body_forces(chain, kin, forces)
 
 

@@ -31,7 +31,6 @@ from .spatial import (
     compliance_congruence,
     Composite,
     compose,
-    cross_force,
     cross_motion,
     inertia_congruence,
     rigid_body_inertia,
@@ -402,9 +401,9 @@ def free_tip_acceleration(
     v, c = link_velocities(chain, kin, qd)
 
     # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
-    pA = [cross_force(v[i], art.I[i].apply(v[i])) for i in range(n)]
+    pA = [art.I[i].bias_force(v[i]) for i in range(n)]
     v_base = base_velocity(chain, qd)
-    pA_base = cross_force(v_base, art.base.I.apply(v_base)) if art.base is not None else None
+    pA_base = art.base.I.bias_force(v_base) if art.base is not None else None
     u: list[ca.SX] = [ca.SX(0)] * n
     for i in reversed(range(n)):
         u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[chain.v_offset + i] if tau is not None else 0)

@@ -45,8 +45,8 @@ def test_naive_route_matches_pinocchio(generator, robot):
 #: world frame (Panda Λ 1,956 against 2,136, Ω 1,735 against 1,993; UR5 Ω 831 against 866),
 #: though the full set costs less (Panda 0.99, UR5 0.88): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 2136, "coriolis": 3073, "gravity": 2303, "jtf": 216, "dynamics": 3836, "osc": 3404},
-    "ur5": {"lambda": 942, "coriolis": 1526, "gravity": 952, "jtf": 133, "dynamics": 1954, "osc": 1648},
+    "panda": {"lambda": 2136, "coriolis": 3062, "gravity": 2303, "jtf": 216, "dynamics": 3825, "osc": 3393},
+    "ur5": {"lambda": 942, "coriolis": 1474, "gravity": 952, "jtf": 133, "dynamics": 1902, "osc": 1596},
 }
 
 
@@ -61,7 +61,7 @@ def test_operation_counts_do_not_regress(robot):
 def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
     # The recursions work in body coordinates: in the world frame they pay for the last
     # body's rotation and the naive route does not (BENCHMARKS.md), so some of its
-    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.81, UR5 0.73.
+    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.80, UR5 0.72.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain, frame="local"), _ops(chain, frame="local", algorithm="naive")
     assert all(recursive[key] <= naive[key] for key in recursive), {k: (recursive[k], naive[k]) for k in recursive}

@@ -17,6 +17,8 @@ from osc_codegen.spatial import (
     Vec6,
     axis_turn,
     compose,
+    cross_force,
+    rigid_body_inertia,
     transform_force,
     transform_force_back,
     transform_point_back,
@@ -84,3 +86,13 @@ def test_articulated_inertia_has_a_structural_zero_row_along_the_joint_axis_only
     geared = replace(chain, links=tuple(replace(link, armature=0.1) for link in chain.links))
     Ia = rec.articulated_inertias(geared, kin).Ia[0].dense()
     assert not Ia[2, 2].is_zero()
+
+
+def test_rigid_bias_force_equals_the_product_through_the_spatial_inertia():
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(3, 3))
+    I = rigid_body_inertia(2.5, rng.normal(size=3).tolist(), (A @ A.T + np.eye(3)).tolist())
+    v = Vec6(ca.SX(ca.DM(rng.normal(size=3))), ca.SX(ca.DM(rng.normal(size=3))))
+    through_com, through_6x6 = I.bias_force(v), cross_force(v, I.apply(v))
+    np.testing.assert_allclose(_numbers(through_com.stacked()), _numbers(through_6x6.stacked()), rtol=1e-13, atol=1e-13)
+    assert type(I + I).bias_force is not type(I).bias_force  # a sum (a payload) is a plain Sym6
