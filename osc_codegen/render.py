@@ -114,6 +114,13 @@ def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, 
     return render_package(robot, build_functions(robot.chain, options, name), options, name, report)
 
 
+def _internals(b: BuiltFunction) -> str:
+    """How a function was traced, for the report: its internal frames and, where it needs Ω,
+    how many bodies eq. 58 carried as columns."""
+    frames = "DH-like frames" if b.frames == "dh" else "URDF frames"
+    return frames if b.compliance_columns is None else f"{frames}, {b.compliance_columns} columns"
+
+
 def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manifest: dict) -> dict:
     """The report's facts, all from the manifest and the chain (escaped for Markdown)."""
     chain = robot.chain
@@ -144,7 +151,8 @@ def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manife
         "payload": " ".join(manifest["payload"]) if manifest["payload"] else "",
         "snap_tolerance": repr(manifest["snap_tolerance"]) if manifest["snap_tolerance"] else "",
         "functions": [{"symbol": manifest["functions"][b.spec.key]["symbol"], "ops": b.ops,
-                       "equations": b.spec.equations, "summary": b.spec.summary.replace("|", "/")} for b in built],
+                       "equations": b.spec.equations, "summary": b.spec.summary.replace("|", "/"),
+                       "internals": _internals(b)} for b in built],
     }
 
 

@@ -181,7 +181,9 @@ def test_report_lists_every_function_and_check_stays_clean(capsys, tmp_path):
     report = (out / "REPORT.md").read_text()
     manifest = json.loads((out / "ur5.json").read_text())
     for entry in manifest["functions"].values():
-        assert f"| `{entry['symbol']}` | {entry['ops']} |" in report
+        traced = ("DH-like frames" if entry["frames"] == "dh" else "URDF frames") + (
+            "" if entry["compliance_columns"] is None else f", {entry['compliance_columns']} columns")
+        assert f"| `{entry['symbol']}` | {entry['ops']} | {traced} |" in report
     assert "`shoulder_pan_joint`" in report and "LOCAL_WORLD_ALIGNED" in report
     capsys.readouterr()
     assert main(["--example", "ur5", "--out", str(out), "--report", "--check"]) == 0
