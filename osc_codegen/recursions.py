@@ -314,20 +314,27 @@ def compliance_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody, column
     ``columns`` bodies of the path are carried as Columns (a fixed root only; see
     cheapest_columns), the rest dense. Free branches enter only through the articulated
     inertias of the path."""
+    if columns and art.base is not None:
+        raise ValueError("a floating base's compliance is dense from the start: no columns")
     return _compliance(chain, kin, art, list(chain.path), columns, kin.X_tip)
 
 
 def _compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody, bodies: list[int], columns: int,
                 X_end: AnyTransform | None) -> Sym6:
     """Eq. 58 over ``bodies`` (a head of the path), the first ``columns`` as Columns, then
-    through ``X_end`` where given."""
-    head = Columns()
-    for i in bodies[:columns]:
-        head = head.step(kin.X[i], chain.links[i], art.U[i], art.D_inv[i])
-    if columns == len(bodies) and art.base is None:
-        return (head.moved(X_end) if X_end is not None else head).matrix()
-    zero = ca.SX.zeros(3, 3)
-    W = head.matrix() if columns else Sym6(zero, zero, zero) if art.base is None else art.base.compliance()
+    through ``X_end`` where given (a fixed root where ``columns`` > 0)."""
+    if art.base is not None:
+        W = art.base.compliance()
+    elif columns:
+        head = Columns()
+        for i in bodies[:columns]:
+            head = head.step(kin.X[i], chain.links[i], art.U[i], art.D_inv[i])
+        if columns == len(bodies):
+            return (head.moved(X_end) if X_end is not None else head).matrix()
+        W = head.matrix()
+    else:
+        zero = ca.SX.zeros(3, 3)
+        W = Sym6(zero, zero, zero)
     for i in bodies[columns:]:
         W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i],
                                subspace_index(chain.links[i]))
