@@ -297,9 +297,8 @@ class Columns:
         return Columns(tuple(transform_motion(X, y) for y in self.y), self.d)
 
     def matrix(self) -> Sym6:
-        """``Σ y_k D_k⁻¹ y_kᵀ``."""
-        Y = [y.stacked() for y in self.y]
-        return sym6(symmetric(lambda a, b: sum((y[a] * (y[b] * d) for y, d in zip(Y, self.d)), ca.SX(0)), 6))
+        """``Σ y_k D_k⁻¹ y_kᵀ = Yᵀ diag(D⁻¹) Y`` with the columns as the rows of ``Y``."""
+        return sym6(gram(ca.horzcat(*[y.stacked() for y in self.y]).T, self.d))
 
 
 #: The most bodies carried as Columns: past six columns the dense form is cheaper on every

@@ -295,14 +295,14 @@ class Sym6:
         return cross_force(v, self.apply(v))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RigidInertia(Sym6):
     """A rigid body's spatial inertia (rigid_body_inertia) that keeps its mass, centre of
     mass ``c`` and rotational inertia ``Ī_c`` about it; a sum with another is a Sym6."""
 
-    mass: ca.SX = 0.0
-    com: ca.SX = None
-    inertia_com: ca.SX = None
+    mass: float | ca.SX
+    com: ca.SX
+    inertia_com: ca.SX
 
     def bias_force(self, v: Vec6) -> Vec6:
         """``v ×* I v`` at the centre of mass, ``[ω × Ī_c ω; f]`` with ``f = m ω × (v + ω × c)``
@@ -324,7 +324,7 @@ def rigid_body_inertia(mass, com, inertia_com) -> RigidInertia:
     cx = ca.skew(c)
     Ic = inertia_com if isinstance(inertia_com, ca.SX) else ca.SX(ca.DM(inertia_com))
     A = Ic - mass * ca.mtimes(cx, cx)
-    return RigidInertia(symmetric(lambda i, j: A[i, j], 3), mass * cx, mass * ca.SX.eye(3), mass, c, Ic)
+    return RigidInertia(symmetric(lambda i, j: A[i, j], 3), mass * cx, mass * ca.SX.eye(3), mass=mass, com=c, inertia_com=Ic)
 
 
 def inertia_congruence(X: AnyTransform, I: Sym6) -> Sym6:
