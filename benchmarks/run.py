@@ -44,16 +44,19 @@ sys.path.insert(0, str(REPO))
 
 from osc_codegen.examples import EXAMPLES  # noqa: E402
 from osc_codegen.functions import GenerationOptions, build_functions  # noqa: E402
-from osc_codegen.model import load_robot  # noqa: E402
+from osc_codegen.model import ROUND_OFF, load_robot  # noqa: E402
 from osc_codegen.output import write_folder  # noqa: E402
 from osc_codegen.reference import Reference  # noqa: E402
 from osc_codegen.render import generate_package, render_package  # noqa: E402
 
 ROBOTS = ("panda", "ur5", "kinova")
-#: The table's rows: the robots as they are, then Panda and UR5 with ``--snap-angles``
-#: (the documented option, off by default; Pinocchio keeps the unsnapped model).
+#: The table's rows: the robots as the generator reads them by default (constants exact to
+#: round-off), then Panda with every constant as Pinocchio computes it (``--snap-angles 0``)
+#: and UR5 and Kinova with ``--snap-angles`` (the documented option for a truncated π, off
+#: by default). Pinocchio always keeps the model as it parsed it.
 SNAP = 1e-9
-ROWS = {**{robot: (robot, 0.0) for robot in ROBOTS}, "panda_snapped": ("panda", SNAP), "ur5_snapped": ("ur5", SNAP)}
+ROWS = {**{robot: (robot, ROUND_OFF) for robot in ROBOTS}, "panda_as_parsed": ("panda", 0.0),
+        "ur5_snapped": ("ur5", SNAP), "kinova_snapped": ("kinova", SNAP)}
 FLAG_SETS = {"-O2": ("-O2",), "-O3 -march=native": ("-O3", "-march=native")}
 INPUTS = 64
 PIN_DEFINES = ("BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
@@ -308,7 +311,7 @@ def machine() -> str:
 
 def row_label(row: str) -> str:
     example, snap = ROWS[row]
-    return f"{example}, `--snap-angles {snap:g}`" if snap else example
+    return example if snap == ROUND_OFF else f"{example}, `--snap-angles {snap:g}`"
 
 
 def timing_tables(results: dict[str, list[dict]], ops: dict) -> str:

@@ -15,7 +15,7 @@ from . import __version__
 from .examples import EXAMPLES
 from .functions import ALGORITHMS, GenerationOptions, build_functions, parse_task
 from .split import STAGE_OPERATIONS
-from .model import ModelError, RobotSpec, c_identifier, list_frames, load_robot
+from .model import ROUND_OFF, ModelError, RobotSpec, c_identifier, list_frames, load_robot
 from .output import OutputError, diff_folder, write_folder
 from .render import render_package
 
@@ -88,12 +88,15 @@ def _model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
                    "unless --free-branches")
     p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81) if defaults else None,
                    metavar=("GX", "GY", "GZ"), help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
-    p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=0.0 if defaults else None,
+    p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=ROUND_OFF if defaults else None,
                    metavar="TOL",
                    help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
                    "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
                    "saves operations where a URDF writes right angles with a truncated pi; changes the "
-                   "model by at most TOL (off by default)")
+                   "model by at most TOL. " + (
+                       f"Without the option TOL is {ROUND_OFF:g}, the round-off of the URDF's own numbers "
+                       "(pi/2 written to full precision is exact); 0 keeps every constant as Pinocchio "
+                       "computes it" if defaults else "Default: the tolerance in the folder's manifest"))
     p.add_argument("--tip-offset", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
                    help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
                    "in the tip frame (a tool centre point not in the URDF)")

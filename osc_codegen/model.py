@@ -176,6 +176,14 @@ class Chain:
         return tuple(link.joint for link in self.links)
 
 
+#: Constant rotation entries and translations within this of an exact value are taken as
+#: exact by default: about 4.5 units in the last place of 1, the round-off of evaluating a
+#: URDF's angle (Pinocchio turns ``1.5707963267948966``, the double nearest π/2, into entries
+#: of 6e-17 and, composed, 2.2e-16) — far below any truncated π a URDF writes (UR5's
+#: ``1.57079632679`` is 4.9e-12 short), which only ``--snap-angles`` snaps.
+ROUND_OFF = 1e-15
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """The user's request: which file, which tip, what to lock."""
@@ -184,7 +192,7 @@ class RobotSpec:
     tip: str
     locks: tuple[tuple[str, float | None], ...] = ()
     gravity: Vector3 = (0.0, 0.0, -9.81)
-    snap_tolerance: float = 0.0  # 0: off; else snap near-exact constant rotations (see snap_rotation)
+    snap_tolerance: float = ROUND_OFF  # constants this near exact are exact (snap_rotation); 0: as parsed
     tip_offset: tuple[float, ...] = ()  # x y z roll pitch yaw of the task frame in the tip frame
     armature: tuple[tuple[str, float], ...] = ()  # (joint, reflected rotor inertia)
     free_branches: bool = False  # keep the joints off the chain free (after the chain's in q)
@@ -573,7 +581,8 @@ def snap_rotation(rotation: np.ndarray, tolerance: float) -> np.ndarray:
     proper rotation (``R Rᵀ = 1``, ``det R = 1``); only then is it used, rounded
     once to the nearest doubles, so a structural zero is a true zero and costs no
     operation. Any other rotation is returned unchanged. This changes the model
-    by at most ``tolerance`` per entry: an option, never a default.
+    by at most ``tolerance`` per entry: by default ROUND_OFF, the round-off of the
+    URDF's own numbers; anything looser is an option (``--snap-angles``), never a default.
     """
     import sympy
 

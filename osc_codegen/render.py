@@ -18,7 +18,7 @@ import jinja2
 from . import __version__
 from .functions import (FACTOR_OUTPUTS, BuiltFunction, GenerationOptions, argument_shape, argument_size,
                         build_functions, casadi_name)
-from .model import LoadedRobot
+from .model import ROUND_OFF, LoadedRobot
 from .recursions import PAYLOAD_LAYOUT
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
@@ -149,11 +149,21 @@ def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manife
         "real": manifest["real"],
         "pivot_threshold": repr(manifest["pivot_threshold"]),
         "payload": " ".join(manifest["payload"]) if manifest["payload"] else "",
-        "snap_tolerance": repr(manifest["snap_tolerance"]) if manifest["snap_tolerance"] else "",
+        "constants": _constants_line(float(manifest["snap_tolerance"])),
         "functions": [{"symbol": manifest["functions"][b.spec.key]["symbol"], "ops": b.ops,
                        "equations": b.spec.equations, "summary": b.spec.summary.replace("|", "/"),
                        "internals": _internals(b)} for b in built],
     }
+
+
+def _constants_line(tolerance: float) -> str:
+    """How the robot's constant rotations and offsets were read (model.snap_rotation)."""
+    if tolerance == 0.0:
+        return "constant rotations and offsets as Pinocchio computes them (`--snap-angles 0`)."
+    if tolerance == ROUND_OFF:
+        return (f"constant rotations and offsets within round-off ({ROUND_OFF:g}) of exact values taken as exact "
+                "(the default).")
+    return f"constant rotations snapped to exact values within {tolerance!r} (`--snap-angles`)."
 
 
 def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "double") -> str:

@@ -129,15 +129,18 @@ def test_snapped_angles_save_operations_and_stay_within_tolerance(generator, rob
     from dataclasses import replace
 
     from osc_codegen.examples import EXAMPLES
+    from osc_codegen.functions import GenerationOptions, build_functions
+    from osc_codegen.model import load_robot
 
-    exact = generator.example(robot)
-    snapped = generator.spec(replace(EXAMPLES[robot].spec(), snap_tolerance=1e-9), "world", f"{robot}_snapped")
+    spec = EXAMPLES[robot].spec()
+    snapped = generator.spec(replace(spec, snap_tolerance=1e-9), "world", f"{robot}_snapped")
     ops = {k: e["ops"] for k, e in snapped.package.manifest["functions"].items()}
-    exact_ops = {k: e["ops"] for k, e in exact.package.manifest["functions"].items()}
-    # The frames are chosen for the whole package, so one function may cost as much or an
-    # operation more.
-    assert sum(ops.values()) < sum(exact_ops.values())
-    assert all(ops[k] <= exact_ops[k] for k in ("lambda", "coriolis", "gravity", "dynamics", "osc")), ops
+    default_ops = {k: e["ops"] for k, e in generator.example(robot).package.manifest["functions"].items()}
+    as_pinocchio = {b.spec.key: b.ops for b in build_functions(
+        load_robot(replace(spec, snap_tolerance=0.0)).chain, GenerationOptions(), robot)}
+    # Panda's right angles are exact by default already (round-off), UR5's truncated pi is not.
+    assert sum(ops.values()) < sum(as_pinocchio.values())
+    assert all(ops[k] <= default_ops[k] for k in ("lambda", "coriolis", "gravity", "dynamics", "osc")), ops
     # The reference is Pinocchio's unsnapped model: this measures what snapping changes, which
     # grows as cond(Ω) times the change (UR5's truncated pi moves entries by 4.9e-12: up to
     # 1e-9 relative at cond 1e6), hence the tighter conditioning bound here.

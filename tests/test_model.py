@@ -41,3 +41,32 @@ def test_panda_chain_is_seven_links_with_merged_hand(generator):
     full = pin.buildModelFromUrdf(str(example_urdf(EXAMPLES["panda"].urdf)))
     expected = full.inertias[7].mass + full.inertias[8].mass + full.inertias[9].mass
     assert chain.links[-1].mass == pytest.approx(expected)
+
+
+def _rotation_entries(chain) -> np.ndarray:
+    return np.concatenate([link.placement.arrays()[0].ravel() for link in chain.links])
+
+
+def test_constants_within_round_off_are_exact_by_default():
+    from dataclasses import replace
+
+    from osc_codegen.examples import EXAMPLES
+    from osc_codegen.model import ROUND_OFF, load_robot
+
+    spec = EXAMPLES["panda"].spec()
+    default = _rotation_entries(load_robot(spec).chain)
+    as_pinocchio = _rotation_entries(load_robot(replace(spec, snap_tolerance=0.0)).chain)
+    # Panda writes its right angles as 1.5707963267948966, the double nearest pi/2:
+    # Pinocchio's entries of 2.2e-16 become exact zeros, and nothing moves by more.
+    assert np.any((as_pinocchio != 0) & (np.abs(as_pinocchio) < ROUND_OFF))
+    assert not np.any((default != 0) & (np.abs(default) < 1e-6))
+    assert np.max(np.abs(default - as_pinocchio)) <= ROUND_OFF
+
+
+def test_a_truncated_pi_is_kept_by_default():
+    from osc_codegen.examples import EXAMPLES
+    from osc_codegen.model import load_robot
+
+    # UR5's 1.57079632679 is 4.9e-12 short of pi/2: a change of the model, only --snap-angles makes it.
+    entries = np.abs(_rotation_entries(load_robot(EXAMPLES["ur5"].spec()).chain))
+    assert np.any((entries > 1e-13) & (entries < 1e-10))

@@ -42,10 +42,10 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 #: Operation counts of the default output today (a regression fails; an improvement
 #: lowers them). At 6–7 joints the naive route still costs less for some functions in the
-#: world frame (Panda Λ 1,956 against 2,136, Ω 1,735 against 1,993; UR5 Ω 831 against 866),
-#: though the full set costs less (Panda 0.99, UR5 0.88): BENCHMARKS.md.
+#: world frame (Panda Λ 1,587 against 1,702, Ω 1,366 against 1,568; UR5 Ω 831 against 866),
+#: though the full set costs less (Panda 0.96, UR5 0.88): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 2136, "coriolis": 3062, "gravity": 2303, "jtf": 216, "dynamics": 3825, "osc": 3393},
+    "panda": {"lambda": 1702, "coriolis": 2529, "gravity": 1756, "jtf": 146, "dynamics": 3161, "osc": 2728},
     "ur5": {"lambda": 942, "coriolis": 1474, "gravity": 952, "jtf": 133, "dynamics": 1902, "osc": 1596},
 }
 
@@ -61,7 +61,7 @@ def test_operation_counts_do_not_regress(robot):
 def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
     # The recursions work in body coordinates: in the world frame they pay for the last
     # body's rotation and the naive route does not (BENCHMARKS.md), so some of its
-    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.80, UR5 0.72.
+    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.77, UR5 0.72.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain, frame="local"), _ops(chain, frame="local", algorithm="naive")
     assert all(recursive[key] <= naive[key] for key in recursive), {k: (recursive[k], naive[k]) for k in recursive}
@@ -70,10 +70,22 @@ def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
-    # Panda 0.99, UR5 0.88 today.
+    # Panda 0.96, UR5 0.88 today.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
     assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
+
+
+def test_right_angles_exact_to_round_off_save_operations():
+    # Panda's 1.5707963267948966 (the double nearest pi/2) is a right angle by default; kept
+    # as Pinocchio computes it (--snap-angles 0) its rotation entries of 2.2e-16 cost 434
+    # operations of `lambda`.
+    from dataclasses import replace
+
+    spec = EXAMPLES["panda"].spec()
+    default = _ops(load_robot(spec).chain, functions=("lambda", "dynamics"))
+    as_pinocchio = _ops(load_robot(replace(spec, snap_tolerance=0.0)).chain, functions=("lambda", "dynamics"))
+    assert all(default[key] < 0.85 * as_pinocchio[key] for key in default), (default, as_pinocchio)
 
 
 def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joints(chains):

@@ -235,7 +235,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a35*a38);
   a30=(a30-a35);
   a35=(a21*a30);
-  a39=-1.7305530004980182e-07;
+  a39=-1.7305529999429061e-07;
   a40=-8.9348640567020351e-06;
   a41=(a40*a19);
   a42=2.4242511056580052e-04;
@@ -265,7 +265,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a29+a35);
   a35=2.8835980445476962e-08;
   a30=(a22*a30);
-  a51=1.7305530004980182e-07;
+  a51=1.7305529999429061e-07;
   a50=(a21*a50);
   a41=(a22*a41);
   a50=(a50-a41);
@@ -307,7 +307,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a51*a58);
   a55=(a55+a59);
   a55=(a55+a59);
-  a59=-2.9948136875326935e-14;
+  a59=-2.9948136856113919e-14;
   a60=9.9000000999999990e-02;
   a61=(a49+a60);
   a61=(a41*a61);
@@ -330,7 +330,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a65=(a65+a33);
   a33=(a51*a65);
   a31=(a31+a33);
-  a33=1.0987533509523920e-19;
+  a33=1.0987533502474947e-19;
   a33=(a33*a60);
   a31=(a31-a33);
   a64=(a64+a31);
@@ -367,20 +367,20 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a15*a14);
   a62=(a64*a59);
   a33=(a33+a62);
-  a62=-1.8099775833034789e-02;
+  a62=-1.8099775833034751e-02;
   a32=(a32*a38);
   a34=(a34+a32);
   a32=3.0505297231042364e-03;
   a57=(a37*a47);
   a44=(a44+a57);
   a57=(a22*a44);
-  a54=-6.3491459125700738e-13;
+  a54=-6.3491459105334485e-13;
   a52=(a54*a38);
   a57=(a57+a52);
   a32=(a32+a57);
   a57=(a55*a32);
   a34=(a34-a57);
-  a57=-6.3491459125273425e-13;
+  a57=-6.3491459104907182e-13;
   a57=(a57*a60);
   a65=(a65+a57);
   a57=-8.1530078963281037e-06;
@@ -400,7 +400,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a45=(a45-a50);
   a50=7.9125010919029728e-04;
   a44=(a21*a44);
-  a49=1.7305530004863712e-07;
+  a49=1.7305529999312592e-07;
   a46=(a49*a38);
   a44=(a44+a46);
   a50=(a50+a44);
@@ -414,11 +414,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a58-a52);
   a66=(a62*a53);
   a33=(a33+a66);
-  a66=1.8099775833034789e-02;
+  a66=1.8099775833034751e-02;
   a58=(a58+a52);
   a52=(a66*a58);
   a33=(a33+a52);
-  a52=3.2760188520611019e-04;
+  a52=3.2760188520610878e-04;
   a67=(a21*a38);
   a68=(a32/a30);
   a69=(a68*a57);
@@ -445,7 +445,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(a39*a61);
   a40=(a40+a39);
   a72=(a72+a40);
-  a40=6.3491459125273425e-13;
+  a40=6.3491459104907182e-13;
   a40=(a40*a60);
   a42=(a42+a40);
   a40=(a48*a42);
@@ -598,7 +598,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a44=(a66*a44);
   a29=(a29+a44);
   a29=(a29+a44);
-  a44=-3.2760188520611019e-04;
+  a44=-3.2760188520610878e-04;
   a46=(a44*a47);
   a29=(a29-a46);
   a46=(a07*a29);
@@ -669,7 +669,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a79=(a53*a52);
   a35=(a35+a79);
   a79=(a03*a35);
-  a44=-1.5577700918017480e-32;
+  a44=-1.5577700918017488e-32;
   a58=(a58+a59);
   a59=9.8993042489415387e-03;
   a67=(a07*a57);
@@ -747,7 +747,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a58=(a36*a62);
   a39=(a39+a58);
   a79=(a79+a39);
-  a39=1.6451323473958104e-17;
+  a39=1.6451323473958113e-17;
   a58=(a59/a33);
   a50=(a58*a56);
   a78=(a78-a50);
@@ -839,7 +839,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a53-a28);
   a28=(a81-a53);
   a65=(a03*a28);
-  a73=1.5577700918017480e-32;
+  a73=1.5577700918017488e-32;
   a73=(a73*a57);
   a74=(a83*a72);
   a73=(a73+a74);
@@ -849,7 +849,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a36*a60);
   a73=(a73+a34);
   a65=(a65+a73);
-  a73=-1.6451323473958104e-17;
+  a73=-1.6451323473958113e-17;
   a34=(a73*a47);
   a74=(a83*a52);
   a34=(a34+a74);
@@ -1221,7 +1221,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59-a80);
   a80=(a07*a59);
   a80=(a36+a80);
-  a75=-1.7138614717320384e-17;
+  a75=-1.7138614717320347e-17;
   a75=(a75*a10);
   a80=(a80-a75);
   a75=(a14*a80);
@@ -1302,7 +1302,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a51=(a51*a41);
   a31=(a31+a51);
   a51=(a21*a31);
-  a55=7.1246259700583123e-22;
+  a55=7.1246259677729359e-22;
   a55=(a55*a15);
   a32=(a32-a55);
   a55=(a22*a32);
@@ -1873,7 +1873,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a036*a025);
   a038=(a006*a037);
   a035=(a035+a038);
-  a038=-1.6451323473958104e-17;
+  a038=-1.6451323473958113e-17;
   a039=(a038*a028);
   a040=-1.1469154764968501e-01;
   a041=(a040*a030);
@@ -1956,7 +1956,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a065+a066);
   a041=(a007*a041);
   a056=(a056+a041);
-  a041=1.8099775833034789e-02;
+  a041=1.8099775833034751e-02;
   a067=(a041*a032);
   a056=(a056-a067);
   a067=(a015*a056);
@@ -1987,7 +1987,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a018*a061);
   a071=(a071-a072);
   a072=9.9999999999326983e-01;
-  a073=1.7305530004980182e-07;
+  a073=1.7305529999429061e-07;
   a074=(a073*a065);
   a074=(a067+a074);
   a075=(a072*a074);
@@ -2199,7 +2199,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a131=(a073*a130);
   a125=(a125+a131);
   a125=(a125+a131);
-  a131=-2.9948136875326935e-14;
+  a131=-2.9948136856113919e-14;
   a132=(a116+a069);
   a132=(a121*a132);
   a133=(a116-a069);
@@ -2213,7 +2213,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a137=(a058*a114);
   a103=(a103+a137);
   a137=(a022*a103);
-  a138=-6.3491459125700738e-13;
+  a138=-6.3491459105334485e-13;
   a139=(a138*a092);
   a137=(a137+a139);
   a136=(a136+a137);
@@ -2223,13 +2223,13 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a139=(a108*a137);
   a140=7.9125010919029728e-04;
   a103=(a021*a103);
-  a141=1.7305530004863712e-07;
+  a141=1.7305529999312592e-07;
   a142=(a141*a092);
   a103=(a103+a142);
   a103=(a140+a103);
   a142=3.4194769173117036e-05;
   a104=(a128*a104);
-  a143=-1.7305530004980182e-07;
+  a143=-1.7305529999429061e-07;
   a144=(a121*a102);
   a106=(a106*a102);
   a126=(a128*a126);
@@ -2240,7 +2240,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a144=(a144+a106);
   a106=(a073*a144);
   a104=(a104+a106);
-  a106=1.0987533509523920e-19;
+  a106=1.0987533502474947e-19;
   a106=(a106*a133);
   a104=(a104-a106);
   a142=(a142+a104);
@@ -2378,7 +2378,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a118=(a125*a130);
   a098=(a098-a118);
   a118=(a098*a137);
-  a079=-6.3491459125273425e-13;
+  a079=-6.3491459104907182e-13;
   a079=(a079*a133);
   a144=(a144+a079);
   a079=(a104*a130);
@@ -2414,7 +2414,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a095*a076);
   a080=(a080-a062);
   a062=(a118+a080);
-  a151=-1.8099775833034789e-02;
+  a151=-1.8099775833034751e-02;
   a152=(a146*a101);
   a153=(a114-a135);
   a154=(a153*a099);
@@ -2423,7 +2423,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a154=(a062+a154);
   a155=5.3840336825934737e-16;
   a092=(a022*a092);
-  a156=6.3491459125273425e-13;
+  a156=6.3491459104907182e-13;
   a156=(a156*a133);
   a126=(a126+a156);
   a156=(a102*a126);
@@ -2484,7 +2484,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a111=(a111+a080);
   a062=(a041*a062);
   a111=(a111+a062);
-  a062=3.2760188520611019e-04;
+  a062=3.2760188520610878e-04;
   a062=(a062*a152);
   a111=(a111-a062);
   a062=(a007*a111);
@@ -2611,7 +2611,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a041*a095);
   a076=(a076+a095);
   a076=(a076+a095);
-  a095=-3.2760188520611019e-04;
+  a095=-3.2760188520610878e-04;
   a090=(a095*a114);
   a076=(a076-a090);
   a090=(a007*a076);
@@ -2931,7 +2931,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a153=(a153-a111);
   a111=(a076-a153);
   a155=(a003*a111);
-  a157=1.5577700918017480e-32;
+  a157=1.5577700918017488e-32;
   a157=(a157*a149);
   a154=(a159+a156);
   a154=(a121*a154);
@@ -3020,7 +3020,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a129=(a028*a031);
   a080=(a045*a129);
   a154=(a154+a064);
-  a064=1.6451323473958104e-17;
+  a064=1.6451323473958113e-17;
   a135=(a064*a133);
   a095=(a042*a114);
   a135=(a135+a095);
@@ -3030,7 +3030,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a166=(a166*a061);
   a140=(a140+a166);
   a166=(a003*a140);
-  a061=-1.5577700918017480e-32;
+  a061=-1.5577700918017488e-32;
   a061=(a061*a069);
   a151=(a042*a158);
   a061=(a061+a151);
@@ -3794,7 +3794,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a063=(a063-a098);
   a098=(a007*a063);
   a098=(a040+a098);
-  a060=-1.7138614717320384e-17;
+  a060=-1.7138614717320347e-17;
   a060=(a060*a010);
   a098=(a098-a060);
   a060=(a014*a098);
@@ -3875,7 +3875,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a073=(a073*a112);
   a057=(a057+a073);
   a073=(a021*a057);
-  a125=7.1246259700583123e-22;
+  a125=7.1246259677729359e-22;
   a125=(a125*a015);
   a088=(a088-a125);
   a125=(a022*a088);
@@ -4461,7 +4461,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a043=(a039*a042);
   a043=(a038+a043);
   a044=(a022*a043);
-  a045=-6.3491459125700738e-13;
+  a045=-6.3491459105334485e-13;
   a046=(a045*a031);
   a044=(a044+a046);
   a035=(a035+a044);
@@ -4484,7 +4484,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a051=-4.9999999998653960e-01;
   a052=(a051*a049);
   a053=(a050-a052);
-  a054=1.7305530004980182e-07;
+  a054=1.7305529999429061e-07;
   a055=2.4242511056580052e-04;
   a056=(a055*a019);
   a057=-8.9348640567020351e-06;
@@ -4508,7 +4508,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a066=(a054*a065);
   a053=(a053+a066);
   a053=(a053+a066);
-  a066=-2.9948136875326935e-14;
+  a066=-2.9948136856113919e-14;
   a040=(a040-a041);
   a041=9.9000000999999990e-02;
   a067=(a040+a041);
@@ -4548,7 +4548,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a056=(a059*a056);
   a051=(a051-a056);
   a056=(a077-a051);
-  a063=6.3491459125273425e-13;
+  a063=6.3491459104907182e-13;
   a063=(a063*a041);
   a063=(a056+a063);
   a078=(a053*a063);
@@ -4597,19 +4597,19 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a082=(a082-a084);
   a084=7.9125010919029728e-04;
   a043=(a021*a043);
-  a062=1.7305530004863712e-07;
+  a062=1.7305529999312592e-07;
   a032=(a062*a031);
   a043=(a043+a032);
   a084=(a084+a043);
   a043=3.4194769173117036e-05;
   a059=(a059*a049);
-  a049=-1.7305530004980182e-07;
+  a049=-1.7305529999429061e-07;
   a056=(a049*a056);
   a059=(a059+a056);
   a077=(a077+a051);
   a051=(a054*a077);
   a059=(a059+a051);
-  a051=1.0987533509523920e-19;
+  a051=1.0987533502474947e-19;
   a051=(a051*a041);
   a059=(a059-a051);
   a043=(a043+a059);
@@ -4623,7 +4623,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a060=(a060+a031);
   a031=(a061*a035);
   a060=(a060-a031);
-  a031=-6.3491459125273425e-13;
+  a031=-6.3491459104907182e-13;
   a031=(a031*a041);
   a077=(a077+a031);
   a031=(a059*a070);
@@ -4634,7 +4634,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a082=(a082-a084);
   a082=(a046*a082);
   a084=(a056-a082);
-  a041=1.8099775833034789e-02;
+  a041=1.8099775833034751e-02;
   a042=(a042+a069);
   a042=(a046*a042);
   a069=(a046*a065);
@@ -4761,7 +4761,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a114=-2.7564836764565588e-03;
   a115=-1.9014423999999988e-03;
   a056=(a056+a082);
-  a082=-1.8099775833034789e-02;
+  a082=-1.8099775833034751e-02;
   a116=(a082*a042);
   a116=(a056+a116);
   a108=(a015*a108);
@@ -4813,7 +4813,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a060=(a060+a031);
   a031=(a041*a060);
   a065=(a065+a031);
-  a031=3.2760188520611019e-04;
+  a031=3.2760188520610878e-04;
   a031=(a031*a071);
   a065=(a065-a031);
   a031=(a007*a065);
@@ -4856,7 +4856,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a084=(a041*a084);
   a117=(a117+a084);
   a117=(a117+a084);
-  a084=-3.2760188520611019e-04;
+  a084=-3.2760188520610878e-04;
   a033=(a084*a033);
   a117=(a117-a033);
   a033=(a007*a117);
@@ -5028,7 +5028,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a126=(a126-a125);
   a125=(a003*a126);
   a125=(a078-a125);
-  a115=1.6451323473958104e-17;
+  a115=1.6451323473958113e-17;
   a036=(a115*a036);
   a131=(a040*a112);
   a036=(a036+a131);
@@ -5088,7 +5088,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a104=(a117*a104);
   a097=(a097+a104);
   a104=(a003*a097);
-  a090=-1.5577700918017480e-32;
+  a090=-1.5577700918017488e-32;
   a090=(a090*a032);
   a032=(a040*a116);
   a090=(a090+a032);
@@ -5110,7 +5110,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=(a104*a058);
   a130=(a130-a090);
   a090=1.8961166999999998e-03;
-  a032=-1.6451323473958104e-17;
+  a032=-1.6451323473958113e-17;
   a094=(a032*a094);
   a105=(a080*a111);
   a094=(a094+a105);
@@ -5124,7 +5124,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a117=(a117-a132);
   a132=(a065-a117);
   a049=(a003*a132);
-  a101=1.5577700918017480e-32;
+  a101=1.5577700918017488e-32;
   a101=(a101*a051);
   a116=(a080*a116);
   a101=(a101+a116);
@@ -5681,7 +5681,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a102=(a102-a095);
   a095=(a007*a102);
   a095=(a052+a095);
-  a092=-1.7138614717320384e-17;
+  a092=-1.7138614717320347e-17;
   a092=(a092*a010);
   a095=(a095-a092);
   a092=(a014*a095);
@@ -5760,7 +5760,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054*a049);
   a089=(a089+a054);
   a054=(a021*a089);
-  a061=7.1246259700583123e-22;
+  a061=7.1246259677729359e-22;
   a061=(a061*a015);
   a073=(a073-a061);
   a061=(a022*a073);
@@ -6246,7 +6246,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=-2.1227331166950333e-01;
   a14=(a14+a15);
   a15=cos(a14);
-  a16=1.7305530004980182e-07;
+  a16=1.7305529999429061e-07;
   a17=7.9030106143571019e-03;
   a18=arg[0]? arg[0][4] : 0;
   a19=-2.1076259633779237e-02;
@@ -6271,7 +6271,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a15*a20);
   a17=(a17+a20);
   a20=-4.1169649054423581e-15;
-  a23=1.8099775833034789e-02;
+  a23=1.8099775833034751e-02;
   a24=-7.9030106143039135e-03;
   a24=(a24*a18);
   a18=5.8418204792877294e-07;
@@ -6311,7 +6311,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21+a24);
   a24=(a02*a21);
   a30=-1.8277911662373272e-02;
-  a31=-1.6451323473958104e-17;
+  a31=-1.6451323473958113e-17;
   a32=-9.4689651824526224e-16;
   a19=(a32*a19);
   a19=(a19+a17);
@@ -6728,7 +6728,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a036=(a036*a040);
   a032=(a032-a036);
   a036=(a021*a032);
-  a041=-1.7305530004980182e-07;
+  a041=-1.7305529999429061e-07;
   a042=-8.9348640567020351e-06;
   a043=(a042*a019);
   a044=2.4242511056580052e-04;
@@ -6758,7 +6758,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029+a036);
   a036=2.8835980445476962e-08;
   a032=(a022*a032);
-  a053=1.7305530004980182e-07;
+  a053=1.7305529999429061e-07;
   a052=(a021*a052);
   a043=(a022*a043);
   a052=(a052-a043);
@@ -6800,7 +6800,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a063=(a053*a062);
   a057=(a057+a063);
   a057=(a057+a063);
-  a063=-2.9948136875326935e-14;
+  a063=-2.9948136856113919e-14;
   a064=9.9000000999999990e-02;
   a065=(a051+a064);
   a065=(a043*a065);
@@ -6823,7 +6823,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070+a034);
   a034=(a053*a070);
   a031=(a031+a034);
-  a034=1.0987533509523920e-19;
+  a034=1.0987533502474947e-19;
   a034=(a034*a066);
   a031=(a031-a034);
   a069=(a069+a031);
@@ -6860,20 +6860,20 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a015*a014);
   a061=(a063*a067);
   a034=(a034+a061);
-  a061=-1.8099775833034789e-02;
+  a061=-1.8099775833034751e-02;
   a033=(a033*a040);
   a035=(a035+a033);
   a033=3.0505297231042364e-03;
   a056=(a038*a049);
   a046=(a046+a056);
   a056=(a022*a046);
-  a047=-6.3491459125700738e-13;
+  a047=-6.3491459105334485e-13;
   a051=(a047*a040);
   a056=(a056+a051);
   a033=(a033+a056);
   a056=(a057*a033);
   a035=(a035-a056);
-  a056=-6.3491459125273425e-13;
+  a056=-6.3491459104907182e-13;
   a056=(a056*a066);
   a070=(a070+a056);
   a056=-8.1530078963281037e-06;
@@ -6893,7 +6893,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072-a052);
   a052=7.9125010919029728e-04;
   a046=(a021*a046);
-  a073=1.7305530004863712e-07;
+  a073=1.7305529999312592e-07;
   a074=(a073*a040);
   a046=(a046+a074);
   a046=(a052+a046);
@@ -6907,11 +6907,11 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a051-a071);
   a077=(a061*a076);
   a034=(a034+a077);
-  a077=1.8099775833034789e-02;
+  a077=1.8099775833034751e-02;
   a051=(a051+a071);
   a071=(a077*a051);
   a034=(a034+a071);
-  a071=3.2760188520611019e-04;
+  a071=3.2760188520610878e-04;
   a078=(a021*a040);
   a079=(a033/a032);
   a080=(a079*a062);
@@ -6938,7 +6938,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a041=(a041*a065);
   a059=(a059+a041);
   a085=(a085+a059);
-  a059=6.3491459125273425e-13;
+  a059=6.3491459104907182e-13;
   a059=(a059*a066);
   a058=(a058+a059);
   a059=(a050*a058);
@@ -7091,7 +7091,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=(a077*a074);
   a075=(a075+a074);
   a075=(a075+a074);
-  a074=-3.2760188520611019e-04;
+  a074=-3.2760188520610878e-04;
   a055=(a074*a031);
   a075=(a075-a055);
   a055=(a007*a075);
@@ -7162,7 +7162,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a071*a093);
   a107=(a107+a096);
   a096=(a003*a107);
-  a061=-1.5577700918017480e-32;
+  a061=-1.5577700918017488e-32;
   a051=(a051+a099);
   a099=9.8993042489415387e-03;
   a067=(a007*a083);
@@ -7240,7 +7240,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a118=(a114*a117);
   a063=(a063+a118);
   a096=(a096+a063);
-  a063=1.6451323473958104e-17;
+  a063=1.6451323473958113e-17;
   a118=(a099/a034);
   a119=(a118*a090);
   a092=(a092-a119);
@@ -7332,7 +7332,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a102);
   a102=(a133-a071);
   a066=(a003*a102);
-  a134=1.5577700918017480e-32;
+  a134=1.5577700918017488e-32;
   a134=(a134*a106);
   a135=(a124*a074);
   a134=(a134+a135);
@@ -7342,7 +7342,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a104=(a114*a112);
   a134=(a134+a104);
   a066=(a066+a134);
-  a134=-1.6451323473958104e-17;
+  a134=-1.6451323473958113e-17;
   a104=(a134*a125);
   a135=(a124*a093);
   a104=(a104+a135);
@@ -7714,7 +7714,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a120=(a120-a061);
   a061=(a007*a120);
   a061=(a118+a061);
-  a136=-1.7138614717320384e-17;
+  a136=-1.7138614717320347e-17;
   a136=(a136*a010);
   a061=(a061-a136);
   a136=(a014*a061);
@@ -7795,7 +7795,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a101=(a053*a128);
   a079=(a079+a101);
   a101=(a021*a079);
-  a138=7.1246259700583123e-22;
+  a138=7.1246259677729359e-22;
   a138=(a138*a015);
   a082=(a082-a138);
   a138=(a022*a082);
@@ -9675,7 +9675,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a35*a38);
   a30=(a30-a35);
   a35=(a21*a30);
-  a39=-1.7305530004980182e-07;
+  a39=-1.7305529999429061e-07;
   a40=-8.9348640567020351e-06;
   a41=(a40*a19);
   a42=2.4242511056580052e-04;
@@ -9705,7 +9705,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a29+a35);
   a35=2.8835980445476962e-08;
   a30=(a22*a30);
-  a51=1.7305530004980182e-07;
+  a51=1.7305529999429061e-07;
   a50=(a21*a50);
   a41=(a22*a41);
   a50=(a50-a41);
@@ -9747,7 +9747,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a51*a58);
   a55=(a55+a59);
   a55=(a55+a59);
-  a59=-2.9948136875326935e-14;
+  a59=-2.9948136856113919e-14;
   a60=9.9000000999999990e-02;
   a61=(a49+a60);
   a61=(a41*a61);
@@ -9770,7 +9770,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a65=(a65+a33);
   a33=(a51*a65);
   a31=(a31+a33);
-  a33=1.0987533509523920e-19;
+  a33=1.0987533502474947e-19;
   a33=(a33*a60);
   a31=(a31-a33);
   a64=(a64+a31);
@@ -9807,20 +9807,20 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a15*a14);
   a62=(a64*a59);
   a33=(a33+a62);
-  a62=-1.8099775833034789e-02;
+  a62=-1.8099775833034751e-02;
   a32=(a32*a38);
   a34=(a34+a32);
   a32=3.0505297231042364e-03;
   a57=(a37*a47);
   a44=(a44+a57);
   a57=(a22*a44);
-  a54=-6.3491459125700738e-13;
+  a54=-6.3491459105334485e-13;
   a52=(a54*a38);
   a57=(a57+a52);
   a32=(a32+a57);
   a57=(a55*a32);
   a34=(a34-a57);
-  a57=-6.3491459125273425e-13;
+  a57=-6.3491459104907182e-13;
   a57=(a57*a60);
   a65=(a65+a57);
   a57=-8.1530078963281037e-06;
@@ -9840,7 +9840,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a45=(a45-a50);
   a50=7.9125010919029728e-04;
   a44=(a21*a44);
-  a49=1.7305530004863712e-07;
+  a49=1.7305529999312592e-07;
   a46=(a49*a38);
   a44=(a44+a46);
   a50=(a50+a44);
@@ -9854,11 +9854,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a58-a52);
   a66=(a62*a53);
   a33=(a33+a66);
-  a66=1.8099775833034789e-02;
+  a66=1.8099775833034751e-02;
   a58=(a58+a52);
   a52=(a66*a58);
   a33=(a33+a52);
-  a52=3.2760188520611019e-04;
+  a52=3.2760188520610878e-04;
   a67=(a21*a38);
   a68=(a32/a30);
   a69=(a68*a57);
@@ -9885,7 +9885,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(a39*a61);
   a40=(a40+a39);
   a72=(a72+a40);
-  a40=6.3491459125273425e-13;
+  a40=6.3491459104907182e-13;
   a40=(a40*a60);
   a42=(a42+a40);
   a40=(a48*a42);
@@ -10038,7 +10038,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a44=(a66*a44);
   a29=(a29+a44);
   a29=(a29+a44);
-  a44=-3.2760188520611019e-04;
+  a44=-3.2760188520610878e-04;
   a46=(a44*a47);
   a29=(a29-a46);
   a46=(a07*a29);
@@ -10109,7 +10109,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a79=(a53*a52);
   a35=(a35+a79);
   a79=(a03*a35);
-  a44=-1.5577700918017480e-32;
+  a44=-1.5577700918017488e-32;
   a58=(a58+a59);
   a59=9.8993042489415387e-03;
   a67=(a07*a57);
@@ -10187,7 +10187,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a58=(a36*a62);
   a39=(a39+a58);
   a79=(a79+a39);
-  a39=1.6451323473958104e-17;
+  a39=1.6451323473958113e-17;
   a58=(a59/a33);
   a50=(a58*a56);
   a78=(a78-a50);
@@ -10279,7 +10279,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a53-a28);
   a28=(a81-a53);
   a65=(a03*a28);
-  a73=1.5577700918017480e-32;
+  a73=1.5577700918017488e-32;
   a73=(a73*a57);
   a74=(a83*a72);
   a73=(a73+a74);
@@ -10289,7 +10289,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a36*a60);
   a73=(a73+a34);
   a65=(a65+a73);
-  a73=-1.6451323473958104e-17;
+  a73=-1.6451323473958113e-17;
   a34=(a73*a47);
   a74=(a83*a52);
   a34=(a34+a74);
@@ -10661,7 +10661,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59-a80);
   a80=(a07*a59);
   a80=(a36+a80);
-  a75=-1.7138614717320384e-17;
+  a75=-1.7138614717320347e-17;
   a75=(a75*a10);
   a80=(a80-a75);
   a75=(a14*a80);
@@ -10742,7 +10742,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a51=(a51*a41);
   a31=(a31+a51);
   a51=(a21*a31);
-  a55=7.1246259700583123e-22;
+  a55=7.1246259677729359e-22;
   a55=(a55*a15);
   a32=(a32-a55);
   a55=(a22*a32);
@@ -11311,7 +11311,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a36=(a36*a39);
   a31=(a31-a36);
   a36=(a21*a31);
-  a40=-1.7305530004980182e-07;
+  a40=-1.7305529999429061e-07;
   a41=-8.9348640567020351e-06;
   a42=(a41*a19);
   a43=2.4242511056580052e-04;
@@ -11341,7 +11341,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30+a36);
   a36=2.8835980445476962e-08;
   a31=(a22*a31);
-  a52=1.7305530004980182e-07;
+  a52=1.7305529999429061e-07;
   a51=(a21*a51);
   a42=(a22*a42);
   a51=(a51-a42);
@@ -11382,7 +11382,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a52*a58);
   a55=(a55+a59);
   a55=(a55+a59);
-  a59=-2.9948136875326935e-14;
+  a59=-2.9948136856113919e-14;
   a60=9.9000000999999990e-02;
   a61=(a50+a60);
   a61=(a00*a61);
@@ -11405,7 +11405,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a65=(a65+a34);
   a34=(a52*a65);
   a32=(a32+a34);
-  a34=1.0987533509523920e-19;
+  a34=1.0987533502474947e-19;
   a34=(a34*a60);
   a32=(a32-a34);
   a64=(a64+a32);
@@ -11442,20 +11442,20 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a15*a14);
   a62=(a64*a59);
   a34=(a34+a62);
-  a62=-1.8099775833034789e-02;
+  a62=-1.8099775833034751e-02;
   a33=(a33*a39);
   a35=(a35+a33);
   a33=3.0505297231042364e-03;
   a57=(a38*a48);
   a45=(a45+a57);
   a57=(a22*a45);
-  a54=-6.3491459125700738e-13;
+  a54=-6.3491459105334485e-13;
   a42=(a54*a39);
   a57=(a57+a42);
   a33=(a33+a57);
   a57=(a55*a33);
   a35=(a35-a57);
-  a57=-6.3491459125273425e-13;
+  a57=-6.3491459104907182e-13;
   a57=(a57*a60);
   a65=(a65+a57);
   a57=-8.1530078963281037e-06;
@@ -11475,7 +11475,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a46=(a46-a51);
   a51=7.9125010919029728e-04;
   a45=(a21*a45);
-  a50=1.7305530004863712e-07;
+  a50=1.7305529999312592e-07;
   a47=(a50*a39);
   a45=(a45+a47);
   a51=(a51+a45);
@@ -11489,11 +11489,11 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a58-a42);
   a66=(a62*a53);
   a34=(a34+a66);
-  a66=1.8099775833034789e-02;
+  a66=1.8099775833034751e-02;
   a58=(a58+a42);
   a42=(a66*a58);
   a34=(a34+a42);
-  a42=3.2760188520611019e-04;
+  a42=3.2760188520610878e-04;
   a67=(a21*a39);
   a68=(a33/a31);
   a69=(a68*a57);
@@ -11520,7 +11520,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a40=(a40*a61);
   a41=(a41+a40);
   a72=(a72+a41);
-  a41=6.3491459125273425e-13;
+  a41=6.3491459104907182e-13;
   a41=(a41*a60);
   a43=(a43+a41);
   a41=(a49*a43);
@@ -11673,7 +11673,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a45=(a66*a45);
   a30=(a30+a45);
   a30=(a30+a45);
-  a45=-3.2760188520611019e-04;
+  a45=-3.2760188520610878e-04;
   a47=(a45*a48);
   a30=(a30-a47);
   a47=(a07*a30);
@@ -11744,7 +11744,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a79=(a53*a42);
   a36=(a36+a79);
   a79=(a03*a36);
-  a45=-1.5577700918017480e-32;
+  a45=-1.5577700918017488e-32;
   a58=(a58+a59);
   a59=9.8993042489415387e-03;
   a67=(a07*a57);
@@ -11822,7 +11822,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a58=(a37*a62);
   a40=(a40+a58);
   a79=(a79+a40);
-  a40=1.6451323473958104e-17;
+  a40=1.6451323473958113e-17;
   a58=(a59/a34);
   a51=(a58*a56);
   a78=(a78-a51);
@@ -11914,7 +11914,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a53-a29);
   a29=(a81-a53);
   a65=(a03*a29);
-  a73=1.5577700918017480e-32;
+  a73=1.5577700918017488e-32;
   a73=(a73*a57);
   a74=(a83*a72);
   a73=(a73+a74);
@@ -11924,7 +11924,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a37*a60);
   a73=(a73+a35);
   a65=(a65+a73);
-  a73=-1.6451323473958104e-17;
+  a73=-1.6451323473958113e-17;
   a35=(a73*a48);
   a74=(a83*a42);
   a35=(a35+a74);
@@ -12296,7 +12296,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59-a80);
   a80=(a07*a59);
   a80=(a37+a80);
-  a75=-1.7138614717320384e-17;
+  a75=-1.7138614717320347e-17;
   a75=(a75*a10);
   a80=(a80-a75);
   a75=(a14*a80);
@@ -12377,7 +12377,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a52=(a52*a87);
   a32=(a32+a52);
   a52=(a21*a32);
-  a55=7.1246259700583123e-22;
+  a55=7.1246259677729359e-22;
   a55=(a55*a15);
   a33=(a33-a55);
   a55=(a22*a33);
@@ -12981,7 +12981,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a037*a041);
   a033=(a033-a037);
   a037=(a021*a033);
-  a042=-1.7305530004980182e-07;
+  a042=-1.7305529999429061e-07;
   a043=-8.9348640567020351e-06;
   a044=(a043*a019);
   a045=2.4242511056580052e-04;
@@ -13011,7 +13011,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a030=(a030+a037);
   a037=2.8835980445476962e-08;
   a033=(a022*a033);
-  a054=1.7305530004980182e-07;
+  a054=1.7305529999429061e-07;
   a053=(a021*a053);
   a044=(a022*a044);
   a053=(a053-a044);
@@ -13052,7 +13052,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a063=(a054*a062);
   a057=(a057+a063);
   a057=(a057+a063);
-  a063=-2.9948136875326935e-14;
+  a063=-2.9948136856113919e-14;
   a064=9.9000000999999990e-02;
   a065=(a052+a064);
   a065=(a000*a065);
@@ -13075,7 +13075,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070+a035);
   a035=(a054*a070);
   a032=(a032+a035);
-  a035=1.0987533509523920e-19;
+  a035=1.0987533502474947e-19;
   a035=(a035*a066);
   a032=(a032-a035);
   a069=(a069+a032);
@@ -13112,20 +13112,20 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a015*a014);
   a061=(a063*a067);
   a035=(a035+a061);
-  a061=-1.8099775833034789e-02;
+  a061=-1.8099775833034751e-02;
   a034=(a034*a041);
   a036=(a036+a034);
   a034=3.0505297231042364e-03;
   a056=(a039*a050);
   a047=(a047+a056);
   a056=(a022*a047);
-  a048=-6.3491459125700738e-13;
+  a048=-6.3491459105334485e-13;
   a052=(a048*a041);
   a056=(a056+a052);
   a034=(a034+a056);
   a056=(a057*a034);
   a036=(a036-a056);
-  a056=-6.3491459125273425e-13;
+  a056=-6.3491459104907182e-13;
   a056=(a056*a066);
   a070=(a070+a056);
   a056=-8.1530078963281037e-06;
@@ -13145,7 +13145,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072-a053);
   a053=7.9125010919029728e-04;
   a047=(a021*a047);
-  a073=1.7305530004863712e-07;
+  a073=1.7305529999312592e-07;
   a074=(a073*a041);
   a047=(a047+a074);
   a047=(a053+a047);
@@ -13159,11 +13159,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a052-a071);
   a077=(a061*a076);
   a035=(a035+a077);
-  a077=1.8099775833034789e-02;
+  a077=1.8099775833034751e-02;
   a052=(a052+a071);
   a071=(a077*a052);
   a035=(a035+a071);
-  a071=3.2760188520611019e-04;
+  a071=3.2760188520610878e-04;
   a078=(a021*a041);
   a079=(a034/a033);
   a080=(a079*a062);
@@ -13190,7 +13190,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a042=(a042*a065);
   a059=(a059+a042);
   a085=(a085+a059);
-  a059=6.3491459125273425e-13;
+  a059=6.3491459104907182e-13;
   a059=(a059*a066);
   a058=(a058+a059);
   a059=(a051*a058);
@@ -13343,7 +13343,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=(a077*a074);
   a075=(a075+a074);
   a075=(a075+a074);
-  a074=-3.2760188520611019e-04;
+  a074=-3.2760188520610878e-04;
   a055=(a074*a032);
   a075=(a075-a055);
   a055=(a007*a075);
@@ -13414,7 +13414,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a071*a093);
   a107=(a107+a096);
   a096=(a003*a107);
-  a061=-1.5577700918017480e-32;
+  a061=-1.5577700918017488e-32;
   a052=(a052+a099);
   a099=9.8993042489415387e-03;
   a067=(a007*a083);
@@ -13492,7 +13492,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a118=(a114*a117);
   a063=(a063+a118);
   a096=(a096+a063);
-  a063=1.6451323473958104e-17;
+  a063=1.6451323473958113e-17;
   a118=(a099/a035);
   a119=(a118*a090);
   a092=(a092-a119);
@@ -13584,7 +13584,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a102);
   a102=(a133-a071);
   a066=(a003*a102);
-  a134=1.5577700918017480e-32;
+  a134=1.5577700918017488e-32;
   a134=(a134*a106);
   a135=(a124*a074);
   a134=(a134+a135);
@@ -13594,7 +13594,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a104=(a114*a112);
   a134=(a134+a104);
   a066=(a066+a134);
-  a134=-1.6451323473958104e-17;
+  a134=-1.6451323473958113e-17;
   a104=(a134*a125);
   a135=(a124*a093);
   a104=(a104+a135);
@@ -13966,7 +13966,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a120=(a120-a061);
   a061=(a007*a120);
   a061=(a118+a061);
-  a136=-1.7138614717320384e-17;
+  a136=-1.7138614717320347e-17;
   a136=(a136*a010);
   a061=(a061-a136);
   a136=(a014*a061);
@@ -14047,7 +14047,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a101=(a054*a128);
   a079=(a079+a101);
   a101=(a021*a079);
-  a138=7.1246259700583123e-22;
+  a138=7.1246259677729359e-22;
   a138=(a138*a015);
   a082=(a082-a138);
   a138=(a022*a082);
@@ -16101,7 +16101,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a067*a070);
   a066=(a066-a065);
   a065=-9.8993042489415387e-03;
-  a071=-1.6451323473958104e-17;
+  a071=-1.6451323473958113e-17;
   a072=(a071*a056);
   a073=-1.1469154764968501e-01;
   a074=(a073*a053);
@@ -16196,7 +16196,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072-a094);
   a094=(a016*a072);
   a094=(a092+a094);
-  a096=1.8099775833034789e-02;
+  a096=1.8099775833034751e-02;
   a097=(a096*a062);
   a094=(a094-a097);
   a097=(a006*a094);
@@ -16274,7 +16274,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a107=(a109*a111);
   a108=(a108-a107);
   a107=-8.9348640567020351e-06;
-  a112=1.7305530004980182e-07;
+  a112=1.7305529999429061e-07;
   a113=(a112*a088);
   a113=(a097+a113);
   a114=(a024*a113);
@@ -16518,7 +16518,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a154=(a112*a153);
   a132=(a132+a154);
   a132=(a132+a154);
-  a154=-2.9948136875326935e-14;
+  a154=-2.9948136856113919e-14;
   a155=(a143+a118);
   a155=(a148*a155);
   a143=(a143-a118);
@@ -16534,7 +16534,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a129*a158);
   a160=-2.9689730666443190e-07;
   a092=(a024*a092);
-  a161=-1.7305530004980182e-07;
+  a161=-1.7305529999429061e-07;
   a135=(a024*a135);
   a139=(a082*a139);
   a135=(a135+a139);
@@ -16553,7 +16553,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a139=(a139+a142);
   a142=(a112*a139);
   a130=(a130+a142);
-  a142=1.0987533509523920e-19;
+  a142=1.0987533502474947e-19;
   a142=(a142*a143);
   a130=(a130-a142);
   a092=(a092+a130);
@@ -16568,7 +16568,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a142=(a115*a141);
   a137=(a137+a142);
   a142=(a082*a137);
-  a146=-6.3491459125700738e-13;
+  a146=-6.3491459105334485e-13;
   a162=(a146*a131);
   a142=(a142+a162);
   a136=(a136+a142);
@@ -16667,14 +16667,14 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a154=(a118*a130);
   a108=(a108-a154);
   a137=(a024*a137);
-  a154=1.7305530004863712e-07;
+  a154=1.7305529999312592e-07;
   a156=(a154*a131);
   a137=(a137+a156);
   a103=(a103+a137);
   a137=(a140*a136);
   a103=(a103-a137);
   a137=(a103*a097);
-  a156=-6.3491459125273425e-13;
+  a156=-6.3491459104907182e-13;
   a156=(a156*a143);
   a139=(a139+a156);
   a156=(a140*a153);
@@ -16732,7 +16732,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a101=(a108*a101);
   a101=(a101+a106);
   a086=(a086+a135);
-  a135=6.3491459125273425e-13;
+  a135=6.3491459104907182e-13;
   a135=(a135*a143);
   a149=(a149+a135);
   a135=(a132*a149);
@@ -16781,7 +16781,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a161=(a160*a143);
   a135=(a135-a161);
   a161=(a119+a135);
-  a156=-1.8099775833034789e-02;
+  a156=-1.8099775833034751e-02;
   a084=(a162+a103);
   a084=(a148*a084);
   a133=(a084*a118);
@@ -16794,7 +16794,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a142=(a156*a103);
   a161=(a161+a142);
   a161=(a161+a142);
-  a142=-3.2760188520611019e-04;
+  a142=-3.2760188520610878e-04;
   a147=(a141+a157);
   a147=(a148*a147);
   a141=(a141-a157);
@@ -16866,7 +16866,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a144=(a144+a085);
   a085=(a096*a144);
   a160=(a160+a085);
-  a085=3.2760188520611019e-04;
+  a085=3.2760188520610878e-04;
   a152=(a152*a118);
   a141=(a141*a150);
   a152=(a152+a141);
@@ -17183,7 +17183,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a120=(a003*a004);
   a089=(a165*a120);
   a081=(a081+a089);
-  a089=1.6451323473958104e-17;
+  a089=1.6451323473958113e-17;
   a166=(a144+a150);
   a166=(a148*a166);
   a144=(a144-a150);
@@ -17274,7 +17274,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a088=(a088+a075);
   a075=1.6336881313635092e-04;
   a081=(a002*a081);
-  a100=-1.5577700918017480e-32;
+  a100=-1.5577700918017488e-32;
   a100=(a100*a118);
   a064=(a064-a063);
   a063=(a074*a064);
@@ -17325,7 +17325,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a165=(a165-a129);
   a129=(a107-a165);
   a039=(a002*a129);
-  a150=1.5577700918017480e-32;
+  a150=1.5577700918017488e-32;
   a150=(a150*a151);
   a062=(a135*a064);
   a150=(a150+a062);
@@ -18047,7 +18047,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a133=(a133-a100);
   a100=(a016*a133);
   a100=(a157+a100);
-  a119=-1.7138614717320384e-17;
+  a119=-1.7138614717320347e-17;
   a119=(a119*a004);
   a100=(a100-a119);
   a119=(a005*a100);
@@ -18135,7 +18135,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a155=(a112*a098);
   a137=(a137+a155);
   a155=(a024*a137);
-  a162=7.1246259700583123e-22;
+  a162=7.1246259677729359e-22;
   a162=(a162*a006);
   a138=(a138-a162);
   a162=(a082*a138);
@@ -18933,7 +18933,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a067*a070);
   a066=(a066-a065);
   a065=-9.8993042489415387e-03;
-  a071=-1.6451323473958104e-17;
+  a071=-1.6451323473958113e-17;
   a072=(a071*a056);
   a073=-1.1469154764968501e-01;
   a074=(a073*a053);
@@ -19028,7 +19028,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072-a094);
   a094=(a016*a072);
   a094=(a092+a094);
-  a096=1.8099775833034789e-02;
+  a096=1.8099775833034751e-02;
   a097=(a096*a062);
   a094=(a094-a097);
   a097=(a006*a094);
@@ -19106,7 +19106,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a107=(a109*a111);
   a108=(a108-a107);
   a107=-8.9348640567020351e-06;
-  a112=1.7305530004980182e-07;
+  a112=1.7305529999429061e-07;
   a113=(a112*a088);
   a113=(a097+a113);
   a114=(a024*a113);
@@ -19350,7 +19350,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a154=(a112*a153);
   a132=(a132+a154);
   a132=(a132+a154);
-  a154=-2.9948136875326935e-14;
+  a154=-2.9948136856113919e-14;
   a155=(a143+a118);
   a155=(a148*a155);
   a143=(a143-a118);
@@ -19366,7 +19366,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a129*a158);
   a160=-2.9689730666443190e-07;
   a092=(a024*a092);
-  a161=-1.7305530004980182e-07;
+  a161=-1.7305529999429061e-07;
   a135=(a024*a135);
   a139=(a082*a139);
   a135=(a135+a139);
@@ -19385,7 +19385,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a139=(a139+a142);
   a142=(a112*a139);
   a130=(a130+a142);
-  a142=1.0987533509523920e-19;
+  a142=1.0987533502474947e-19;
   a142=(a142*a143);
   a130=(a130-a142);
   a092=(a092+a130);
@@ -19400,7 +19400,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a142=(a115*a141);
   a137=(a137+a142);
   a142=(a082*a137);
-  a146=-6.3491459125700738e-13;
+  a146=-6.3491459105334485e-13;
   a162=(a146*a131);
   a142=(a142+a162);
   a136=(a136+a142);
@@ -19499,14 +19499,14 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a154=(a118*a130);
   a108=(a108-a154);
   a137=(a024*a137);
-  a154=1.7305530004863712e-07;
+  a154=1.7305529999312592e-07;
   a156=(a154*a131);
   a137=(a137+a156);
   a103=(a103+a137);
   a137=(a140*a136);
   a103=(a103-a137);
   a137=(a103*a097);
-  a156=-6.3491459125273425e-13;
+  a156=-6.3491459104907182e-13;
   a156=(a156*a143);
   a139=(a139+a156);
   a156=(a140*a153);
@@ -19564,7 +19564,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a101=(a108*a101);
   a101=(a101+a106);
   a086=(a086+a135);
-  a135=6.3491459125273425e-13;
+  a135=6.3491459104907182e-13;
   a135=(a135*a143);
   a149=(a149+a135);
   a135=(a132*a149);
@@ -19613,7 +19613,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a161=(a160*a143);
   a135=(a135-a161);
   a161=(a119+a135);
-  a156=-1.8099775833034789e-02;
+  a156=-1.8099775833034751e-02;
   a084=(a162+a103);
   a084=(a148*a084);
   a133=(a084*a118);
@@ -19626,7 +19626,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a142=(a156*a103);
   a161=(a161+a142);
   a161=(a161+a142);
-  a142=-3.2760188520611019e-04;
+  a142=-3.2760188520610878e-04;
   a147=(a141+a157);
   a147=(a148*a147);
   a141=(a141-a157);
@@ -19698,7 +19698,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a144=(a144+a085);
   a085=(a096*a144);
   a160=(a160+a085);
-  a085=3.2760188520611019e-04;
+  a085=3.2760188520610878e-04;
   a152=(a152*a118);
   a141=(a141*a150);
   a152=(a152+a141);
@@ -20015,7 +20015,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a120=(a003*a004);
   a089=(a165*a120);
   a081=(a081+a089);
-  a089=1.6451323473958104e-17;
+  a089=1.6451323473958113e-17;
   a166=(a144+a150);
   a166=(a148*a166);
   a144=(a144-a150);
@@ -20106,7 +20106,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a088=(a088+a075);
   a075=1.6336881313635092e-04;
   a081=(a002*a081);
-  a100=-1.5577700918017480e-32;
+  a100=-1.5577700918017488e-32;
   a100=(a100*a118);
   a064=(a064-a063);
   a063=(a074*a064);
@@ -20157,7 +20157,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a165=(a165-a129);
   a129=(a107-a165);
   a039=(a002*a129);
-  a150=1.5577700918017480e-32;
+  a150=1.5577700918017488e-32;
   a150=(a150*a151);
   a062=(a135*a064);
   a150=(a150+a062);
@@ -20879,7 +20879,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a133=(a133-a100);
   a100=(a016*a133);
   a100=(a157+a100);
-  a119=-1.7138614717320384e-17;
+  a119=-1.7138614717320347e-17;
   a119=(a119*a004);
   a100=(a100-a119);
   a119=(a005*a100);
@@ -20967,7 +20967,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a155=(a112*a098);
   a137=(a137+a155);
   a155=(a024*a137);
-  a162=7.1246259700583123e-22;
+  a162=7.1246259677729359e-22;
   a162=(a162*a006);
   a138=(a138-a162);
   a162=(a082*a138);
@@ -21551,7 +21551,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a08=(a08-a05);
   a05=(a16*a08);
   a15=(a15+a05);
-  a05=-1.6451323473958104e-17;
+  a05=-1.6451323473958113e-17;
   a17=(a05*a09);
   a15=(a15+a17);
   a00=(a00+a15);
@@ -21581,13 +21581,13 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a09=(a13*a08);
   a22=(a22+a09);
   a00=(a00+a22);
-  a22=1.8099775833034789e-02;
+  a22=1.8099775833034751e-02;
   a09=-4.1169649054423581e-15;
   a25=(a09*a21);
   a25=(a25+a08);
   a26=(a22*a25);
   a00=(a00+a26);
-  a26=1.7305530004980182e-07;
+  a26=1.7305529999429061e-07;
   a27=arg[0]? arg[0][3] : 0;
   a28=-2.1227331166950333e-01;
   a27=(a27+a28);
@@ -21964,7 +21964,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a07=(a07-a06);
   a06=(a16*a07);
   a15=(a15+a06);
-  a06=-1.6451323473958104e-17;
+  a06=-1.6451323473958113e-17;
   a17=(a06*a03);
   a15=(a15+a17);
   a15=(a08+a15);
@@ -21994,13 +21994,13 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a26=(a13*a07);
   a23=(a23+a26);
   a23=(a15+a23);
-  a26=1.8099775833034789e-02;
+  a26=1.8099775833034751e-02;
   a27=-4.1169649054423581e-15;
   a28=(a27*a22);
   a28=(a28+a07);
   a29=(a26*a28);
   a23=(a23+a29);
-  a29=1.7305530004980182e-07;
+  a29=1.7305529999429061e-07;
   a30=arg[0]? arg[0][3] : 0;
   a31=-2.1227331166950333e-01;
   a30=(a30+a31);
@@ -22425,7 +22425,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a25=(a25+a27);
   a27=arg[1]? arg[1][1] : 0;
   a28=(a25*a27);
-  a29=-1.6451323473958104e-17;
+  a29=-1.6451323473958113e-17;
   a30=(a05*a24);
   a31=(a30*a27);
   a32=(a29*a31);
@@ -22488,7 +22488,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a44=(a27*a41);
   a29=(a29-a44);
   a32=(a32-a29);
-  a29=1.8099775833034789e-02;
+  a29=1.8099775833034751e-02;
   a44=3.8983397347013041e-30;
   a44=(a44*a31);
   a44=(a41+a44);
@@ -22587,7 +22587,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a26=(a26+a36);
   a36=(a26*a29);
   a42=(a42-a36);
-  a36=1.7305530004980182e-07;
+  a36=1.7305529999429061e-07;
   a32=(a36*a41);
   a42=(a42+a32);
   a32=(a21*a42);
@@ -23048,7 +23048,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a05+a35);
   a32=(a32*a05);
   a28=(a28+a32);
-  a32=1.7305530004980182e-07;
+  a32=1.7305529999429061e-07;
   a35=(a29*a38);
   a30=-3.6321652761440688e-07;
   a30=(a30*a33);
@@ -23058,7 +23058,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a39=(a39+a28);
   a28=(a14*a39);
   a20=(a20-a28);
-  a28=1.8099775833034789e-02;
+  a28=1.8099775833034751e-02;
   a30=7.9000000000000001e-02;
   a36=(a30*a31);
   a36=(a36+a25);
@@ -23169,7 +23169,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a10=(a10*a17);
   a10=(a10+a29);
   a25=(a25*a10);
-  a29=-1.6451323473958104e-17;
+  a29=-1.6451323473958113e-17;
   a17=(a29*a33);
   a25=(a25-a17);
   a04=(a04+a25);
