@@ -243,11 +243,11 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
            frames: str = "urdf") -> tuple[BuiltFunction, ...]:
-    # CasADi prints a reciprocal as `1./x`, a double literal, so in a float build C would
-    # divide in double precision. There the numerator is a float input that the C wrapper
-    # sets to 1, and every operation stays in single precision.
-    one = symbols["one"] if options.real == "float" else 1.0
-    traced = _trace(chain, options, symbols, one)
+    # The numerator of every reciprocal is an input that the C wrapper sets to 1. With the
+    # number 1, CasADi rewrites each product x·(1/d) as x/d: Panda's `dynamics` had 119
+    # divisions for its 13 pivots. In a float build it also keeps C from dividing in double
+    # precision (CasADi prints `1./x`, a double literal).
+    traced = _trace(chain, options, symbols, symbols["one"])
     built = []
     for spec in function_specs(options):
         results = traced.results[spec.check == "damped"]
@@ -258,7 +258,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
         if spec.factored:
             outputs += [results[name] for name in FACTOR_OUTPUTS]
             names += list(FACTOR_OUTPUTS)
-        inputs = [a.name for a in spec.inputs] + (["one"] if options.real == "float" else [])
+        inputs = [a.name for a in spec.inputs] + ["one"]
         function = ca.Function(
             casadi_name(prefix, spec.key),
             [symbols[name] for name in inputs],
@@ -298,7 +298,8 @@ class _Trace:
 
 def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], one=1.0) -> _Trace:
     """Every output expression, traced once (common subexpressions are shared); see _Trace. ``one`` is the
-    numerator of every reciprocal: 1, or in a float build the input ``one``.
+    numerator of every reciprocal, the input ``one`` (see _build); a float build also doubles
+    by adding it (spatial.Turn.of).
 
     A task subspace keeps the selected rows of the task-frame quantities: Ω is the
     selected block of the full Ω (so Λ is its inverse, not a block of the full Λ),
@@ -310,7 +311,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     the factor of Ω and one force sweep, Λ never formed."""
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
-    kin = rec.link_transforms(chain, q, one)
+    kin = rec.link_transforms(chain, q, one if options.real == "float" else 1.0)
     poses = rec.frame_poses(chain, kin)
     position, R_tip = poses[-1]
     # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the

@@ -161,8 +161,9 @@ def joint_transform(link: Link, q, one=1.0) -> Transform:
 
 @dataclass(frozen=True)
 class ArticulatedBody:
-    """Per body: ``I^A_i``, ``U_i = I^A_i S_i``, ``D_i = S_iᵀ U_i``, ``1/D_i`` and
-    ``I^a_i = I^A_i − U_i D_i⁻¹ U_iᵀ`` (the paper's P(k), G(k) D(k), D(k), τ̄ P)."""
+    """Per body: ``I^A_i``, ``U_i = I^A_i S_i``, ``D_i = S_iᵀ U_i``, ``1/D_i``,
+    ``I^a_i = I^A_i − U_i D_i⁻¹ U_iᵀ`` (the paper's P(k), G(k) D(k), D(k), τ̄ P) and
+    ``g_i``, the row of ``τ̄_i = 1 − S_i u_iᵀ`` along the joint axis (tau_bar_row)."""
 
     IA: tuple[Sym6, ...]
     U: tuple[Vec6, ...]
@@ -170,7 +171,21 @@ class ArticulatedBody:
     D_inv: tuple[ca.SX, ...]
     Ia: tuple[Sym6, ...]
     I: tuple[Sym6, ...]  # the rigid bodies' own inertias ``I_i``
+    g: tuple[Vec6, ...] = ()
     base: "FloatingBody | None" = None
+
+
+def tau_bar_row(link: Link, U: Vec6, D_inv) -> Vec6:
+    """Row ``k`` of ``τ̄ = 1 − S uᵀ`` (``S = e_k``, ``u = U / D``, the paper's Kalman gain G):
+    ``g = e_k − u``, the only row of τ̄ that is not a unit row. Without armature
+    ``D = U_k``, so ``g_k = 0`` exactly and is written so; with armature ``a``,
+    ``g_k = 1 − U_k / (U_k + a) = a / D``. Eq. 58's projection, eq. 58 in columns and the
+    accelerations of eq. 69–72 all use this row: ``(τ̄ x)_k = g·x``."""
+    k = subspace_index(link)
+    scale = -D_inv
+    g = [U.stacked()[j] * scale for j in range(6)]
+    g[k] = ca.SX(0) if link.armature == 0 else link.armature * D_inv
+    return vec6(ca.vertcat(*g))
 
 
 @dataclass(frozen=True)
@@ -241,31 +256,32 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
         Ia[i] = IA[i].minus_outer(U[i], D_inv[i], null)
         IA_base = add_to_parent(chain, IA, IA_base, i, inertia_congruence(kin.X[i], Ia[i]))
     base = None if IA_base is None else FloatingBody(I_base, IA_base, cholesky(IA_base.dense(), one=one))
-    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), base)
+    g = tuple(tau_bar_row(link, U[i], D_inv[i]) for i, link in enumerate(chain.links))
+    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), g, base)
 
 
 # --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
 
 
-def project_compliance(W: Sym6, U: Vec6, D_inv, k: int) -> Sym6:
-    """Eq. 58's step at one body: ``(1 − S D⁻¹ Uᵀ) W (1 − U D⁻¹ Sᵀ) + S D⁻¹ Sᵀ``.
+def project_compliance(W: Sym6, g: Vec6, D_inv, k: int) -> Sym6:
+    """Eq. 58's step at one body: ``τ̄ W τ̄ᵀ + S D⁻¹ Sᵀ`` with ``τ̄ = 1 − S uᵀ``.
 
-    With ``u = U / D`` and ``S = e_k``, only row and column ``k`` change:
-    ``N = W − e_k wᵀ − w e_kᵀ + (uᵀ w) e_k e_kᵀ`` with ``w = W u``."""
+    With ``S = e_k`` only row ``k`` of τ̄ is not a unit row (``gᵀ``, tau_bar_row), so only
+    row and column ``k`` change: ``N_kj = (W g)_j`` for ``j ≠ k`` and
+    ``N_kk = gᵀ W g + D⁻¹``."""
     M = W.dense()
-    u = U.scaled(D_inv).stacked()
-    w = ca.mtimes(M, u)
-    s = ca.dot(u, w)
+    gv = g.stacked()
+    z = ca.mtimes(M, gv)
+    s = ca.dot(gv, z)
 
     def entry(i: int, j: int):
-        value = M[i, j]
-        if i == k:
-            value = value - w[j]
-        if j == k:
-            value = value - w[i]
         if i == k and j == k:
-            value = value + s + D_inv
-        return value
+            return s + D_inv
+        if i == k:
+            return z[j]
+        if j == k:
+            return z[i]
+        return M[i, j]
 
     N = symmetric(entry, 6)
     return Sym6(N[0:3, 0:3], N[0:3, 3:6], N[3:6, 3:6])
@@ -274,21 +290,23 @@ def project_compliance(W: Sym6, U: Vec6, D_inv, k: int) -> Sym6:
 @dataclass(frozen=True)
 class Columns:
     """Eq. 58 unrolled while Ω's rank is low: ``Ω_i = Σ_{k ≤ i} y_k D_k⁻¹ y_kᵀ``, each body's
-    column ``y_k = S_k`` at body k, then ``y_k ← (1 − S_i u_iᵀ) X_i y_k`` (``u_i = U_i / D_i``)
-    at each body i after it: the step of eq. 58 is a congruence, so it moves each rank-one
+    column ``y_k = S_k`` at body k, then ``y_k ← τ̄_i X_i y_k`` (``τ̄_i = 1 − S_i u_iᵀ``, whose
+    one non-unit row is ``g_i``, tau_bar_row) at each body i after it: the step of eq. 58 is a
+    congruence, so it moves each rank-one
     term, and adds body i's. Moving a few columns costs less than moving the dense 6×6
     (Panda: ``lambda`` 2,398 → 2,136 operations, UR5 1,216 → 942)."""
 
     y: tuple[Vec6, ...] = ()
     d: tuple[ca.SX, ...] = ()
 
-    def step(self, X: AnyTransform, link: Link, U: Vec6, D_inv) -> "Columns":
-        """Through ``X_i``, projected by body i's joint, with body i's column added."""
-        k, u = subspace_index(link), U.scaled(D_inv).stacked()
+    def step(self, X: AnyTransform, link: Link, g: Vec6, D_inv) -> "Columns":
+        """Through ``X_i``, projected by body i's joint (``(τ̄ y)_k = g·y``), with body i's
+        column added."""
+        k, gv = subspace_index(link), g.stacked()
         moved = []
         for y in self.y:
             y = transform_motion(X, y).stacked()
-            y[k] = y[k] - ca.dot(u, y)
+            y[k] = ca.dot(gv, y)
             moved.append(vec6(y))
         return Columns((*moved, motion_subspace(link)), (*self.d, D_inv))
 
@@ -327,7 +345,7 @@ def _compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody, bodies: lis
     elif columns:
         head = Columns()
         for i in bodies[:columns]:
-            head = head.step(kin.X[i], chain.links[i], art.U[i], art.D_inv[i])
+            head = head.step(kin.X[i], chain.links[i], art.g[i], art.D_inv[i])
         if columns == len(bodies):
             return (head.moved(X_end) if X_end is not None else head).matrix()
         W = head.matrix()
@@ -335,7 +353,7 @@ def _compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody, bodies: lis
         zero = ca.SX.zeros(3, 3)
         W = Sym6(zero, zero, zero)
     for i in bodies[columns:]:
-        W = project_compliance(compliance_congruence(kin.X[i], W), art.U[i], art.D_inv[i],
+        W = project_compliance(compliance_congruence(kin.X[i], W), art.g[i], art.D_inv[i],
                                subspace_index(chain.links[i]))
     return compliance_congruence(X_end, W) if X_end is not None else W
 
@@ -422,9 +440,12 @@ def free_tip_acceleration(
     else:
         a, g_body = art.base.acceleration(base_force(tau) - pA_base), ca.mtimes(kin.base.E, g)
     for i in chain.path:
-        a_prime = transform_motion(kin.X[i], a) + c[i]
-        qdd = art.D_inv[i] * (u[i] - art.U[i].dot(a_prime))
-        a = a_prime + motion_subspace(chain.links[i]).scaled(qdd)
+        # a_i = a' + S q̈ with q̈ = D⁻¹ (u − U·a'): only the axis entry changes, to
+        # D⁻¹ u + g·a' (tau_bar_row), without the cancellation a'_k − a'_k.
+        a_prime = (transform_motion(kin.X[i], a) + c[i]).stacked()
+        k = subspace_index(chain.links[i])
+        a_prime[k] = art.D_inv[i] * u[i] + art.g[i].dot(vec6(a_prime))
+        a = vec6(a_prime)
         g_body = ca.mtimes(kin.X[i].E, g_body)
     a_tip = transform_motion(kin.X_tip, a)
     g_tip = ca.mtimes(kin.X_tip.E, g_body)
@@ -582,18 +603,19 @@ def cholesky(W: ca.SX, min_pivot=None, one=1.0) -> Cholesky:
 
     m = W.shape[0]
     L = ca.SX.eye(m)
+    LD = ca.SX.zeros(m, m)  # L D below the diagonal, kept as computed (never L·d again)
     inv_diag = []
     pivots = []
     for j in range(m):
-        t = [L[j, k] * pivots[k] for k in range(j)]  # row j of L D
-        d = W[j, j] - sum((L[j, k] * t[k] for k in range(j)), ca.SX(0))
+        d = W[j, j] - sum((L[j, k] * LD[j, k] for k in range(j)), ca.SX(0))
         if min_pivot is not None:
             d = branch_free_max(d, min_pivot)
         pivots.append(d)
         inv = one / d
         inv_diag.append(inv)
         for i in range(j + 1, m):
-            L[i, j] = (W[i, j] - sum((L[i, k] * t[k] for k in range(j)), ca.SX(0))) * inv
+            LD[i, j] = W[i, j] - sum((L[i, k] * LD[j, k] for k in range(j)), ca.SX(0))
+            L[i, j] = LD[i, j] * inv
     return Cholesky(L, tuple(inv_diag), ca.vertcat(*pivots))
 
 

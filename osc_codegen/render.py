@@ -194,8 +194,8 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "params": ", ".join(params),
         "docs": [(a.name, _size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
         "arg_pointers": [f"&{a.name}" if a.size == "scalar" else a.name for a in spec.inputs]
-        + (["&one"] if real == "float" else []),
-        "one": real == "float",
+        + ["&one"],
+        "one": c_literal(1.0, real),
         "res_pointers": results,
         "outputs": [(a.name, argument_size(a, chain, options.task_dim)) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.

@@ -42,11 +42,11 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 #: Operation counts of the default output today (a regression fails; an improvement
 #: lowers them). At 6–7 joints the naive route still costs less for some functions in the
-#: world frame (Panda Λ 1,587 against 1,702, Ω 1,366 against 1,568; UR5 Ω 831 against 866),
-#: though the full set costs less (Panda 0.96, UR5 0.88): BENCHMARKS.md.
+#: world frame (Panda Λ 1,593 against 1,667, Ω 1,372 against 1,527; UR5 Ω 836 against 859),
+#: though the full set costs less (Panda 0.94, UR5 0.86): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 1702, "coriolis": 2529, "gravity": 1756, "jtf": 146, "dynamics": 3161, "osc": 2728},
-    "ur5": {"lambda": 942, "coriolis": 1474, "gravity": 952, "jtf": 133, "dynamics": 1902, "osc": 1596},
+    "panda": {"lambda": 1667, "coriolis": 2489, "gravity": 1703, "jtf": 146, "dynamics": 3103, "osc": 2687},
+    "ur5": {"lambda": 941, "coriolis": 1461, "gravity": 934, "jtf": 133, "dynamics": 1873, "osc": 1584},
 }
 
 
@@ -61,7 +61,7 @@ def test_operation_counts_do_not_regress(robot):
 def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
     # The recursions work in body coordinates: in the world frame they pay for the last
     # body's rotation and the naive route does not (BENCHMARKS.md), so some of its
-    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.77, UR5 0.72.
+    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.76, UR5 0.71.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain, frame="local"), _ops(chain, frame="local", algorithm="naive")
     assert all(recursive[key] <= naive[key] for key in recursive), {k: (recursive[k], naive[k]) for k in recursive}
@@ -70,10 +70,24 @@ def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
-    # Panda 0.96, UR5 0.88 today.
+    # Panda 0.94, UR5 0.86 today.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
     assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_one_division_per_pivot(robot):
+    # With the number 1 as numerator CasADi rewrites every x·(1/d) as x/d (Panda's `dynamics`
+    # had 119 divisions for its 13 pivots, and ran 15% slower); the numerator is an input.
+    import casadi as ca
+
+    chain = load_robot(EXAMPLES[robot].spec()).chain
+    pivots = chain.n + 6  # the joints' D_i, then the 6x6 factor of Omega
+    for built in build_functions(chain, GenerationOptions(), "x"):
+        f = built.function
+        divisions = sum(f.instruction_id(k) in (ca.OP_DIV, ca.OP_INV) for k in range(f.n_instructions()))
+        assert divisions <= pivots, (built.spec.key, divisions)
 
 
 def test_right_angles_exact_to_round_off_save_operations():
