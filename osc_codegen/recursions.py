@@ -235,8 +235,8 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
     """Eq. 37: ``I^A_{λ(i)} += X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i``, from the leaves to the
     root (``λ(i)`` the parent; the floating base, where there is one, collects the rest).
 
-    ``one`` is the numerator of the reciprocals: 1, or a symbol in a float build (see
-    ``functions._build``); ``payload`` a runtime inertia on the tip (see body_inertias)."""
+    ``one`` is the numerator of the reciprocals: 1, or the generated code's input ``one``
+    (see ``functions._build``); ``payload`` a runtime inertia on the tip (see body_inertias)."""
     n = chain.n
     I = body_inertias(chain, kin, payload)
     IA: list[Sym6] = list(I)
