@@ -399,8 +399,8 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics
     columns = rec.cheapest_columns(chain, kin, art)
     W = rec.compliance_sweep(chain, kin, art, columns)
     motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
-               rec.free_tip_acceleration(chain, kin, art, None, gravity=True),
-               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0))
+               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task),
+               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task))
     tip_basis = _tip_basis(rows, R_task) if frame == "world" else None
     if tip_basis is None:
         omega = rec.task_compliance(W, frame, R_task)[rows, rows]

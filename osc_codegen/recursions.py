@@ -180,7 +180,9 @@ def tau_bar_row(link: Link, U: Vec6, D_inv) -> Vec6:
     ``g = e_k − u``, the only row of τ̄ that is not a unit row. Without armature
     ``D = U_k``, so ``g_k = 0`` exactly and is written so; with armature ``a``,
     ``g_k = 1 − U_k / (U_k + a) = a / D``. Eq. 58's projection, eq. 58 in columns and the
-    accelerations of eq. 69–72 all use this row: ``(τ̄ x)_k = g·x``."""
+    accelerations of eq. 69–72 all use this row, ``(τ̄ x)_k = g·x``; off the axis,
+    ``g = −U / D`` also gives eq. 37's ``I^a = I^A + g Uᵀ`` and the bias forces'
+    ``U D⁻¹ = e_k − g``."""
     k = subspace_index(link)
     scale = -D_inv
     g = [U.stacked()[j] * scale for j in range(6)]
@@ -243,6 +245,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
     U: list[Vec6] = [zero6()] * n
     D: list[ca.SX] = [ca.SX(0)] * n
     D_inv: list[ca.SX] = [ca.SX(0)] * n
+    g: list[Vec6] = [zero6()] * n
     Ia: list[Sym6] = [IA[0]] * n
     I_base = base_inertia(chain)
     IA_base = I_base
@@ -251,13 +254,16 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
         U[i] = IA[i].apply(S)
         D[i] = S.dot(U[i]) + chain.links[i].armature
         D_inv[i] = one / D[i]
-        # I^a_i S_i = U_i (1 − S_iᵀ U_i / D_i): zero exactly where D_i has no armature.
-        null = subspace_index(chain.links[i]) if chain.links[i].armature == 0 else None
-        Ia[i] = IA[i].minus_outer(U[i], D_inv[i], null)
+        g[i] = tau_bar_row(chain.links[i], U[i], D_inv[i])
+        if chain.links[i].armature == 0:
+            # I^a_i = I^A_i + g_i U_iᵀ off the axis (g_i = −U_i / D_i there, shared with eq. 58);
+            # I^a_i S_i = U_i (1 − S_iᵀ U_i / D_i) is zero exactly: the axis row and column.
+            Ia[i] = IA[i].plus_outer(g[i], U[i], subspace_index(chain.links[i]))
+        else:
+            Ia[i] = IA[i].plus_outer(U[i].scaled(-D_inv[i]), U[i])
         IA_base = add_to_parent(chain, IA, IA_base, i, inertia_congruence(kin.X[i], Ia[i]))
     base = None if IA_base is None else FloatingBody(I_base, IA_base, cholesky(IA_base.dense(), one=one))
-    g = tuple(tau_bar_row(link, U[i], D_inv[i]) for i, link in enumerate(chain.links))
-    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), g, base)
+    return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), tuple(g), base)
 
 
 # --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
@@ -413,13 +419,18 @@ def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[li
 
 def free_tip_acceleration(
     chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool,
-    tau: ca.SX | None = None,
+    tau: ca.SX | None = None, R_last: ca.SX | None = None,
 ) -> TipMotion:
     """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
     eqs. 69–72 base → tip for the accelerations) at generalized forces ``tau`` (zero
     where None). Gravity enters as the base acceleration ``a_0 = −g``; the result is the
     true tip acceleration. A floating base's acceleration is ``(I^A_0)⁻¹ (τ_0 − p^A_0)``
-    without gravity, which only adds ``g`` to every body's (it falls with them)."""
+    without gravity, which only adds ``g`` to every body's (it falls with them).
+
+    ``R_last``, where the caller has it (a world-frame task): the last body's axes in root
+    coordinates; g in those axes is then ``R_lastᵀ g``, a row of ``R_last`` per non-zero
+    entry of g, instead of g turned through every body (`dynamics`: Panda 23 operations
+    fewer, UR5 17, Kinova 65)."""
     n = chain.n
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
     v, c = link_velocities(chain, kin, qd)
@@ -430,9 +441,14 @@ def free_tip_acceleration(
     pA_base = art.base.I.bias_force(v_base) if art.base is not None else None
     u: list[ca.SX] = [ca.SX(0)] * n
     for i in reversed(range(n)):
-        u[i] = -motion_subspace(chain.links[i]).dot(pA[i]) + (tau[chain.v_offset + i] if tau is not None else 0)
-        pa = pA[i] + art.Ia[i].apply(c[i]) + art.U[i].scaled(art.D_inv[i] * u[i])
-        pA_base = add_to_parent(chain, pA, pA_base, i, transform_force_back(kin.X[i], pa))
+        link, k = chain.links[i], subspace_index(chain.links[i])
+        tau_i = tau[chain.v_offset + i] if tau is not None else ca.SX(0)
+        u[i] = tau_i - pA[i].stacked()[k]
+        # p^a = p^A + I^a c + U D⁻¹ u, with U D⁻¹ = e_k − g (tau_bar_row): its axis entry is
+        # S·p^A + u = τ exactly without armature (I^a's axis row is zero).
+        pa = (pA[i] + art.Ia[i].apply(c[i])).stacked() - art.g[i].stacked() * u[i]
+        pa[k] = tau_i if link.armature == 0 else pa[k] + u[i]
+        pA_base = add_to_parent(chain, pA, pA_base, i, transform_force_back(kin.X[i], vec6(pa)))
 
     # Accelerations, root → tip along the path, from a_0 = −g; the true one adds X_{i,0} g back.
     if art.base is None:
@@ -446,9 +462,10 @@ def free_tip_acceleration(
         k = subspace_index(chain.links[i])
         a_prime[k] = art.D_inv[i] * u[i] + art.g[i].dot(vec6(a_prime))
         a = vec6(a_prime)
-        g_body = ca.mtimes(kin.X[i].E, g_body)
+        if R_last is None:
+            g_body = ca.mtimes(kin.X[i].E, g_body)
     a_tip = transform_motion(kin.X_tip, a)
-    g_tip = ca.mtimes(kin.X_tip.E, g_body)
+    g_tip = ca.mtimes(kin.X_tip.E, g_body if R_last is None else ca.mtimes(R_last.T, g))
     v_tip = transform_motion(kin.X_tip, v[chain.path[-1]])
     return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
 

@@ -278,13 +278,12 @@ class Sym6:
     def __add__(self, other: "Sym6") -> "Sym6":
         return Sym6(self.A + other.A, self.B + other.B, self.C + other.C)
 
-    def minus_outer(self, u: Vec6, k, null: int | None = None) -> "Sym6":
-        """``self − k u uᵀ`` (a rank-one update). ``null``: an index whose row and column
-        of the result are zero in exact arithmetic (``u = self e_null`` and ``k = 1/u_null``);
-        they are made structural zeros instead of rounding residues."""
-        M, v = self.dense(), u.stacked()
-        kv = [k * v[i] for i in range(6)]
-        N = symmetric(lambda i, j: 0 if null in (i, j) else M[i, j] - kv[i] * v[j], 6)
+    def plus_outer(self, a: Vec6, b: Vec6, null: int | None = None) -> "Sym6":
+        """``self + a bᵀ`` for a symmetric rank-one ``a bᵀ`` (``a`` a multiple of ``b``), from
+        its upper triangle. ``null``: an index whose row and column of the result are zero
+        in exact arithmetic; they are made structural zeros instead of rounding residues."""
+        M, x, y = self.dense(), a.stacked(), b.stacked()
+        N = symmetric(lambda i, j: 0 if null in (i, j) else M[i, j] + x[i] * y[j], 6)
         return sym6(N)
 
     def dense(self) -> ca.SX:

@@ -42,11 +42,11 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 #: Operation counts of the default output today (a regression fails; an improvement
 #: lowers them). At 6–7 joints the naive route still costs less for some functions in the
-#: world frame (Panda Λ 1,593 against 1,667, Ω 1,372 against 1,527; UR5 Ω 836 against 859),
-#: though the full set costs less (Panda 0.94, UR5 0.86): BENCHMARKS.md.
+#: world frame (Panda Λ 1,593 against 1,648, Ω 1,372 against 1,508; UR5 Ω 836 against 849),
+#: though the full set costs less (Panda 0.92, UR5 0.85): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 1667, "coriolis": 2489, "gravity": 1703, "jtf": 146, "dynamics": 3103, "osc": 2687},
-    "ur5": {"lambda": 941, "coriolis": 1461, "gravity": 934, "jtf": 133, "dynamics": 1873, "osc": 1584},
+    "panda": {"lambda": 1648, "coriolis": 2455, "gravity": 1661, "jtf": 146, "dynamics": 3046, "osc": 2635},
+    "ur5": {"lambda": 931, "coriolis": 1439, "gravity": 907, "jtf": 133, "dynamics": 1834, "osc": 1545},
 }
 
 
@@ -61,7 +61,7 @@ def test_operation_counts_do_not_regress(robot):
 def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
     # The recursions work in body coordinates: in the world frame they pay for the last
     # body's rotation and the naive route does not (BENCHMARKS.md), so some of its
-    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.76, UR5 0.71.
+    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.75, UR5 0.70.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain, frame="local"), _ops(chain, frame="local", algorithm="naive")
     assert all(recursive[key] <= naive[key] for key in recursive), {k: (recursive[k], naive[k]) for k in recursive}
@@ -70,7 +70,7 @@ def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
-    # Panda 0.94, UR5 0.86 today.
+    # Panda 0.92, UR5 0.85 today.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
     assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
