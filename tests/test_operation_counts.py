@@ -114,7 +114,7 @@ def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(c
     recursive = {n: _ops(c) for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
     # The issue's bound, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
-    # 4.31 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
+    # 4.22 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
     assert full[48] / full[12] <= 4.5
     naive = {n: _ops(c, algorithm="naive", frames="urdf") for n, c in chains.items()}
     assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
