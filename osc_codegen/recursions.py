@@ -171,7 +171,7 @@ class ArticulatedBody:
     D_inv: tuple[ca.SX, ...]
     Ia: tuple[Sym6, ...]
     I: tuple[Sym6, ...]  # the rigid bodies' own inertias ``I_i``
-    g: tuple[Vec6, ...] = ()
+    g: tuple[Vec6, ...]
     base: "FloatingBody | None" = None
 
 
@@ -183,9 +183,8 @@ def tau_bar_row(link: Link, U: Vec6, D_inv) -> Vec6:
     accelerations of eq. 69–72 all use this row, ``(τ̄ x)_k = g·x``; off the axis,
     ``g = −U / D`` also gives eq. 37's ``I^a = I^A + g Uᵀ`` and the bias forces'
     ``U D⁻¹ = e_k − g``."""
-    k = subspace_index(link)
-    scale = -D_inv
-    g = [U.stacked()[j] * scale for j in range(6)]
+    k, scale, Uv = subspace_index(link), -D_inv, U.stacked()
+    g = [Uv[j] * scale for j in range(6)]
     g[k] = ca.SX(0) if link.armature == 0 else link.armature * D_inv
     return vec6(ca.vertcat(*g))
 
@@ -298,9 +297,8 @@ class Columns:
     """Eq. 58 unrolled while Ω's rank is low: ``Ω_i = Σ_{k ≤ i} y_k D_k⁻¹ y_kᵀ``, each body's
     column ``y_k = S_k`` at body k, then ``y_k ← τ̄_i X_i y_k`` (``τ̄_i = 1 − S_i u_iᵀ``, whose
     one non-unit row is ``g_i``, tau_bar_row) at each body i after it: the step of eq. 58 is a
-    congruence, so it moves each rank-one
-    term, and adds body i's. Moving a few columns costs less than moving the dense 6×6
-    (Panda: ``lambda`` 2,398 → 2,136 operations, UR5 1,216 → 942)."""
+    congruence, so it moves each rank-one term, and adds body i's. Moving a few columns costs
+    less than moving the dense 6×6 (Panda: ``lambda`` 2,398 → 2,136 operations, UR5 1,216 → 942)."""
 
     y: tuple[Vec6, ...] = ()
     d: tuple[ca.SX, ...] = ()
