@@ -18,7 +18,7 @@ import casadi as ca
 
 from . import recursions as rec
 from .model import Chain
-from .spatial import Sym6, Vec6, inertia_congruence, symmetric, transform_force_back, transform_motion
+from .spatial import Sym6, Vec6, inertia_congruence, transform_force_back, transform_motion
 
 
 def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:

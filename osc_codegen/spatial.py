@@ -280,8 +280,9 @@ class Sym6:
 
     def plus_outer(self, a: Vec6, b: Vec6, null: int | None = None) -> "Sym6":
         """``self + a bᵀ`` for a symmetric rank-one ``a bᵀ`` (``a`` a multiple of ``b`` off the
-        ``null`` index), from its upper triangle. ``null``: an index whose row and column of the result are zero
-        in exact arithmetic; they are made structural zeros instead of rounding residues."""
+        ``null`` index), from its upper triangle. ``null``: an index whose row and column of
+        the result are zero in exact arithmetic; they are made structural zeros instead of
+        rounding residues."""
         M, x, y = self.dense(), a.stacked(), b.stacked()
         N = symmetric(lambda i, j: 0 if null in (i, j) else M[i, j] + x[i] * y[j], 6)
         return sym6(N)
