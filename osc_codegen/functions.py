@@ -396,11 +396,17 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics
     rows, frame, qd = options.task_indices, options.frame, symbols["qd"]
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     kin = task_kin
-    columns = rec.cheapest_columns(chain, kin, art)
-    W = rec.compliance_sweep(chain, kin, art, columns)
-    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False),
-               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task),
-               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task))
+    # A world-frame task's sweeps end before the last joint's turn where they can; R_task
+    # then takes the turn (recursions.before_last_turn).
+    sweep = rec.before_last_turn(chain, kin, art) if frame == "world" else None
+    swept = (kin, art) if sweep is None else (sweep.kin, sweep.art)
+    R_task = R_task if sweep is None else sweep.R
+    columns = rec.cheapest_columns(chain, *swept)
+    W = rec.compliance_sweep(chain, *swept, columns)
+    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False, sweep=sweep),
+               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task, sweep=sweep),
+               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task, sweep=sweep))
+    kin = swept[0]
     tip_basis = _tip_basis(rows, R_task) if frame == "world" else None
     if tip_basis is None:
         omega = rec.task_compliance(W, frame, R_task)[rows, rows]

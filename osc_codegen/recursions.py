@@ -417,7 +417,7 @@ def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[li
 
 def free_tip_acceleration(
     chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool,
-    tau: ca.SX | None = None, R_last: ca.SX | None = None,
+    tau: ca.SX | None = None, R_last: ca.SX | None = None, sweep: BeforeLastTurn | None = None,
 ) -> TipMotion:
     """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
     eqs. 69–72 base → tip for the accelerations) at generalized forces ``tau`` (zero
@@ -428,10 +428,13 @@ def free_tip_acceleration(
     ``R_last``, where the caller has it (a world-frame task): the last body's axes in root
     coordinates; g in those axes is then ``R_lastᵀ g``, a row of ``R_last`` per non-zero
     entry of g, instead of g turned through every body (`dynamics`: Panda 23 operations
-    fewer, UR5 17, Kinova 65)."""
+    fewer, UR5 17, Kinova 65). ``sweep``, where given: the accelerations end in its axes
+    (before_last_turn; ``R_last`` is then its ``R``); the bias forces stay in body axes."""
     n = chain.n
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
     v, c = link_velocities(chain, kin, qd)
+    path_kin, path_art = (kin, art) if sweep is None else (sweep.kin, sweep.art)
+    v_path, c_path = (v, c) if sweep is None else link_velocities(chain, path_kin, qd)
 
     # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
     pA = [art.I[i].bias_force(v[i]) for i in range(n)]
@@ -456,15 +459,15 @@ def free_tip_acceleration(
     for i in chain.path:
         # a_i = a' + S q̈ with q̈ = D⁻¹ (u − U·a'): only the axis entry changes, to
         # D⁻¹ u + g·a' (tau_bar_row), without the cancellation a'_k − a'_k.
-        a_prime = (transform_motion(kin.X[i], a) + c[i]).stacked()
+        a_prime = (transform_motion(path_kin.X[i], a) + c_path[i]).stacked()
         k = subspace_index(chain.links[i])
-        a_prime[k] = art.D_inv[i] * u[i] + art.g[i].dot(vec6(a_prime))
+        a_prime[k] = art.D_inv[i] * u[i] + path_art.g[i].dot(vec6(a_prime))
         a = vec6(a_prime)
         if R_last is None:
-            g_body = ca.mtimes(kin.X[i].E, g_body)
-    a_tip = transform_motion(kin.X_tip, a)
-    g_tip = ca.mtimes(kin.X_tip.E, g_body if R_last is None else ca.mtimes(R_last.T, g))
-    v_tip = transform_motion(kin.X_tip, v[chain.path[-1]])
+            g_body = ca.mtimes(path_kin.X[i].E, g_body)
+    a_tip = transform_motion(path_kin.X_tip, a)
+    g_tip = ca.mtimes(path_kin.X_tip.E, g_body if R_last is None else ca.mtimes(R_last.T, g))
+    v_tip = transform_motion(path_kin.X_tip, v_path[chain.path[-1]])
     return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
 
 
@@ -497,6 +500,47 @@ def at_tip_point(kin: Kinematics) -> Kinematics:
     """The same kinematics with a tip frame at the tip point in the last body's axes
     (``X_tip`` without its rotation), for quantities that are rotated to the root anyway."""
     return replace(kin, X_tip=Transform(ca.SX.eye(3), kin.X_tip.r))
+
+
+@dataclass(frozen=True)
+class BeforeLastTurn:
+    """A world-frame task's sweeps ended in the last body's axes before its joint's turn
+    (before_last_turn): the kinematics with that turn left out, the articulated data with
+    the last body's ``g`` turned into those axes, and ``R``: root ← those axes."""
+
+    kin: Kinematics
+    art: ArticulatedBody
+    R: ca.SX
+
+
+def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> BeforeLastTurn | None:
+    """The last body's frame without its joint's turn ``E_J`` (a rotation about ``z``), for
+    quantities at the tip point that are rotated to the root anyway (``kin`` at_tip_point),
+    where the tip point lies on the last joint's axis (``E_J`` leaves it where it is).
+
+    ``E_J`` keeps ``S = e_z``, so the last projection ``τ̄ = 1 − S uᵀ`` in the new axes has
+    the row ``g' = E_Jᵀ g`` (12 operations, ``g`` being constant without a payload), and
+    eq. 58's last step, the accelerations and the forces of eq. 39 need no turn; the one
+    rotation to the root, ``R' = R E_J``, takes it instead. None where the last body's
+    transform has no separate turn (a prismatic joint, or a turn folded into a dense
+    rotation) or the tip point is off the axis."""
+    last = chain.path[-1]
+    X = kin.X[last]
+    if chain.links[last].prismatic or not isinstance(X, Composite) or len(X.factors) != 2:
+        return None
+    tip = np.array(ca.DM(kin.X_tip.r)).ravel() if kin.X_tip.r.is_constant() else None
+    if tip is None or tip[0] != 0.0 or tip[1] != 0.0 or not np.array_equal(np.array(ca.DM(kin.X_tip.E)), np.eye(3)):
+        return None
+    fixed, joint = X.factors
+    # X_J = E_J after the shift along z by the frames' slide (frames.reframe): the shift stays.
+    before = (fixed,) if np.all(np.array(ca.DM(joint.r)) == 0.0) else (fixed, Transform(ca.SX.eye(3), joint.r))
+    X_all = list(kin.X)
+    X_all[last] = Composite(before)
+    turned = replace(kin, X=tuple(X_all))
+    E = joint.E
+    g = list(art.g)
+    g[last] = Vec6(ca.mtimes(E.T, g[last].ang), ca.mtimes(E.T, g[last].lin))
+    return BeforeLastTurn(turned, replace(art, g=tuple(g)), frame_poses(chain, turned)[-2][1])
 
 
 def tip_pose(chain: Chain, kin: Kinematics) -> tuple[ca.SX, ca.SX]:

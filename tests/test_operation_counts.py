@@ -41,12 +41,12 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 
 #: Operation counts of the default output today (a regression fails; an improvement
-#: lowers them). At 6–7 joints the naive route still costs less for some functions in the
-#: world frame (Panda Λ 1,593 against 1,648, Ω 1,372 against 1,508; UR5 Ω 836 against 849),
-#: though the full set costs less (Panda 0.92, UR5 0.85): BENCHMARKS.md.
+#: lowers them). At 6–7 joints the naive route still costs less for Panda's Ω in the world
+#: frame (1,372 against 1,451; Λ is even, 1,593), though the full set costs less (Panda 0.90,
+#: UR5 0.81): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 1648, "coriolis": 2455, "gravity": 1661, "jtf": 146, "dynamics": 3046, "osc": 2635},
-    "ur5": {"lambda": 931, "coriolis": 1439, "gravity": 907, "jtf": 133, "dynamics": 1834, "osc": 1545},
+    "panda": {"lambda": 1593, "coriolis": 2390, "gravity": 1592, "jtf": 146, "dynamics": 2971, "osc": 2558},
+    "ur5": {"lambda": 860, "coriolis": 1362, "gravity": 824, "jtf": 133, "dynamics": 1745, "osc": 1456},
 }
 
 
@@ -74,6 +74,22 @@ def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
     assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_world_frame_sweeps_end_before_the_last_joint_turn(robot, monkeypatch):
+    # The tip point lies on the last joint's axis (Panda, UR5): eq. 58's last step, the
+    # accelerations and the rotation to the root skip that joint's turn (55 and 71
+    # operations of `lambda`), and no world-frame `lambda` costs more than its naive twin.
+    from osc_codegen import recursions
+
+    chain = load_robot(EXAMPLES[robot].spec()).chain
+    keys = ("lambda", "dynamics")
+    ended, naive = _ops(chain, functions=keys), _ops(chain, functions=keys, algorithm="naive")
+    monkeypatch.setattr(recursions, "before_last_turn", lambda *args: None)
+    turned = _ops(chain, functions=keys)
+    assert all(ended[key] <= turned[key] - 50 for key in keys), (ended, turned)
+    assert ended["lambda"] <= naive["lambda"], (ended, naive)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
