@@ -434,6 +434,7 @@ def free_tip_acceleration(
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
     v, c = link_velocities(chain, kin, qd)
     path_kin, path_art = (kin, art) if sweep is None else (sweep.kin, sweep.art)
+    # The path's velocities in the sweep's axes (only the last body's differ; read on the path only).
     v_path, c_path = (v, c) if sweep is None else link_velocities(chain, path_kin, qd)
 
     # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
@@ -526,21 +527,32 @@ def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> Bef
     rotation) or the tip point is off the axis."""
     last = chain.path[-1]
     X = kin.X[last]
-    if chain.links[last].prismatic or not isinstance(X, Composite) or len(X.factors) != 2:
-        return None
-    tip = np.array(ca.DM(kin.X_tip.r)).ravel() if kin.X_tip.r.is_constant() else None
-    if tip is None or tip[0] != 0.0 or tip[1] != 0.0 or not np.array_equal(np.array(ca.DM(kin.X_tip.E)), np.eye(3)):
+    if chain.links[last].prismatic or not isinstance(X, Composite) or len(X.factors) != 2 \
+            or not _on_the_axis(kin.X_tip):
         return None
     fixed, joint = X.factors
     # X_J = E_J after the shift along z by the frames' slide (frames.reframe): the shift stays.
-    before = (fixed,) if np.all(np.array(ca.DM(joint.r)) == 0.0) else (fixed, Transform(ca.SX.eye(3), joint.r))
-    X_all = list(kin.X)
-    X_all[last] = Composite(before)
-    turned = replace(kin, X=tuple(X_all))
-    E = joint.E
+    before = (fixed,) if not _numbers(joint.r).any() else (fixed, Transform(ca.SX.eye(3), joint.r))
+    transforms = list(kin.X)
+    transforms[last] = Composite(before)
+    before_kin = replace(kin, X=tuple(transforms))
     g = list(art.g)
-    g[last] = Vec6(ca.mtimes(E.T, g[last].ang), ca.mtimes(E.T, g[last].lin))
-    return BeforeLastTurn(turned, replace(art, g=tuple(g)), frame_poses(chain, turned)[-2][1])
+    g[last] = Vec6(ca.mtimes(joint.E.T, g[last].ang), ca.mtimes(joint.E.T, g[last].lin))
+    return BeforeLastTurn(before_kin, replace(art, g=tuple(g)), frame_poses(chain, before_kin)[-2][1])
+
+
+def _on_the_axis(X_tip: Transform) -> bool:
+    """``X_tip`` is a shift along ``z`` alone (no rotation): a tip point on the joint axis."""
+    if not (X_tip.E.is_constant() and X_tip.r.is_constant()):
+        return False
+    r = _numbers(X_tip.r)
+    return bool(np.array_equal(_numbers(X_tip.E), np.eye(3)) and r[0] == 0.0 and r[1] == 0.0)
+
+
+def _numbers(x: ca.SX) -> np.ndarray:
+    """A constant expression as numbers (a vector comes out flat)."""
+    values = np.array(ca.DM(x))
+    return values.ravel() if 1 in values.shape else values
 
 
 def tip_pose(chain: Chain, kin: Kinematics) -> tuple[ca.SX, ca.SX]:
