@@ -516,37 +516,29 @@ class BeforeLastTurn:
 
 def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> BeforeLastTurn | None:
     """The last body's frame without its joint's turn ``E_J`` (a rotation about ``z``), for
-    quantities at the tip point that are rotated to the root anyway (``kin`` at_tip_point),
-    where the tip point lies on the last joint's axis (``E_J`` leaves it where it is).
+    quantities at the tip point that are rotated to the root anyway (``kin`` at_tip_point).
 
     ``E_J`` keeps ``S = e_z``, so the last projection ``τ̄ = 1 − S uᵀ`` in the new axes has
     the row ``g' = E_Jᵀ g`` (12 operations, ``g`` being constant without a payload), and
     eq. 58's last step, the accelerations and the forces of eq. 39 need no turn; the one
-    rotation to the root, ``R' = R E_J``, takes it instead. None where the last body's
+    rotation to the root, ``R' = R E_J``, takes it instead, and the tip point turns with
+    it (``E_Jᵀ p``: no operation where it lies on the axis). None where the last body's
     transform has no separate turn (a prismatic joint, or a turn folded into a dense
-    rotation) or the tip point is off the axis."""
+    rotation) or ``kin``'s tip frame is rotated."""
     last = chain.path[-1]
     X = kin.X[last]
     if chain.links[last].prismatic or not isinstance(X, Composite) or len(X.factors) != 2 \
-            or not _on_the_axis(kin.X_tip):
+            or not (kin.X_tip.E.is_constant() and np.array_equal(_numbers(kin.X_tip.E), np.eye(3))):
         return None
     fixed, joint = X.factors
     # X_J = E_J after the shift along z by the frames' slide (frames.reframe): the shift stays.
     before = (fixed,) if not _numbers(joint.r).any() else (fixed, Transform(ca.SX.eye(3), joint.r))
     transforms = list(kin.X)
     transforms[last] = Composite(before)
-    before_kin = replace(kin, X=tuple(transforms))
+    before_kin = replace(kin, X=tuple(transforms), X_tip=Transform(ca.SX.eye(3), ca.mtimes(joint.E.T, kin.X_tip.r)))
     g = list(art.g)
     g[last] = Vec6(ca.mtimes(joint.E.T, g[last].ang), ca.mtimes(joint.E.T, g[last].lin))
     return BeforeLastTurn(before_kin, replace(art, g=tuple(g)), frame_poses(chain, before_kin)[-2][1])
-
-
-def _on_the_axis(X_tip: Transform) -> bool:
-    """``X_tip`` is a shift along ``z`` alone (no rotation): a tip point on the joint axis."""
-    if not (X_tip.E.is_constant() and X_tip.r.is_constant()):
-        return False
-    r = _numbers(X_tip.r)
-    return bool(np.array_equal(_numbers(X_tip.E), np.eye(3)) and r[0] == 0.0 and r[1] == 0.0)
 
 
 def _numbers(x: ca.SX) -> np.ndarray:

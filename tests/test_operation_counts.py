@@ -92,6 +92,19 @@ def test_world_frame_sweeps_end_before_the_last_joint_turn(robot, monkeypatch):
     assert ended["lambda"] <= naive["lambda"], (ended, naive)
 
 
+def test_a_tip_point_off_the_last_axis_turns_with_the_sweeps(monkeypatch):
+    # SO-101's gripper frame is off its last joint's axis: the tip point turns with the
+    # sweeps' axes (6 operations), and the turns it saves still pay (`lambda` 1,389 → 1,359).
+    from osc_codegen import recursions
+
+    chain = load_robot(EXAMPLES["so101"].spec()).chain
+    options = {"task": ("x", "y", "z"), "functions": ("lambda", "dynamics")}
+    ended = _ops(chain, **options)
+    monkeypatch.setattr(recursions, "before_last_turn", lambda *args: None)
+    turned = _ops(chain, **options)
+    assert all(ended[key] <= turned[key] - 20 for key in ended), (ended, turned)
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_one_division_per_pivot(robot):
     # With the number 1 as numerator CasADi rewrites every x·(1/d) as x/d (Panda's `dynamics`
