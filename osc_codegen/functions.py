@@ -388,7 +388,9 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics
                      symbols: dict[str, ca.SX], one, R_task: ca.SX | None, tau0: ca.SX | None) -> _TaskParts:
     """The paper's sweeps. ``kin`` carries the payload (in tip axes) into the articulated
     inertias; the sweeps after them use ``task_kin``: a world-frame task ends them at the
-    tip point in the last body's axes (``R_task``: root ← last body), never in the tip's.
+    tip point in the last body's axes (``R_task``: root ← last body), never in the tip's,
+    and where it can before the last joint's turn (recursions.before_last_turn; ``R_task``
+    is then root ← those axes).
     For one of whole blocks (x,y,z and/or rx,ry,rz) the factor works in those axes:
     ``Ω_world = R̂ Ω R̂ᵀ`` with ``R̂ = diag(R_task, ..)`` orthogonal, so Ω's factor serves
     (``Ω + d·1`` alike), μ and p are rotated as vectors at the end, and the law never
