@@ -317,7 +317,11 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the
     # point in the last body's axes, which R_task (root ← last body) takes to the root.
     task_kin, R_task = (rec.at_tip_point(kin), poses[-2][1]) if frame == "world" else (kin, None)
-    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, task_kin, qd), frame, R_task)[rows]
+    # J̇ q̇ needs no joint's acceleration, so it ends before the last joint's turn as the
+    # sweeps do (recursions.before_last_turn).
+    ended = rec.before_last_turn(chain, task_kin) if frame == "world" else None
+    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, ended.kin, qd), frame, ended.R)[rows] \
+        if ended is not None else rec.task_acceleration(rec.bias_tip_acceleration(chain, task_kin, qd), frame, R_task)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
     jacobian = rec.task_jacobian(chain, kin, frame, rows)

@@ -507,14 +507,14 @@ def at_tip_point(kin: Kinematics) -> Kinematics:
 class BeforeLastTurn:
     """A world-frame task's sweeps ended in the last body's axes before its joint's turn
     (before_last_turn): the kinematics with that turn left out, the articulated data with
-    the last body's ``g`` turned into those axes, and ``R``: root ← those axes."""
+    the last body's ``g`` turned into those axes (where given), and ``R``: root ← those axes."""
 
     kin: Kinematics
-    art: ArticulatedBody
+    art: ArticulatedBody | None
     R: ca.SX
 
 
-def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> BeforeLastTurn | None:
+def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody | None = None) -> BeforeLastTurn | None:
     """The last body's frame without its joint's turn ``E_J`` (a rotation about ``z``), for
     quantities at the tip point that are rotated to the root anyway (``kin`` at_tip_point).
 
@@ -536,9 +536,12 @@ def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> Bef
     transforms = list(kin.X)
     transforms[last] = Composite(before)
     before_kin = replace(kin, X=tuple(transforms), X_tip=Transform(ca.SX.eye(3), ca.mtimes(joint.E.T, kin.X_tip.r)))
+    R = frame_poses(chain, before_kin)[-2][1]
+    if art is None:
+        return BeforeLastTurn(before_kin, None, R)
     g = list(art.g)
     g[last] = Vec6(ca.mtimes(joint.E.T, g[last].ang), ca.mtimes(joint.E.T, g[last].lin))
-    return BeforeLastTurn(before_kin, replace(art, g=tuple(g)), frame_poses(chain, before_kin)[-2][1])
+    return BeforeLastTurn(before_kin, replace(art, g=tuple(g)), R)
 
 
 def _numbers(x: ca.SX) -> np.ndarray:
