@@ -317,11 +317,12 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the
     # point in the last body's axes, which R_task (root ← last body) takes to the root.
     task_kin, R_task = (rec.at_tip_point(kin), poses[-2][1]) if frame == "world" else (kin, None)
-    # J̇ q̇ needs no joint's acceleration, so it ends before the last joint's turn as the
-    # sweeps do (recursions.before_last_turn).
+    # Where it can, a world-frame task also ends before the last joint's turn, and R_task is
+    # then root ← those axes (recursions.before_last_turn): J̇ q̇ needs nothing else, the
+    # sweeps also the last row of τ̄ turned (_recursive_parts).
     ended = rec.before_last_turn(chain, task_kin) if frame == "world" else None
-    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, ended.kin, qd), frame, ended.R)[rows] \
-        if ended is not None else rec.task_acceleration(rec.bias_tip_acceleration(chain, task_kin, qd), frame, R_task)[rows]
+    sweep_kin, R_task = (task_kin, R_task) if ended is None else (ended.kin, ended.R)
+    bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, sweep_kin, qd), frame, R_task)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
     jacobian = rec.task_jacobian(chain, kin, frame, rows)
@@ -330,7 +331,7 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
     tau0 = symbols["tau0"] if m < chain.nv else None
     if options.algorithm == "recursive":
         tau = _task_torques(chain, kin, rows, frame)(symbols["f"])
-        parts = _recursive_parts(chain, kin, task_kin, options, symbols, one, R_task, tau0)
+        parts = _recursive_parts(chain, kin, task_kin, ended, options, symbols, one, R_task, tau0)
     else:
         parts = _naive_parts(chain, kin, options, symbols, one, jacobian, bias, tau0)
         tau = parts.torques(symbols["f"])
@@ -388,13 +389,14 @@ def _task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str
     return torques
 
 
-def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics, options: GenerationOptions,
-                     symbols: dict[str, ca.SX], one, R_task: ca.SX | None, tau0: ca.SX | None) -> _TaskParts:
+def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics, ended: rec.BeforeLastTurn | None,
+                     options: GenerationOptions, symbols: dict[str, ca.SX], one, R_task: ca.SX | None,
+                     tau0: ca.SX | None) -> _TaskParts:
     """The paper's sweeps. ``kin`` carries the payload (in tip axes) into the articulated
     inertias; the sweeps after them use ``task_kin``: a world-frame task ends them at the
-    tip point in the last body's axes (``R_task``: root ← last body), never in the tip's,
-    and where it can before the last joint's turn (recursions.before_last_turn; ``R_task``
-    is then root ← those axes).
+    tip point in the last body's axes, never in the tip's, and, where ``ended`` is given,
+    before the last joint's turn (recursions.before_last_turn); ``R_task`` is root ← the
+    axes they end in. The bias forces stay in body axes (``task_kin``).
     For one of whole blocks (x,y,z and/or rx,ry,rz) the factor works in those axes:
     ``Ω_world = R̂ Ω R̂ᵀ`` with ``R̂ = diag(R_task, ..)`` orthogonal, so Ω's factor serves
     (``Ω + d·1`` alike), μ and p are rotated as vectors at the end, and the law never
@@ -402,16 +404,13 @@ def _recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics
     rows, frame, qd = options.task_indices, options.frame, symbols["qd"]
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     kin = task_kin
-    # A world-frame task's sweeps end before the last joint's turn where they can; R_task
-    # then takes the turn (recursions.before_last_turn).
-    sweep = rec.before_last_turn(chain, kin, art) if frame == "world" else None
-    swept = (kin, art) if sweep is None else (sweep.kin, sweep.art)
-    R_task = R_task if sweep is None else sweep.R
+    path = None if ended is None else (ended.kin, ended.articulated(art))
+    swept = (kin, art) if path is None else path
     columns = rec.cheapest_columns(chain, *swept)
     W = rec.compliance_sweep(chain, *swept, columns)
-    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False, sweep=sweep),
-               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task, sweep=sweep),
-               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task, sweep=sweep))
+    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False, path=path),
+               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task, path=path),
+               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task, path=path))
     kin = swept[0]
     tip_basis = _tip_basis(rows, R_task) if frame == "world" else None
     if tip_basis is None:

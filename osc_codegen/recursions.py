@@ -417,7 +417,8 @@ def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[li
 
 def free_tip_acceleration(
     chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool,
-    tau: ca.SX | None = None, R_last: ca.SX | None = None, sweep: BeforeLastTurn | None = None,
+    tau: ca.SX | None = None, R_last: ca.SX | None = None,
+    path: tuple[Kinematics, ArticulatedBody] | None = None,
 ) -> TipMotion:
     """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
     eqs. 69–72 base → tip for the accelerations) at generalized forces ``tau`` (zero
@@ -428,14 +429,15 @@ def free_tip_acceleration(
     ``R_last``, where the caller has it (a world-frame task): the last body's axes in root
     coordinates; g in those axes is then ``R_lastᵀ g``, a row of ``R_last`` per non-zero
     entry of g, instead of g turned through every body (`dynamics`: Panda 23 operations
-    fewer, UR5 17, Kinova 65). ``sweep``, where given: the accelerations end in its axes
-    (before_last_turn; ``R_last`` is then its ``R``); the bias forces stay in body axes."""
+    fewer, UR5 17, Kinova 65). ``path``, where given: the kinematics and articulated data of
+    the accelerations' sweep, ending in other axes (before_last_turn; ``R_last`` is then its
+    ``R``); the bias forces stay in body axes."""
     n = chain.n
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
     v, c = link_velocities(chain, kin, qd)
-    path_kin, path_art = (kin, art) if sweep is None else (sweep.kin, sweep.art)
+    path_kin, path_art = (kin, art) if path is None else path
     # The path's velocities in the sweep's axes (only the last body's differ; read on the path only).
-    v_path, c_path = (v, c) if sweep is None else link_velocities(chain, path_kin, qd)
+    v_path, c_path = (v, c) if path is None else link_velocities(chain, path_kin, qd)
 
     # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
     pA = [art.I[i].bias_force(v[i]) for i in range(n)]
@@ -505,26 +507,33 @@ def at_tip_point(kin: Kinematics) -> Kinematics:
 
 @dataclass(frozen=True)
 class BeforeLastTurn:
-    """A world-frame task's sweeps ended in the last body's axes before its joint's turn
-    (before_last_turn): the kinematics with that turn left out, the articulated data with
-    the last body's ``g`` turned into those axes (where given), and ``R``: root ← those axes."""
+    """The sweeps of a world-frame task ended in the last body's axes before its joint's
+    turn ``E`` (before_last_turn): the kinematics with that turn left out, and ``R``: root ←
+    those axes."""
 
     kin: Kinematics
-    art: ArticulatedBody | None
     R: ca.SX
+    E: ca.SX
+    last: int  # the body whose turn is left out
+
+    def articulated(self, art: ArticulatedBody) -> ArticulatedBody:
+        """``art`` with the last body's row ``g`` in these axes, ``g' = Eᵀ g``."""
+        g = list(art.g)
+        g[self.last] = Vec6(ca.mtimes(self.E.T, g[self.last].ang), ca.mtimes(self.E.T, g[self.last].lin))
+        return replace(art, g=tuple(g))
 
 
-def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody | None = None) -> BeforeLastTurn | None:
+def before_last_turn(chain: Chain, kin: Kinematics) -> BeforeLastTurn | None:
     """The last body's frame without its joint's turn ``E_J`` (a rotation about ``z``), for
     quantities at the tip point that are rotated to the root anyway (``kin`` at_tip_point).
 
     ``E_J`` keeps ``S = e_z``, so the last projection ``τ̄ = 1 − S uᵀ`` in the new axes has
-    the row ``g' = E_Jᵀ g`` (12 operations, ``g`` being constant without a payload), and
-    eq. 58's last step, the accelerations and the forces of eq. 39 need no turn; the one
-    rotation to the root, ``R' = R E_J``, takes it instead, and the tip point turns with
-    it (``E_Jᵀ p``: no operation where it lies on the axis). None where the last body's
-    transform has no separate turn (a prismatic joint, or a turn folded into a dense
-    rotation) or ``kin``'s tip frame is rotated."""
+    the row ``g' = E_Jᵀ g`` (BeforeLastTurn.articulated: 12 operations, ``g`` being constant
+    without a payload), and eq. 58's last step, the accelerations and the forces of eq. 39
+    need no turn; the one rotation to the root, ``R' = R E_J``, takes it instead, and the tip
+    point turns with it (``E_Jᵀ p``: no operation where it lies on the axis). None where the
+    last body's transform has no separate turn (a prismatic joint, or a turn folded into a
+    dense rotation) or ``kin``'s tip frame is rotated."""
     last = chain.path[-1]
     X = kin.X[last]
     if chain.links[last].prismatic or not isinstance(X, Composite) or len(X.factors) != 2 \
@@ -536,12 +545,7 @@ def before_last_turn(chain: Chain, kin: Kinematics, art: ArticulatedBody | None 
     transforms = list(kin.X)
     transforms[last] = Composite(before)
     before_kin = replace(kin, X=tuple(transforms), X_tip=Transform(ca.SX.eye(3), ca.mtimes(joint.E.T, kin.X_tip.r)))
-    R = frame_poses(chain, before_kin)[-2][1]
-    if art is None:
-        return BeforeLastTurn(before_kin, None, R)
-    g = list(art.g)
-    g[last] = Vec6(ca.mtimes(joint.E.T, g[last].ang), ca.mtimes(joint.E.T, g[last].lin))
-    return BeforeLastTurn(before_kin, replace(art, g=tuple(g)), R)
+    return BeforeLastTurn(before_kin, frame_poses(chain, before_kin)[-2][1], joint.E, last)
 
 
 def _numbers(x: ca.SX) -> np.ndarray:

@@ -70,7 +70,7 @@ def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
-    # Panda 0.92, UR5 0.85 today.
+    # Panda 0.90, UR5 0.81 today.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
     assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
@@ -143,7 +143,7 @@ def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(c
     recursive = {n: _ops(c) for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
     # The issue's bound, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
-    # 4.22 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
+    # 4.23 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
     assert full[48] / full[12] <= 4.5
     naive = {n: _ops(c, algorithm="naive", frames="urdf") for n, c in chains.items()}
     assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
