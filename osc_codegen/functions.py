@@ -87,6 +87,9 @@ _LAMBDA_DAMPED = Argument("lambda", "task_dim^2", "(Omega + damping 1)^-1, colum
 _OMEGA = Argument("omega", "task_dim^2", "operational-space compliance J M^-1 J^T, column-major")
 _MU = Argument("mu", "task_dim", "Coriolis/centrifugal force (the paper's c(0))")
 _P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
+# Beside Lambda, mu and p are taken through Lambda's rotated factor (_TipBasis.solve_beside_inverse).
+_MU_BESIDE_LAMBDA = replace(_MU, source="mu_beside_lambda")
+_P_BESIDE_LAMBDA = replace(_P, source="p_beside_lambda")
 _TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic joints)")
 _PAYLOAD = Argument("payload", "10", "tip payload: mass [kg], centre of mass (3) [m] in the task frame, "
                     "inertia about it Ixx Ixy Ixz Iyy Iyz Izz [kg m^2]")
@@ -111,7 +114,7 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
                  "p(q) = Lambda J M^-1 g, the gravity force", "eqs. 37, 58, 69-72, 65"),
     FunctionSpec("jtf", (_Q, _F), (_TAU,), "none",
                  "tau = J^T f, the joint torques that produce a tip force", "eq. 39"),
-    FunctionSpec("dynamics", (_Q, _QD), (_LAMBDA, _MU, _P), "factor",
+    FunctionSpec("dynamics", (_Q, _QD), (_LAMBDA, _MU_BESIDE_LAMBDA, _P_BESIDE_LAMBDA), "factor",
                  "Lambda, mu and p at once, sharing the sweeps and the factor",
                  "eqs. 37, 58, 62-72, 12, 65"),
     FunctionSpec("omega", (_Q,), (_OMEGA,), "none",
@@ -120,7 +123,8 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
     FunctionSpec("lambda_damped", (_Q, _DAMPING), (_LAMBDA_DAMPED,), "damped",
                  "(Omega + damping 1)^-1: a damped Lambda, finite through singular poses",
                  "eqs. 37, 58, 12"),
-    FunctionSpec("dynamics_damped", (_Q, _QD, _DAMPING), (_LAMBDA_DAMPED, _MU, _P), "damped",
+    FunctionSpec("dynamics_damped", (_Q, _QD, _DAMPING), (_LAMBDA_DAMPED, _MU_BESIDE_LAMBDA, _P_BESIDE_LAMBDA),
+                 "damped",
                  "Lambda, mu and p with (Omega + damping 1) in place of Omega",
                  "eqs. 37, 58, 62-72, 12, 65"),
     FunctionSpec("osc", (_Q, _QD, _A_DES, _TAU0), (_TAU_OSC,), "factor",
@@ -346,6 +350,8 @@ def _trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], 
             "omega": ca.reshape(basis.matrix_to_task(parts.omega), m * m, 1),
             "mu": -basis.to_task(rec.solve(factor, parts.velocity)),
             "p": -basis.to_task(rec.solve(factor, parts.gravity)),
+            "mu_beside_lambda": -basis.solve_beside_inverse(factor, parts.velocity),
+            "p_beside_lambda": -basis.solve_beside_inverse(factor, parts.gravity),
             "tau": tau,
             "osc_tau": (tau0 if tau0 is not None else 0)
             + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
@@ -459,6 +465,10 @@ class _TaskBasis:
     def inverse_to_task(factor: rec.Cholesky) -> ca.SX:
         return rec.inverse(factor)
 
+    @staticmethod
+    def solve_beside_inverse(factor: rec.Cholesky, v: ca.SX) -> ca.SX:
+        return rec.solve(factor, v)
+
 
 @dataclass(frozen=True)
 class _TipBasis:
@@ -481,11 +491,25 @@ class _TipBasis:
         return rotate_sym6(self.R, Sym6(M[0:3, 0:3], M[0:3, 3:6], M[3:6, 3:6])).dense()
 
     def inverse_to_task(self, factor: rec.Cholesky) -> ca.SX:
-        """``R̂ Ω⁻¹ R̂ᵀ = Nᵀ N`` with ``N = L⁻¹ R̂ᵀ``: the rotation multiplies the
-        triangular ``L⁻¹`` (its zeros cost nothing), not the full Λ."""
-        Linv = rec.triangular_inverse(factor)
-        N = ca.horzcat(*[ca.mtimes(Linv[:, 3 * b:3 * b + 3], self.R.T) for b in range(self.blocks)])
-        return rec.gram(N, factor.inv_diag)
+        """``R̂ Ω⁻¹ R̂ᵀ = Nᵀ D⁻¹ N`` with ``N = L⁻¹ R̂ᵀ``: the rotation meets the triangular
+        factor, not the full Λ."""
+        return rec.gram(self._rotated_factor(factor), factor.inv_diag)
+
+    def solve_beside_inverse(self, factor: rec.Cholesky, v: ca.SX) -> ca.SX:
+        """``R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v`` with inverse_to_task's ``N``: where Λ is computed too,
+        ``Nᵀ`` (27 non-zeros) costs less than the back substitution and the rotation of
+        ``to_task(solve(factor, v))`` (Panda's `dynamics`: 12 operations fewer per vector)."""
+        y = rec.forward_substitution(factor, v)
+        return ca.mtimes(self._rotated_factor(factor).T, ca.vertcat(*[y[i] * factor.inv_diag[i] for i in range(y.shape[0])]))
+
+    def _rotated_factor(self, factor: rec.Cholesky) -> ca.SX:
+        """``N = L⁻¹ R̂ᵀ`` by forward substitution on the columns of ``R̂ᵀ``, without forming
+        ``L⁻¹`` (Panda's `lambda`: 19 operations fewer; built again where needed, CSE merges it)."""
+        m = self.blocks * 3
+        R_hat_T = ca.SX.zeros(m, m)
+        for b in range(self.blocks):
+            R_hat_T[3 * b:3 * b + 3, 3 * b:3 * b + 3] = self.R.T
+        return ca.horzcat(*[rec.forward_substitution(factor, R_hat_T[:, c]) for c in range(m)])
 
 
 def _tip_basis(rows: list[int], R_tip: ca.SX) -> _TipBasis | None:

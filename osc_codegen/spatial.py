@@ -310,7 +310,20 @@ class RigidInertia(Sym6):
         than through the 6×6 (UR5 `dynamics` 52 fewer)."""
         w = v.ang
         f = self.mass * ca.cross(w, v.lin + ca.cross(w, self.com))
-        return Vec6(ca.cross(w, ca.mtimes(self.inertia_com, w)) + ca.cross(self.com, f), f)
+        return Vec6(gyroscopic_torque(self.inertia_com, w) + ca.cross(self.com, f), f)
+
+
+def gyroscopic_torque(inertia: ca.SX, w: ca.SX) -> ca.SX:
+    """``ω × Ī ω``. For a constant diagonal ``Ī`` (principal axes along the body's, as many
+    URDFs give them) Euler's form ``(I_z − I_y) ω_y ω_z, …``: 6 multiplications instead of 12
+    and 6 subtractions (UR5 `dynamics` 36 operations fewer)."""
+    if inertia.is_constant():
+        values = np.array(ca.DM(inertia))
+        if not (values - np.diag(np.diag(values))).any():
+            d = np.diag(values)
+            return ca.vertcat(*[float(d[(k + 2) % 3] - d[(k + 1) % 3]) * (w[(k + 1) % 3] * w[(k + 2) % 3])
+                                for k in range(3)])
+    return ca.cross(w, ca.mtimes(inertia, w))
 
 
 def sym6(M: ca.SX) -> Sym6:

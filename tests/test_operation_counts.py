@@ -42,11 +42,11 @@ def test_naive_route_matches_pinocchio(generator, robot):
 
 #: Operation counts of the default output today (a regression fails; an improvement
 #: lowers them). At 6–7 joints the naive route still costs less for Panda's Ω in the world
-#: frame (1,372 against 1,451; Λ is even, 1,593), though the full set costs less (Panda 0.90,
-#: UR5 0.81): BENCHMARKS.md.
+#: frame (1,372 against 1,451; Λ costs less, 1,569 against 1,593), and the full set costs less
+#: (Panda 0.89, UR5 0.80): BENCHMARKS.md.
 CEILINGS = {
-    "panda": {"lambda": 1593, "coriolis": 2390, "gravity": 1592, "jtf": 146, "dynamics": 2971, "osc": 2558},
-    "ur5": {"lambda": 860, "coriolis": 1362, "gravity": 824, "jtf": 133, "dynamics": 1745, "osc": 1456},
+    "panda": {"lambda": 1569, "coriolis": 2390, "gravity": 1592, "jtf": 146, "dynamics": 2923, "osc": 2558},
+    "ur5": {"lambda": 855, "coriolis": 1326, "gravity": 824, "jtf": 133, "dynamics": 1688, "osc": 1420},
 }
 
 
@@ -103,6 +103,22 @@ def test_a_tip_point_off_the_last_axis_turns_with_the_sweeps(monkeypatch):
     monkeypatch.setattr(recursions, "before_last_turn", lambda *args: None)
     turned = _ops(chain, **options)
     assert all(ended[key] <= turned[key] - 20 for key in ended), (ended, turned)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_mu_and_p_beside_lambda_go_through_its_rotated_factor(robot, monkeypatch):
+    # World frame: where Λ = Nᵀ D⁻¹ N is computed too, R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v costs less than
+    # solving in the last body's axes and rotating (Panda's `dynamics` 24 fewer); alone, the
+    # rotation after the solve costs less (`coriolis`, `gravity` keep it).
+    from osc_codegen.functions import _TipBasis
+    from osc_codegen.recursions import solve
+
+    chain = load_robot(EXAMPLES[robot].spec()).chain
+    keys = ("coriolis", "dynamics")
+    beside = _ops(chain, functions=keys)
+    monkeypatch.setattr(_TipBasis, "solve_beside_inverse", lambda self, factor, v: self.to_task(solve(factor, v)))
+    apart = _ops(chain, functions=keys)
+    assert beside["dynamics"] <= apart["dynamics"] - 10 and beside["coriolis"] == apart["coriolis"], (beside, apart)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

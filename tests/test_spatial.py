@@ -18,6 +18,7 @@ from osc_codegen.spatial import (
     axis_turn,
     compose,
     cross_force,
+    gyroscopic_torque,
     rigid_body_inertia,
     transform_force,
     transform_force_back,
@@ -96,3 +97,18 @@ def test_rigid_bias_force_equals_the_product_through_the_spatial_inertia():
     through_com, through_6x6 = I.bias_force(v), cross_force(v, I.apply(v))
     np.testing.assert_allclose(_numbers(through_com.stacked()), _numbers(through_6x6.stacked()), rtol=1e-13, atol=1e-13)
     assert type(I + I).bias_force is not type(I).bias_force  # a sum (a payload) is a plain Sym6
+
+
+def test_gyroscopic_torque_of_principal_axes_is_eulers_form_and_cheaper():
+    rng = np.random.default_rng(5)
+    w = ca.SX.sym("w", 3)
+    diagonal = ca.SX(ca.DM(np.diag([0.03, 0.011, 0.02])))
+    A = rng.normal(size=(3, 3))
+    general = ca.SX(ca.DM(A @ A.T + np.eye(3)))
+    for inertia in (diagonal, general):
+        f = ca.Function("f", [w], [gyroscopic_torque(inertia, w)])
+        for value in rng.normal(size=(5, 3)):
+            I = _numbers(inertia)
+            np.testing.assert_allclose(_numbers(f(value)).ravel(), np.cross(value, I @ value), rtol=1e-14, atol=1e-15)
+    cross = rec.expression_operations(ca.cross(w, ca.mtimes(diagonal, w)))
+    assert rec.expression_operations(gyroscopic_torque(diagonal, w)) <= cross - 6
