@@ -61,7 +61,7 @@ def test_operation_counts_do_not_regress(robot):
 def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
     # The recursions work in body coordinates: in the world frame they pay for the last
     # body's rotation and the naive route does not (BENCHMARKS.md), so some of its
-    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.75, UR5 0.70.
+    # functions are cheaper there at 6-7 joints. Here, the full set: Panda 0.75, UR5 0.69.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain, frame="local"), _ops(chain, frame="local", algorithm="naive")
     assert all(recursive[key] <= naive[key] for key in recursive), {k: (recursive[k], naive[k]) for k in recursive}
@@ -70,7 +70,7 @@ def test_no_function_costs_more_than_its_naive_twin_in_the_local_frame(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_full_set_costs_less_than_the_naive_route_in_the_world_frame(robot):
-    # Panda 0.90, UR5 0.81 today.
+    # Panda 0.89, UR5 0.80 today.
     chain = load_robot(EXAMPLES[robot].spec()).chain
     recursive, naive = _ops(chain), _ops(chain, algorithm="naive")
     assert recursive["dynamics"] + recursive["jtf"] < naive["dynamics"] + naive["jtf"]
@@ -159,7 +159,7 @@ def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(c
     recursive = {n: _ops(c) for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
     # The issue's bound, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
-    # 4.23 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
+    # 4.24 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
     assert full[48] / full[12] <= 4.5
     naive = {n: _ops(c, algorithm="naive", frames="urdf") for n, c in chains.items()}
     assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
