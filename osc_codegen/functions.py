@@ -499,8 +499,8 @@ class _TipBasis:
         """``R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v`` with inverse_to_task's ``N``: where Λ is computed too,
         ``Nᵀ`` (27 non-zeros) costs less than the back substitution and the rotation of
         ``to_task(solve(factor, v))`` (Panda's `dynamics`: 12 operations fewer per vector)."""
-        y = rec.forward_substitution(factor, v)
-        return ca.mtimes(self._rotated_factor(factor).T, ca.vertcat(*[y[i] * factor.inv_diag[i] for i in range(y.shape[0])]))
+        y = rec.divide_by_pivots(factor, rec.forward_substitution(factor, v))
+        return ca.mtimes(self._rotated_factor(factor).T, y)
 
     def _rotated_factor(self, factor: rec.Cholesky) -> ca.SX:
         """``N = L⁻¹ R̂ᵀ`` by forward substitution on the columns of ``R̂ᵀ``, without forming

@@ -707,10 +707,14 @@ def back_substitution(f: Cholesky, y: ca.SX) -> ca.SX:
     return x
 
 
+def divide_by_pivots(f: Cholesky, y: ca.SX) -> ca.SX:
+    """``D⁻¹ y``: one multiplication per entry by the pivots' reciprocals."""
+    return ca.vertcat(*[y[i] * f.inv_diag[i] for i in range(y.shape[0])])
+
+
 def solve(f: Cholesky, b: ca.SX) -> ca.SX:
     """``Ω⁻¹ b = L⁻ᵀ D⁻¹ L⁻¹ b`` with the factor (eq. 65)."""
-    y = forward_substitution(f, b)
-    return back_substitution(f, ca.vertcat(*[y[i] * f.inv_diag[i] for i in range(b.shape[0])]))
+    return back_substitution(f, divide_by_pivots(f, forward_substitution(f, b)))
 
 
 def triangular_inverse(f: Cholesky) -> ca.SX:
