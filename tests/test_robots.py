@@ -68,6 +68,14 @@ def test_position_task_matches_pinocchio(generator, frame):
     _assert_matches(g, 100, seed=2)
 
 
+def test_orientation_task_matches_pinocchio_in_the_world_frame(generator):
+    # The rotation block alone: the factor works in the last body's axes (functions._TipBasis)
+    # and R̂ is the one block of the angular rows.
+    g = generator.spec(EXAMPLES["ur5"].spec(), "world", "ur5_orientation_world", parse_task("orientation"), "-O1")
+    assert g.library.task_dim == 3
+    _assert_matches(g, 100, seed=4)
+
+
 def test_armature_changes_lambda_and_matches_pinocchio(generator):
     joints = [f"panda_joint{i}" for i in range(1, 8)]
     armature = tuple((j, 0.1 + 0.02 * k) for k, j in enumerate(joints))
