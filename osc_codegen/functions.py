@@ -505,11 +505,9 @@ class _TipBasis:
     def _rotated_factor(self, factor: rec.Cholesky) -> ca.SX:
         """``N = L⁻¹ R̂ᵀ`` by forward substitution on the columns of ``R̂ᵀ``, without forming
         ``L⁻¹`` (Panda's `lambda`: 19 operations fewer; built again where needed, CSE merges it)."""
-        m = self.blocks * 3
-        R_hat_T = ca.SX.zeros(m, m)
-        for b in range(self.blocks):
-            R_hat_T[3 * b:3 * b + 3, 3 * b:3 * b + 3] = self.R.T
-        return ca.horzcat(*[rec.forward_substitution(factor, R_hat_T[:, c]) for c in range(m)])
+        columns = ca.SX.eye(3 * self.blocks)  # R̂ᵀ's column c is to_basis(e_c)
+        return ca.horzcat(*[rec.forward_substitution(factor, self.to_basis(columns[:, c]))
+                            for c in range(columns.shape[1])])
 
 
 def _tip_basis(rows: list[int], R_tip: ca.SX) -> _TipBasis | None:

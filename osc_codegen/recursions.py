@@ -21,6 +21,7 @@ import numpy as np
 from .model import Chain, FloatingBase, Link, Placement
 from .spatial import (
     AnyTransform,
+    constant_values,
     Sym6,
     quaternion_rotation,
     sym6,
@@ -537,21 +538,15 @@ def before_last_turn(chain: Chain, kin: Kinematics) -> BeforeLastTurn | None:
     last = chain.path[-1]
     X = kin.X[last]
     if chain.links[last].prismatic or not isinstance(X, Composite) or len(X.factors) != 2 \
-            or not (kin.X_tip.E.is_constant() and np.array_equal(_numbers(kin.X_tip.E), np.eye(3))):
+            or not (kin.X_tip.E.is_constant() and np.array_equal(constant_values(kin.X_tip.E), np.eye(3))):
         return None
     fixed, joint = X.factors
     # X_J = E_J after the shift along z by the frames' slide (frames.reframe): the shift stays.
-    before = (fixed,) if not _numbers(joint.r).any() else (fixed, Transform(ca.SX.eye(3), joint.r))
+    before = (fixed,) if not constant_values(joint.r).any() else (fixed, Transform(ca.SX.eye(3), joint.r))
     transforms = list(kin.X)
     transforms[last] = Composite(before)
     before_kin = replace(kin, X=tuple(transforms), X_tip=Transform(ca.SX.eye(3), ca.mtimes(joint.E.T, kin.X_tip.r)))
     return BeforeLastTurn(before_kin, frame_poses(chain, before_kin)[-2][1], joint.E, last)
-
-
-def _numbers(x: ca.SX) -> np.ndarray:
-    """A constant expression as numbers (a vector comes out flat)."""
-    values = np.array(ca.DM(x))
-    return values.ravel() if 1 in values.shape else values
 
 
 def tip_pose(chain: Chain, kin: Kinematics) -> tuple[ca.SX, ca.SX]:

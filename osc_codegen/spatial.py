@@ -313,12 +313,18 @@ class RigidInertia(Sym6):
         return Vec6(gyroscopic_torque(self.inertia_com, w) + ca.cross(self.com, f), f)
 
 
+def constant_values(x: ca.SX) -> np.ndarray:
+    """A constant expression as numbers (a vector comes out flat)."""
+    values = np.array(ca.DM(x))
+    return values.ravel() if 1 in values.shape else values
+
+
 def gyroscopic_torque(inertia: ca.SX, w: ca.SX) -> ca.SX:
     """``ω × Ī ω``. For a constant diagonal ``Ī`` (principal axes along the body's, as many
     URDFs give them) Euler's form ``(I_z − I_y) ω_y ω_z, …``: 6 multiplications instead of 12
     and 6 subtractions (UR5 `dynamics` 36 operations fewer)."""
     if inertia.is_constant():
-        values = np.array(ca.DM(inertia))
+        values = constant_values(inertia)
         if not (values - np.diag(np.diag(values))).any():
             d = np.diag(values)
             return ca.vertcat(*[float(d[(k + 2) % 3] - d[(k + 1) % 3]) * (w[(k + 1) % 3] * w[(k + 2) % 3])
