@@ -43,7 +43,8 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from osc_codegen.examples import EXAMPLES  # noqa: E402
-from osc_codegen.functions import GenerationOptions, build_functions  # noqa: E402
+from osc_codegen.catalog import GenerationOptions  # noqa: E402
+from osc_codegen.functions import build_functions  # noqa: E402
 from osc_codegen.model import ROUND_OFF, load_robot  # noqa: E402
 from osc_codegen.output import write_folder  # noqa: E402
 from osc_codegen.reference import Reference  # noqa: E402

@@ -1,11 +1,14 @@
 """osc-codegen: dependency-free C for operational-space dynamics, by the O(n) recursions
-of Kreutz-Delgado, Jain and Rodriguez (IJRR 1992)."""
+of Kreutz-Delgado, Jain and Rodriguez (IJRR 1992).
+
+``osc_codegen.load(DIR)`` compiles and loads a generated folder (binding.py); it needs
+numpy and a C compiler only. Every refusal of the package is an :class:`OscCodegenError`.
+"""
+
+from .binding import Robot, load
+from .errors import CompileError, FolderError, ModelError, OscCodegenError, OscError, OutputError, UsageError
 
 __version__ = "0.1.0"
 
-
-def load(folder, compiler=None):
-    """Compile (or reuse the cached build of) a generated folder; see :mod:`osc_codegen.binding`."""
-    from .binding import load as _load
-
-    return _load(folder, compiler)
+__all__ = ["load", "Robot", "OscCodegenError", "ModelError", "UsageError", "OutputError", "FolderError",
+           "CompileError", "OscError", "__version__"]

@@ -1,97 +1,26 @@
 """``osc_codegen.load(DIR)``: a generated folder, compiled and callable from Python.
 
-The folder is compiled once with the system C compiler (``$CC``, else ``cc``) into
-a shared library kept in the user's cache directory (``$OSC_CODEGEN_CACHE``, else
-``$XDG_CACHE_HOME/osc-codegen``, else ``~/.cache/osc-codegen``), never inside the
-folder. The library's name is a hash of the C source, the header, the compiler
-and its flags, so an edited or regenerated folder is rebuilt and an unchanged one
-is reused.
+The methods of :class:`Robot` are derived from the function catalogue (catalog.py):
+one per generated function, named after it (``lambda_`` for ``lambda``), taking its
+inputs in order with the catalogue's defaults. Compiling and calling is runtime.py's;
+nothing here imports CasADi or Pinocchio.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
+import inspect
 import os
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .verify import STRICT_FLAGS, CompileError, GeneratedLibrary
-
-#: The flags of the cached build (the strict set, optimised).
-BUILD_FLAGS = (*STRICT_FLAGS, "-O2", "-fPIC", "-shared")
-
-
-class OscError(RuntimeError):
-    """A generated function returned a non-zero code (a singular pose, a bad damping)."""
-
-
-def cache_directory() -> Path:
-    """Where compiled folders are kept."""
-    if os.environ.get("OSC_CODEGEN_CACHE"):
-        return Path(os.environ["OSC_CODEGEN_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "osc-codegen"
-
-
-def read_manifest(folder: Path) -> dict:
-    """The folder's manifest ``NAME.json``; a clear error where there is none."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise FileNotFoundError(f"{folder}: no such folder")
-    candidates = []
-    for path in sorted(folder.glob("*.json")):
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except ValueError:
-            continue
-        if isinstance(data, dict) and "functions" in data and "name" in data:
-            candidates.append(data)
-    if len(candidates) != 1:
-        raise FileNotFoundError(f"{folder}: expected one osc-codegen manifest NAME.json, found {len(candidates)}")
-    manifest = candidates[0]
-    if not (folder / f"{manifest['name']}.c").is_file():
-        raise FileNotFoundError(f"{folder}: the manifest names {manifest['name']}.c, which is missing")
-    return manifest
-
-
-def build_library(folder: Path, manifest: dict, compiler: str | None = None) -> Path:
-    """The cached shared library for ``folder`` (compiled now if it is not cached yet)."""
-    compiler = compiler or os.environ.get("CC") or "cc"
-    name = manifest["name"]
-    key = hashlib.sha256()
-    for part in (f"{name}.c", f"{name}.h"):
-        key.update((Path(folder) / part).read_bytes())
-    key.update(_compiler_identity(compiler).encode())
-    key.update(" ".join(BUILD_FLAGS).encode())
-    library = cache_directory() / f"lib{name}-{key.hexdigest()[:16]}.so"
-    if library.is_file():
-        return library
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=library.parent) as scratch:
-        built = Path(scratch) / library.name
-        command = [compiler, *BUILD_FLAGS, "-I", str(folder), str(Path(folder) / f"{name}.c"), "-o", str(built), "-lm"]
-        done = subprocess.run(command, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise CompileError(f"{' '.join(command)}\n{done.stdout}{done.stderr}")
-        os.replace(built, library)  # atomic: a concurrent load sees the old state or the whole file
-    return library
-
-
-def _compiler_identity(compiler: str) -> str:
-    path = shutil.which(compiler)
-    if path is None:
-        raise CompileError(f"no C compiler '{compiler}' on PATH (set $CC)")
-    done = subprocess.run([path, "--version"], capture_output=True, text=True)
-    return path + "\n" + done.stdout
+from .catalog import BY_KEY, FUNCTIONS, FunctionSpec
+from .errors import OscError
+from .runtime import GeneratedLibrary, build_library, read_manifest
 
 
 def _failure(key: str, functions: dict) -> str:
-    if key.endswith("_damped"):
+    if BY_KEY[key].check == "damped":
         return "the damping must be finite and > 0, and q finite"
     hint = f"; {key}_damped stays finite there" if f"{key}_damped" in functions else ""
     return f"Omega = J M^-1 J^T is not safely positive definite at this q (a singular pose, or q not finite){hint}"
@@ -145,6 +74,11 @@ class Robot:
             raise OscError(f"{entry['symbol']} returned {rc}: {_failure(key, self.manifest['functions'])}")
         return tuple(outputs)
 
+    def _zeros(self, key: str, name: str) -> np.ndarray:
+        """Zeros of the shape the manifest gives argument ``name`` of ``key``."""
+        entry = self.manifest["functions"][key]
+        return np.zeros(next(a["shape"] for a in entry["arguments"] if a["name"] == name))
+
     @staticmethod
     def _checked(key: str, argument: dict, value):
         if argument["shape"] == []:
@@ -157,64 +91,36 @@ class Robot:
                              f"got {array.shape}")
         return array
 
-    def _one(self, key: str, *inputs) -> np.ndarray:
-        return self.call(key, *inputs)[0]
 
-    def lambda_(self, q) -> np.ndarray:
-        """Λ(q), ``(TASK_DIM, TASK_DIM)``."""
-        return self._one("lambda", q)
+def _method(spec: FunctionSpec):
+    """``Robot.<spec.method>``: the catalogue entry's inputs (a runtime payload is the
+    object's, so it is not among them) with their defaults; one output is returned as an
+    array, several as a tuple."""
+    inputs = [a for a in spec.inputs if a.name != "payload"]
+    signature = inspect.Signature(
+        [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+        + [inspect.Parameter(a.name, inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                             default=inspect.Parameter.empty if a.default is None
+                             else None if a.default == "zeros" else a.default) for a in inputs])
 
-    def coriolis(self, q, qd) -> np.ndarray:
-        """μ(q, q̇)."""
-        return self._one("coriolis", q, qd)
+    def method(self: Robot, *args, **kwargs):
+        bound = signature.bind(self, *args, **kwargs)
+        bound.apply_defaults()
+        values = [self._zeros(spec.key, a.name) if a.default == "zeros" and bound.arguments[a.name] is None
+                  else bound.arguments[a.name] for a in inputs]
+        outputs = self.call(spec.key, *values)
+        return outputs[0] if len(outputs) == 1 else outputs
 
-    def gravity(self, q) -> np.ndarray:
-        """p(q)."""
-        return self._one("gravity", q)
+    method.__name__ = method.__qualname__ = spec.method
+    method.__signature__ = signature
+    outputs = ", ".join(a.name for a in spec.outputs)
+    method.__doc__ = f"{spec.summary} [{spec.equations}]. Returns {outputs}; raises OscError on a non-zero code."
+    return method
 
-    def jtf(self, q, f) -> np.ndarray:
-        """τ = Jᵀ f."""
-        return self._one("jtf", q, f)
 
-    def dynamics(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(Λ, μ, p)`` in one call."""
-        return self.call("dynamics", q, qd)
-
-    def omega(self, q) -> np.ndarray:
-        """Ω(q) = J M⁻¹ Jᵀ."""
-        return self._one("omega", q)
-
-    def lambda_damped(self, q, damping: float) -> np.ndarray:
-        """``(Ω + damping·1)⁻¹``."""
-        return self._one("lambda_damped", q, damping)
-
-    def dynamics_damped(self, q, qd, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Damped ``(Λ, μ, p)``."""
-        return self.call("dynamics_damped", q, qd, damping)
-
-    def osc(self, q, qd, a_des, tau0=None) -> np.ndarray:
-        """The law ``Jᵀ (Λ a_des + μ + p) + (1 − Jᵀ J̄ᵀ) τ₀`` (``τ₀ = 0`` where not given)."""
-        return self._one("osc", q, qd, a_des, np.zeros(self.nv) if tau0 is None else tau0)
-
-    def osc_damped(self, q, qd, a_des, tau0=None, damping: float = 1e-4) -> np.ndarray:
-        """The law with ``Ω + damping·1``."""
-        return self._one("osc_damped", q, qd, a_des, np.zeros(self.nv) if tau0 is None else tau0, damping)
-
-    def pose(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """The tip's position ``(3,)`` and rotation ``(3, 3)`` (root ← tip)."""
-        return self.call("pose", q)
-
-    def jacobian(self, q) -> np.ndarray:
-        """J(q), ``(TASK_DIM, NV)``, in the task frame."""
-        return self._one("jacobian", q)
-
-    def bias_acceleration(self, q, qd) -> np.ndarray:
-        """J̇ q̇ in the task frame."""
-        return self._one("bias_acceleration", q, qd)
-
-    def joint_gravity(self, q) -> np.ndarray:
-        """g(q), the joint torques that hold the robot against gravity."""
-        return self._one("joint_gravity", q)
+for _spec in FUNCTIONS:
+    setattr(Robot, _spec.method, _method(_spec))
+del _spec
 
 
 def load(folder: str | os.PathLike, compiler: str | None = None) -> Robot:

@@ -7,12 +7,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .cli import UsageError, _model_options, _parse_armature, _parse_lock
+from .cli_options import model_options, parse_armature, parse_lock
+from .errors import UsageError
 from .examples import EXAMPLES
-
-#: Default tolerance and conditioning bound of ``verify``, per real type: double as the
-#: test suite; float as its float build test (error ≤ cond(Ω)·7e-8 measured).
-VERIFY_DEFAULTS = {"double": (1e-9, 1e6), "float": (1e-4, 1e3)}
 
 
 def verify(argv: list[str]) -> int:
@@ -27,7 +24,7 @@ def verify(argv: list[str]) -> int:
     source = p.add_mutually_exclusive_group(required=True)
     source.add_argument("--urdf", type=Path, help="the robot's URDF (or MJCF) file")
     source.add_argument("--example", choices=sorted(EXAMPLES), help="a robot from example-robot-data")
-    _model_options(p, defaults=False)
+    model_options(p, defaults=False)
     p.add_argument("--samples", type=int, default=500, help="random configurations (default 500)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random configurations (default 0)")
     p.add_argument("--tolerance", type=float, default=None,
@@ -38,11 +35,11 @@ def verify(argv: list[str]) -> int:
     p.add_argument("--compiler", default=None, help="C compiler (default $CC, else cc)")
     args = p.parse_args(argv)
 
-    from .binding import build_library, read_manifest
-    from .functions import GenerationOptions
+    from .catalog import GenerationOptions
     from .model import load_robot
     from .reference import Reference
-    from .verify import GeneratedLibrary, compare_with_pinocchio
+    from .runtime import GeneratedLibrary, build_library, read_manifest
+    from .verify import COND_MAX, TOLERANCE, compare_with_pinocchio
 
     manifest = read_manifest(args.folder)
     spec = _spec_from_manifest(args, manifest)
@@ -53,9 +50,9 @@ def verify(argv: list[str]) -> int:
     if list(robot.chain.joints) != manifest["joints"]:
         raise UsageError(f"{args.folder} was generated for the joints {', '.join(manifest['joints'])}; "
                          f"this model has {', '.join(robot.chain.joints)}")
-    tolerance, cond_max = VERIFY_DEFAULTS[manifest.get("real", "double")]
-    tolerance = args.tolerance if args.tolerance is not None else tolerance
-    cond_max = args.cond_max if args.cond_max is not None else cond_max
+    real = manifest.get("real", "double")
+    tolerance = args.tolerance if args.tolerance is not None else TOLERANCE[real]
+    cond_max = args.cond_max if args.cond_max is not None else COND_MAX[real]
     if args.samples < 1:
         raise UsageError("--samples must be at least 1")
     options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]))
@@ -69,9 +66,9 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
     from .model import RobotSpec
 
     urdf = args.urdf if args.urdf is not None else EXAMPLES[args.example].spec().urdf
-    locks = tuple(_parse_lock(item) for item in args.lock) if args.lock else \
+    locks = tuple(parse_lock(item) for item in args.lock) if args.lock else \
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["locked"])
-    armature = _parse_armature(args.armature) if args.armature else \
+    armature = parse_armature(args.armature) if args.armature else \
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["armature"])
     return RobotSpec(
         urdf=urdf,

@@ -162,7 +162,7 @@ def prepare(example: str, workdir: Path):
     """Generate the example's package into ``workdir`` and load it: ``(robot, plant, reference)``."""
     from .binding import load
     from .examples import EXAMPLES
-    from .functions import GenerationOptions
+    from .catalog import GenerationOptions
     from .model import c_identifier, load_robot
     from .output import write_folder
     from .reference import Reference

@@ -10,7 +10,8 @@ import importlib.metadata
 from dataclasses import dataclass
 from pathlib import Path
 
-from .model import ModelError, RobotSpec
+from .errors import ModelError
+from .model import RobotSpec
 
 
 @dataclass(frozen=True)

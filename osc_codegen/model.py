@@ -13,9 +13,13 @@ Validation of what the generator will use lives here too: every failure is a
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
+import os
 import re
+import sys
+import tempfile
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -23,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import validate
+from .errors import ModelError
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 Vector3 = tuple[float, float, float]
@@ -52,10 +57,6 @@ _UNSUPPORTED_WORDS = {
     "JointModelSphericalZYX": "spherical",
     "JointModelTranslation": "a 3-D translation",
 }
-
-
-class ModelError(ValueError):
-    """A robot description, tip or lock that cannot be generated; the message names it."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,7 @@ class Link:
     armature: float = 0.0  # reflected rotor inertia added to D_i (Pinocchio's model.armature)
     theta: float = 0.0  # a constant turn about z between the joint frame and the joint's motion
     slide: float = 0.0  # a constant shift along z there (see frames.reframe)
+    urdf_links: tuple[str, ...] = ()  # the URDF links (MJCF bodies) merged into this body, in file order
 
     @property
     def prismatic(self) -> bool:
@@ -233,10 +235,10 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     validate.check_structure(root, spec.urdf)
     coupled = validate.coupled_joints(root)
     mjcf = validate.is_mjcf(root)
-    model = _parse(text, spec.urdf, mjcf=mjcf)
+    model = _parse(text, spec.urdf, mjcf=mjcf, root=root)
     floating = _floating_root(model)
     if spec.floating_base and not floating:
-        model = _parse(text, spec.urdf, free_flyer=True, mjcf=mjcf)
+        model = _parse(text, spec.urdf, free_flyer=True, mjcf=mjcf, root=root)
         floating = True
     base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
     model.gravity.linear = np.array(spec.gravity, dtype=float)
@@ -268,7 +270,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
     chain = _chain_from_reduced(reduced, reference_frame, spec.gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
-    validate.check_bodies(chain, spec.urdf)
+    validate.check_bodies(chain, spec.urdf, root)
     return LoadedRobot(
         chain=chain,
         reference=reduced,
@@ -289,7 +291,7 @@ def list_frames(urdf: Path) -> list[str]:
     text = validate.read_urdf(urdf)
     root = validate.parse_xml(text, urdf)
     validate.check_structure(root, urdf)
-    model = _parse(text, urdf, mjcf=validate.is_mjcf(root))
+    model = _parse(text, urdf, mjcf=validate.is_mjcf(root), root=root)
     return [f.name for f in model.frames if f.name != "universe"]
 
 
@@ -297,21 +299,106 @@ def list_frames(urdf: Path) -> list[str]:
 # Reading and checking
 
 
-def _parse(text: str, path: Path, free_flyer: bool = False, mjcf: bool = False):
+def _parse(text: str, path: Path, free_flyer: bool = False, mjcf: bool = False, root=None):
     """Pinocchio's model of a URDF (from the checked text) or an MJCF file (from its path,
     so that its ``<include>`` files are found); with ``free_flyer``, under a free joint
-    named ``root_joint``."""
+    named ``root_joint``.
+
+    What the C++ parsers print (urdfdom's ``Error:`` lines on stderr) is captured at the
+    file-descriptor level and never reaches the terminal; an ``Error:`` line is a refusal
+    even where Pinocchio still returns a model (urdfdom then leaves out what it could not
+    read), with urdfdom's first message folded into ours."""
     import pinocchio as pin
 
-    try:
+    def build():
         if mjcf:
             if free_flyer:
                 return pin.buildModelFromMJCFAndRootJoint(str(path), pin.JointModelFreeFlyer(), "root_joint")
             return pin.buildModelFromMJCF(str(path))
         return pin.buildModelFromXML(text, pin.JointModelFreeFlyer()) if free_flyer else pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ModelError(f"{path}: Pinocchio cannot parse it ({first})") from err
+
+    failure: Exception | None = None
+    with _captured_output() as printed:
+        try:
+            model = build()
+        except (RuntimeError, ValueError) as err:
+            failure = err
+    errors = _parser_errors(printed.text)
+    if failure is None and not errors:
+        return model
+    where = _culprit_line(errors, root, path) if errors else f"{path}"
+    if errors:
+        reader = "Pinocchio's MJCF reader" if mjcf else "urdfdom, Pinocchio's URDF reader,"
+        raise ModelError(f"{where}: {reader} refuses it: {errors[0]}") from failure
+    first = str(failure).strip().splitlines()[0] if str(failure).strip() else type(failure).__name__
+    raise ModelError(f"{where}: Pinocchio cannot parse it ({validate._shown(first, 200)})") from failure
+
+
+class _Printed:
+    text = ""
+
+
+@contextlib.contextmanager
+def _captured_output():
+    """Everything written to file descriptors 1 and 2 inside (by C++ as much as by Python),
+    kept in ``.text`` instead of reaching the terminal; both restored on the way out."""
+    printed = _Printed()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no such descriptors (an embedding host): nothing to capture
+        yield printed
+        return
+    with tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            yield printed
+        finally:
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+                os.close(saved[0])
+                os.close(saved[1])
+            sink.seek(0)
+            printed.text = sink.read(1 << 16).decode("utf-8", "replace")
+
+
+#: urdfdom (console_bridge) writes ``Error:   message`` and, on the next line, ``at line N in
+#: /path/file.cpp``: the C++ source's line, never the robot file's.
+_PARSER_ERROR = re.compile(r"^\s*Error:\s*(.*?)\s*$")
+_SOURCE_LINE = re.compile(r"^\s*at line \d+ in \S+\s*$")
+
+
+def _parser_errors(printed: str) -> list[str]:
+    """urdfdom's error messages, in order, without its source locations."""
+    found = []
+    for line in printed.splitlines():
+        match = _PARSER_ERROR.match(line)
+        if match and match.group(1):
+            found.append(validate._shown(match.group(1), 200))
+    return found
+
+
+def _culprit_line(errors: list[str], root, path: Path) -> str:
+    """``path:line`` of the first link or joint that urdfdom's messages name in brackets
+    (``Link [wrist_3_link]``), or ``path`` alone."""
+    if root is None:
+        return f"{path}"
+    lines = {}
+    for node in root.children:
+        if node.tag in ("link", "joint") and node.attrib.get("name"):
+            lines.setdefault(validate._shown(node.attrib["name"], 200), (node.tag, node.line))
+    for message in errors:
+        for name in re.findall(r"\[([^\]]*)\]", message):
+            if name in lines:
+                tag, line = lines[name]
+                return f"{path}:{line}: {tag} '{name}'"
+    return f"{path}"
 
 
 def _find_frame(model, tip: str, path: Path) -> int:
@@ -494,6 +581,7 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
     parents = [index.get(int(reduced.parents[j]), -1) for j in order]
     data = reduced.createData()
     pin.forwardKinematics(reduced, data, pin.neutral(reduced))
+    bodies = _merged_links(reduced)
     alignments: list[np.ndarray] = []
     links = []
     for k, j in enumerate(order):
@@ -522,6 +610,7 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
                 inertia_com=_mat3(alignment.T @ inertia.inertia @ alignment),
                 lower=lo,
                 upper=hi,
+                urdf_links=bodies.get(j, ()),
             )
         )
         alignments.append(alignment)
@@ -543,6 +632,17 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
         path_length=0 if serial else len(path),
         base=_floating_base(reduced, snap_tolerance) if floating else None,
     )
+
+
+def _merged_links(reduced) -> dict[int, tuple[str, ...]]:
+    """Joint id → the names of the URDF links (MJCF bodies) its body is made of: the body
+    frames on that joint, in the file's order (without the ``#body`` of a renamed frame)."""
+    merged: dict[int, list[str]] = {}
+    for frame in reduced.frames:
+        if _frame_kind(frame) == "BODY":
+            name = frame.name[:-len("#body")] if frame.name.endswith("#body") else frame.name
+            merged.setdefault(int(frame.parentJoint), []).append(name)
+    return {j: tuple(names) for j, names in merged.items()}
 
 
 def _floating_base(reduced, snap_tolerance: float) -> FloatingBase:

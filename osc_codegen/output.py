@@ -13,9 +13,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-
-class OutputError(RuntimeError):
-    """The output folder cannot be written; the message names the path."""
+from .errors import OutputError
 
 
 def write_folder(target: Path, files: dict[str, str]) -> None:

@@ -58,9 +58,6 @@ def subspace_index(link: Link) -> int:
     """The entry of ``[angular; linear]`` that ``S_i`` picks: 2 (revolute) or 5 (prismatic)."""
     return 5 if link.prismatic else 2
 
-TASK_FRAMES = ("world", "local")
-
-
 def _constant_transform(placement: Placement) -> Transform:
     """The Plücker transform for a Pinocchio placement ``(R, p)``: ``E = Rᵀ``, ``r = p``."""
     R, p = placement.arrays()
@@ -209,14 +206,9 @@ class FloatingBody:
 
 
 
-#: The payload's layout: mass [kg], centre of mass in the tip frame [m], and the
-#: rotational inertia about the centre of mass in tip axes [kg m^2].
-PAYLOAD_LAYOUT = ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
-
-
 def body_inertias(chain: Chain, kin: Kinematics, payload: ca.SX | None = None) -> list[Sym6]:
     """Each body's spatial inertia ``I_i`` at its origin; with ``payload`` (see
-    PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``."""
+    catalog.PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``."""
     inertias = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
     tip_body = chain.path[-1]
     if payload is not None:

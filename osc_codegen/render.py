@@ -8,6 +8,7 @@ Python; the templates only lay the text out.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -16,10 +17,10 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .functions import (FACTOR_OUTPUTS, BuiltFunction, GenerationOptions, argument_shape, argument_size,
-                        build_functions, casadi_name)
+from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, c_signature,
+                      casadi_name, size_words)
+from .functions import BuiltFunction, build_functions
 from .model import ROUND_OFF, LoadedRobot
-from .recursions import PAYLOAD_LAYOUT
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
 
@@ -181,23 +182,20 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "doub
 def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
     spec, f, real = b.spec, b.function, options.real
     NAME = name.upper()
-    params = [f"{real} {a.name}" if a.size == "scalar" else f"const {real} *{a.name}" for a in spec.inputs]
-    params += [f"{real} *{a.name}" for a in spec.outputs]
     results = [a.name for a in spec.outputs] + (list(FACTOR_OUTPUTS) if spec.factored else [])
     return {
         "key": spec.key,
-        "c_name": f"{name}_{spec.key}",
         "casadi_name": f.name(),
         "summary": spec.summary,
         "equations": spec.equations,
         "check": spec.check,
-        "params": ", ".join(params),
-        "docs": [(a.name, _size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
+        "signature": c_signature(spec, name, real),
+        "docs": [(a.name, size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
         "arg_pointers": [f"&{a.name}" if a.size == "scalar" else a.name for a in spec.inputs]
         + ["&one"],
         "one": c_literal(1.0, real),
         "res_pointers": results,
-        "outputs": [(a.name, argument_size(a, chain, options.task_dim)) for a in spec.outputs],
+        "outputs": [(a.name, math.prod(_shape(a, chain, options))) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
         "refuse_if": f"!(damping > {c_literal(0.0, real)}) || !(damping <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
         if spec.check == "damped" else None,
@@ -248,14 +246,14 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
                 "arguments": [
-                    {"name": a.name, "direction": "in", "shape": argument_shape(a.size, chain, options.task_dim)}
+                    {"name": a.name, "direction": "in", "shape": _shape(a, chain, options)}
                     for a in b.spec.inputs
                 ]
                 + [
-                    {"name": a.name, "direction": "out", "shape": argument_shape(a.size, chain, options.task_dim)}
+                    {"name": a.name, "direction": "out", "shape": _shape(a, chain, options)}
                     for a in b.spec.outputs
                 ],
-                "returns": _RETURNS[b.spec.check],
+                "returns": RETURNS[b.spec.check],
                 "ops": b.ops,
                 "equations": b.spec.equations,
                 "frames": b.frames,
@@ -268,19 +266,8 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
     }
 
 
-_RETURNS = {
-    "none": "0",
-    "factor": "0, or 1 where Omega is not safely positive definite (every output set to NaN)",
-    "damped": "0, or 1 where damping is not finite and > 0 or q is not finite (every output set to NaN)",
-}
-
-
-def _size_words(size: str, name: str) -> str:
-    """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM`` for the header's comments."""
-    NAME = name.upper()
-    words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
-             "3": "3", "10": "10", "3x3": "3 * 3", "scalar": "by value"}
-    return words.get(size, f"{NAME}_{size.upper()}")
+def _shape(argument, chain, options: GenerationOptions) -> list[int]:
+    return argument_shape(argument.size, chain.nq, chain.nv, options.task_dim)
 
 
 def c_literal(value: float, real: str) -> str:

@@ -19,10 +19,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-#: A function with more operations than this is cut into equal stages of at most this many.
-#: gcc -O2 compiles a block of this size in about 2 s; below it nothing changes (every
-#: function of a 7-joint arm is a third of it). 0 turns the cutting off.
-STAGE_OPERATIONS = 10000
+from .catalog import STAGE_OPERATIONS
+
 
 _NOT_OPERATIONS = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
 

@@ -3,7 +3,7 @@
 Pinocchio's URDF parser (through urdfdom) accepts many broken files without a
 word: an unparsable number becomes 0, a link with two parents is added twice,
 an axis ``0 0 0`` loads. The checks here refuse what would make wrong code,
-each with one :class:`~osc_codegen.model.ModelError` naming the file, line and
+each with one :class:`~osc_codegen.errors.ModelError` naming the file, line and
 element, and warn (without failing) about oddities that real robots carry.
 
 Only the given file is read: no entity expansion, no external entities, no
@@ -13,6 +13,8 @@ meshes, no URLs, no ``package://`` resolution.
 from __future__ import annotations
 
 import math
+import re
+import unicodedata
 import warnings
 import xml.parsers.expat
 from dataclasses import dataclass, field
@@ -20,10 +22,50 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import ModelError
+
 #: Files larger than this are refused before parsing.
 MAX_FILE_BYTES = 10 * 1024 * 1024
 #: Files with more joints than this are refused before Pinocchio parses them.
 MAX_JOINTS = 1000
+
+#: A number as URDF writes it (ASCII digits only); a list of numbers is separated by spaces.
+#: Python's ``float()`` reads more (``8_393``, ``١``, full-width digits, ``nan``, ``inf``) and
+#: urdfdom reads other things again: this is what both read alike.
+NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+
+#: Bounds on the numbers the dynamics is computed from, checked before any arithmetic:
+#: generous (example-robot-data's largest are 1.57 m, 4.7 rad, 116 kg and 9.2 kg m²), and
+#: far enough from a double's range that no product or sum downstream overflows.
+MAX_LENGTH = 1e3  # |x|, |y|, |z| of any <origin xyz>, in m
+MAX_ANGLE = 1e3  # |roll|, |pitch|, |yaw| of any <origin rpy>, in rad
+MAX_AXIS = 1e3  # |x|, |y|, |z| of a joint <axis xyz> (a direction: Pinocchio normalises it)
+MAX_MASS = 1e6  # <mass value>, in kg (and at least 0)
+MAX_INERTIA = 1e6  # |ixx| ... |izz| of an <inertia>, in kg m²
+
+#: (element, attribute) → (bound, unit, what it is) for the checks above.
+_BOUNDS = {
+    ("origin", "xyz"): (MAX_LENGTH, "m", "a position"),
+    ("origin", "rpy"): (MAX_ANGLE, "rad", "an angle"),
+    ("axis", "xyz"): (MAX_AXIS, "", "an axis entry"),
+    ("mass", "value"): (MAX_MASS, "kg", "a mass"),
+    **{("inertia", k): (MAX_INERTIA, "kg m^2", "an inertia entry") for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
+    # MJCF (its <body>, <joint> and <inertial> attributes; URDF's elements have other names)
+    ("body", "pos"): (MAX_LENGTH, "m", "a position"),
+    ("joint", "pos"): (MAX_LENGTH, "m", "a position"),
+    ("inertial", "pos"): (MAX_LENGTH, "m", "a position"),
+    ("body", "quat"): (MAX_AXIS, "", "a quaternion entry"),
+    ("inertial", "quat"): (MAX_AXIS, "", "a quaternion entry"),
+    ("body", "axisangle"): (MAX_ANGLE, "", "an axis-angle entry"),
+    ("body", "euler"): (MAX_ANGLE, "", "an angle"),
+    ("inertial", "euler"): (MAX_ANGLE, "", "an angle"),
+    ("joint", "axis"): (MAX_AXIS, "", "an axis entry"),
+    ("inertial", "mass"): (MAX_MASS, "kg", "a mass"),
+    ("inertial", "diaginertia"): (MAX_INERTIA, "kg m^2", "an inertia entry"),
+    ("inertial", "fullinertia"): (MAX_INERTIA, "kg m^2", "an inertia entry"),
+}
+
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 MOVING_KINDS = ("revolute", "continuous", "prismatic")
@@ -49,8 +91,6 @@ _NUMERIC = {
 
 
 def _error(message: str) -> Exception:
-    from .model import ModelError
-
     return ModelError(message)
 
 
@@ -63,6 +103,9 @@ class Node:
     line: int
     parent: "Node | None" = None
     children: list["Node"] = field(default_factory=list)
+    #: attribute → the first tab, newline or carriage return written literally in its value
+    #: (XML turns those into spaces before anyone sees them; urdfdom does not).
+    raw_space: dict[str, str] = field(default_factory=dict)
 
     def find(self, tag: str) -> "Node | None":
         return next((c for c in self.children if c.tag == tag), None)
@@ -98,14 +141,22 @@ def read_urdf(path: Path) -> str:
         raise _error(f"{path}: cannot be read ({err})") from err
 
 
+#: A start tag's attributes as written, to see the whitespace XML normalises away.
+_START_TAG = re.compile(rb"""<[^\s/>]+((?:\s+[^\s=/>]+\s*=\s*(?:"[^"]*"|'[^']*'))*)\s*/?>""")
+_RAW_ATTRIBUTE = re.compile(rb"""([^\s=/>]+)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
+
+
 def parse_xml(text: str, path: Path) -> Node:
     """Parse with expat, keeping line numbers; refuse DOCTYPE and entity declarations."""
     parser = xml.parsers.expat.ParserCreate()
+    data = text.encode("utf-8")  # what expat's byte offsets count (a str is parsed as UTF-8)
     root: list[Node] = []
     stack: list[Node] = []
 
     def start(tag, attrib):
         node = Node(tag, dict(attrib), parser.CurrentLineNumber, stack[-1] if stack else None)
+        if tag in _NUMERIC:
+            node.raw_space = _raw_space(data, parser.CurrentByteIndex)
         (stack[-1].children if stack else root).append(node)
         stack.append(node)
 
@@ -128,9 +179,30 @@ def parse_xml(text: str, path: Path) -> Node:
     except xml.parsers.expat.ExpatError as err:
         raise _error(f"{path}:{err.lineno}: not well-formed XML ({xml.parsers.expat.errors.messages[err.code]})") from err
     if not root or root[0].tag not in ("robot", "mujoco"):
-        raise _error(f"{path}: the top element is <{root[0].tag if root else ''}>, not <robot> (URDF) "
+        raise _error(f"{path}: the top element is <{_shown(root[0].tag) if root else ''}>, not <robot> (URDF) "
                      "or <mujoco> (MJCF)")
     return root[0]
+
+
+def _raw_space(data: bytes, offset: int) -> dict[str, str]:
+    """Attribute → the first tab, newline or carriage return its value holds as written."""
+    match = _START_TAG.match(data, offset)
+    if match is None:
+        return {}
+    found = {}
+    for key, double, single in _RAW_ATTRIBUTE.findall(match.group(1)):
+        value = double or single
+        odd = next((c for c in (b"\t", b"\n", b"\r") if c in value), None)
+        if odd is not None:
+            found[key.decode("utf-8", "replace")] = odd.decode()
+    return found
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``text`` safe for a terminal line: control and invisible characters escaped, cut at ``limit``."""
+    shown = "".join(c if c.isprintable() and c not in "\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
+                    else f"\\x{ord(c):02x}" if ord(c) < 0x100 else f"\\u{ord(c):04x}" for c in text)
+    return shown if len(shown) <= limit else shown[:limit] + "..."
 
 
 def is_mjcf(root: Node) -> bool:
@@ -153,22 +225,26 @@ def check_structure(root: Node, path: Path) -> None:
         raise _error(f"{path}: {len(joints)} joints, over the limit of {MAX_JOINTS}")
     link_names = _unique_names(links, "link", path)
     _unique_names(joints, "joint", path)
+    for link in links:
+        _check_inertial(link, path)
     parent_of: dict[str, Node] = {}
     children: dict[str, list[str]] = {name: [] for name in link_names}
     for joint in joints:
         name = joint.attrib["name"]
         kind = joint.attrib.get("type", "")
         if kind not in JOINT_KINDS:
-            raise _error(f"{path}:{joint.line}: joint '{name}' has unknown type '{kind}' "
+            raise _error(f"{path}:{joint.line}: joint '{_shown(name)}' has unknown type '{_shown(kind)}' "
                          f"(URDF types: {', '.join(JOINT_KINDS)})")
+        _check_joint_elements(joint, path)
         ends = {}
         for end in ("parent", "child"):
             node = joint.find(end)
             link = node.attrib.get("link") if node is not None else None
             if link is None:
-                raise _error(f"{path}:{joint.line}: joint '{name}' has no <{end} link=...>")
+                raise _error(f"{path}:{(node or joint).line}: joint '{_shown(name)}' has no <{end} link=...>: "
+                             f"a joint names its {end} link")
             if link not in link_names:
-                raise _error(f"{path}:{node.line}: joint '{name}' names unknown {end} link '{link}'")
+                raise _error(f"{path}:{node.line}: joint '{_shown(name)}' names unknown {end} link '{_shown(link)}'")
             ends[end] = link
         if ends["child"] in parent_of:
             first = parent_of[ends["child"]].attrib["name"]
@@ -225,8 +301,10 @@ def _check_mjcf(root: Node, path: Path) -> None:
             continue
         for key, count in _MJCF_NUMERIC.get(node.tag, {}).items():
             if key in node.attrib:
-                _check_number_list(node, key, count, path, f"of <{node.parent.tag} name='{node.parent.attrib.get('name', '?')}'>"
-                                   if node.tag == "inertial" else f"'{node.attrib.get('name', '?')}'")
+                _check_number_list(node, key, count, path,
+                                   f"of <{node.parent.tag} name='{_shown(node.parent.attrib.get('name', '?'))}'>"
+                                   if node.tag == "inertial" else f"'{_shown(node.attrib.get('name', '?'))}'",
+                                   any_space=True)
     for node in joints:
         if node.tag == "joint" and node.attrib.get("type", "hinge") in ("hinge", "slide") and "axis" in node.attrib:
             axis = np.array([float(v) for v in node.attrib["axis"].split()])
@@ -235,19 +313,71 @@ def _check_mjcf(root: Node, path: Path) -> None:
                              f"'{node.attrib['axis']}'")
 
 
-def _check_number_list(node: Node, key: str, count: int, path: Path, owner: str) -> None:
+def _check_number_list(node: Node, key: str, count: int, path: Path, owner: str,
+                       any_space: bool = False) -> list[float]:
+    """The ``count`` numbers of ``node``'s attribute ``key``, refused unless each matches
+    :data:`NUMBER` and is finite, and (unless ``any_space``, for MJCF) they are separated
+    by spaces alone; then within :data:`_BOUNDS` where the attribute has a bound."""
     raw = node.attrib[key]
-    words = raw.split()
-    where = f"{path}:{node.line}: <{node.tag}> {key}='{raw}' {owner}"
+    where = f"{path}:{node.line}: <{node.tag}> {key}='{_shown(raw)}' {owner}"
+    if not any_space:
+        odd = node.raw_space.get(key) or next((c for c in raw if c.isspace() and c != " "), None)
+        if odd is not None:
+            raise _error(f"{where}: holds {_character(odd)}: separate numbers with spaces")
+    words = raw.split() if any_space else [w for w in raw.split(" ") if w]
     if len(words) != count:
         raise _error(f"{where} needs {count} number{'s' if count > 1 else ''}")
+    values = []
     for word in words:
-        try:
-            value = float(word)
-        except ValueError:
-            raise _error(f"{where}: '{word}' is not a number") from None
+        values.append(_number(word, where))
+    bound = _BOUNDS.get((node.tag, key))
+    if bound is not None:
+        _check_bound(node, key, words, values, bound, where)
+    return values
+
+
+def _number(word: str, where: str) -> float:
+    if NUMBER.fullmatch(word):
+        value = float(word)
         if not math.isfinite(value):
-            raise _error(f"{where}: '{word}' is not finite")
+            raise _error(f"{where}: '{word}' is not finite (beyond the range of a double)")
+        return value
+    try:
+        value = float(word)
+    except ValueError:
+        raise _error(f"{where}: '{_shown(word)}' is not a number") from None
+    if not math.isfinite(value):
+        raise _error(f"{where}: '{_shown(word)}' is not finite")
+    odd = next((c for c in word if c not in "0123456789+-.eE"), None)
+    why = f"{_character(odd)} has no place in one" if odd is not None else "the parts are out of order"
+    raise _error(f"{where}: '{_shown(word)}' is not a number as URDF writes them: {why} "
+                 "([+-]digits[.digits][e[+-]digits], in ASCII digits)")
+
+
+def _character(c: str) -> str:
+    """A character in words: ``'_'``, ``a tab``, ``U+0661 (ARABIC-INDIC DIGIT ONE)``."""
+    names = {"\t": "a tab", "\n": "a line break", "\r": "a carriage return", " ": "a space"}
+    if c in names:
+        return names[c]
+    if c.isascii() and c.isprintable():
+        return f"'{c}'"
+    return f"U+{ord(c):04X} ({unicodedata.name(c, 'unnamed')})"
+
+
+def _amount(x: float) -> str:
+    """``1e3`` and ``1e6`` as this module's documentation writes them."""
+    return f"{x:.0e}".replace("e+0", "e").replace("e+", "e")
+
+
+def _check_bound(node: Node, key: str, words: list[str], values: list[float], bound, where: str) -> None:
+    limit, unit, what = bound
+    units = f" {unit}" if unit else ""
+    if what == "a mass" and values[0] < 0.0:
+        raise _error(f"{where}: negative mass; a mass is at least 0 (and at most {_amount(limit)} kg)")
+    for word, value in zip(words, values):
+        if abs(value) > limit:
+            raise _error(f"{where}: {word} is out of range: {what} must be within ±{_amount(limit)}{units} "
+                         "(see docs/validation.md)")
 
 
 def check_axes(root: Node, path: Path, names: set[str]) -> None:
@@ -266,25 +396,144 @@ def check_axes(root: Node, path: Path, names: set[str]) -> None:
                          f"'{axis_node.attrib.get('xyz')}'")
 
 
-def check_bodies(chain, path: Path) -> None:
+def check_bodies(chain, path: Path, root: Node | None = None) -> None:
     """The merged bodies the generator uses: mass ≥ 0 and a positive semi-definite
-    inertia (errors); zero mass and a broken triangle inequality (warnings)."""
+    inertia (errors); zero mass and a broken triangle inequality (warnings). Each message
+    names the URDF links (or MJCF bodies) of the body, with their lines, where ``root`` is
+    given and the chain records them (``Link.urdf_links``)."""
+    lines = _body_lines(root)
     for link in chain.links:
-        where = f"{path}: the body moved by joint '{link.joint}' (merged with what it carries)"
+        names = tuple(getattr(link, "urdf_links", ()) or ())
+        where = _body_words(link.joint, names, lines, path)
+        subject = f"{where}:" if len(names) > 1 else where  # "links a, b, merged into ...: it has"
         if not link.mass >= 0.0:
-            raise _error(f"{where} has negative mass {link.mass}")
+            raise _error(f"{subject} has negative mass {link.mass}")
         inertia = np.array(link.inertia_com)
         moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
         scale = max(1e-12, float(np.abs(moments).max()))
         if moments.min() < -1e-9 * scale:
-            raise _error(f"{where} has an inertia that is not positive semi-definite "
+            culprit = _non_physical_link(root, names, path)
+            if culprit:
+                raise _error(f"{culprit}, so the body moved by joint '{_shown(link.joint)}' is not either")
+            raise _error(f"{subject} has an inertia that is not positive semi-definite "
                          f"(principal moments {', '.join(f'{m:.6g}' for m in moments)})")
         if link.mass == 0.0:
-            warnings.warn(f"{where} has zero mass", stacklevel=3)
+            if len(names) > 1:
+                warnings.warn(f"{where}, all have zero mass (no <inertial>, or mass 0)", stacklevel=3)
+            else:
+                warnings.warn(f"{where} has zero mass (no <inertial>, or mass 0)", stacklevel=3)
         a, b, c = sorted(moments)
         if c > a + b + 1e-9 * scale:
             warnings.warn(f"{where}: its principal moments {a:.6g}, {b:.6g}, {c:.6g} break the "
                           "triangle inequality (no rigid body has such an inertia)", stacklevel=3)
+
+
+#: At most this many links are named in one message about a merged body.
+_NAMED_LINKS = 6
+
+
+def _body_lines(root: Node | None) -> dict[str, int]:
+    """URDF link (or MJCF body) name → the line it starts on."""
+    if root is None:
+        return {}
+    nodes = root.findall("link") if not is_mjcf(root) else [n for n in root.iter() if n.tag == "body"]
+    return {n.attrib["name"]: n.line for n in nodes if "name" in n.attrib}
+
+
+def _body_words(joint: str, names: tuple[str, ...], lines: dict[str, int], path: Path) -> str:
+    """``robot.urdf:166: link 'wrist_2_link' (moved by joint 'wrist_2_joint')`` or, for a
+    merged body, ``robot.urdf:191: links 'a' (line 191), 'b' (line 213), merged into the body
+    moved by joint 'j'``."""
+    joint_words = f"joint '{_shown(joint)}'"
+    if not names:
+        return f"{path}: the body moved by {joint_words} (merged with what it carries)"
+    first = lines.get(names[0])
+    head = f"{path}:{first}" if first is not None else f"{path}"
+    if len(names) == 1:
+        return f"{head}: link '{_shown(names[0])}' (moved by {joint_words})"
+    shown = [f"'{_shown(n)}'" + (f" (line {lines[n]})" if n in lines else "") for n in names[:_NAMED_LINKS]]
+    more = f" and {len(names) - _NAMED_LINKS} more" if len(names) > _NAMED_LINKS else ""
+    return f"{head}: links {', '.join(shown)}{more}, merged into the body moved by {joint_words}"
+
+
+def _non_physical_link(root: Node | None, names: tuple[str, ...], path: Path) -> str:
+    """The first URDF link of ``names`` whose own <inertia> is not positive semi-definite,
+    in words with its line (empty where none is, or for MJCF)."""
+    if root is None or is_mjcf(root):
+        return ""
+    by_name = {n.attrib.get("name"): n for n in root.findall("link")}
+    for name in names:
+        node = by_name.get(name)
+        inertial = node.find("inertial") if node is not None else None
+        inertia = inertial.find("inertia") if inertial is not None else None
+        if inertia is None:
+            continue
+        try:
+            e = {k: float(inertia.attrib[k]) for k in INERTIA_KEYS}
+        except (KeyError, ValueError):
+            continue
+        matrix = np.array([[e["ixx"], e["ixy"], e["ixz"]], [e["ixy"], e["iyy"], e["iyz"]], [e["ixz"], e["iyz"], e["izz"]]])
+        moments = np.linalg.eigvalsh(matrix)
+        if moments.min() < -1e-9 * max(1e-12, float(np.abs(moments).max())):
+            return (f"{path}:{inertia.line}: the <inertia> of link '{_shown(name)}' is not positive semi-definite "
+                    f"(principal moments {', '.join(f'{m:.6g}' for m in moments)}; a rigid body's are all >= 0)")
+    return ""
+
+
+def _check_inertial(link: Node, path: Path) -> None:
+    """An <inertial> holds a <mass value> and an <inertia> with its six entries (urdfdom
+    requires them; without, Pinocchio may still return a model, without that inertia)."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    name = _shown(link.attrib["name"])
+    mass = inertial.find("mass")
+    if mass is None or "value" not in mass.attrib:
+        line = (mass if mass is not None else inertial).line
+        raise _error(f"{path}:{line}: the <inertial> of link '{name}' has no <mass value=...>: give the mass in kg, "
+                     "or remove the <inertial> for a massless link")
+    inertia = inertial.find("inertia")
+    if inertia is None:
+        raise _error(f"{path}:{inertial.line}: the <inertial> of link '{name}' has no <inertia>: give "
+                     "<inertia ixx= ixy= ixz= iyy= iyz= izz=> in kg m^2 about the centre of mass, or remove the "
+                     "<inertial> for a massless link")
+    missing = [k for k in INERTIA_KEYS if k not in inertia.attrib]
+    if missing:
+        raise _error(f"{path}:{inertia.line}: the <inertia> of link '{name}' has no {', '.join(missing)}: "
+                     "URDF needs all six of ixx ixy ixz iyy iyz izz")
+
+
+def _check_joint_elements(joint: Node, path: Path) -> None:
+    """What urdfdom requires of a joint's elements: a <limit> (with effort and velocity) on a
+    revolute or prismatic joint, lower ≤ upper; <mimic joint>; <dynamics> with damping or
+    friction; <safety_controller k_velocity>."""
+    name = _shown(joint.attrib["name"])
+    kind = joint.attrib.get("type", "")
+    limit = joint.find("limit")
+    if limit is None and kind in ("revolute", "prismatic"):
+        raise _error(f"{path}:{joint.line}: {kind} joint '{name}' has no <limit>: URDF requires "
+                     "<limit lower= upper= effort= velocity=> on it (a revolute joint without limits is 'continuous')")
+    if limit is not None:
+        missing = [k for k in ("effort", "velocity") if k not in limit.attrib]
+        if missing:
+            raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has no {' and no '.join(missing)}: "
+                         "URDF requires both (the generated code does not use them; any finite value will do)")
+        if kind in ("revolute", "prismatic"):
+            lower, upper = (float(limit.attrib.get(k, "0")) for k in ("lower", "upper"))
+            if lower > upper:
+                raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has lower {limit.attrib['lower']} "
+                             f"above upper {limit.attrib['upper']}")
+    mimic = joint.find("mimic")
+    if mimic is not None and "joint" not in mimic.attrib:
+        raise _error(f"{path}:{mimic.line}: the <mimic> of joint '{name}' names no joint=...")
+    dynamics = joint.find("dynamics")
+    if dynamics is not None and "damping" not in dynamics.attrib and "friction" not in dynamics.attrib:
+        raise _error(f"{path}:{dynamics.line}: the <dynamics> of joint '{name}' has neither damping nor friction: "
+                     "give one, or remove the element")
+    safety = joint.find("safety_controller")
+    if safety is not None and "k_velocity" not in safety.attrib:
+        raise _error(f"{path}:{safety.line}: the <safety_controller> of joint '{name}' has no k_velocity "
+                     "(URDF requires it)")
 
 
 def _check_xacro(root: Node, path: Path) -> None:

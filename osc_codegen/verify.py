@@ -1,7 +1,8 @@
-"""Stage 5: compile the rendered C, load it, compare it with Pinocchio.
+"""Stage 5: compare a compiled folder with Pinocchio, and inspect its C.
 
-Used by the test suite and by anyone who wants to re-check a generated folder.
-The comparison follows the issue's measure: for one call, the Frobenius norm of
+Used by the test suite and by ``osc-codegen verify``. Each function's Pinocchio
+value and where it is compared come from the catalogue (catalog.py). The measure:
+for one call, the Frobenius norm of
 the difference over the Frobenius norm of Pinocchio's value (2-norms for
 vectors); poses where cond(Ω) exceeds ``cond_max`` are counted apart, since
 there even two ways of computing Λ in Pinocchio disagree at that level.
@@ -9,83 +10,21 @@ there even two ways of computing Λ in Pinocchio disagree at that level.
 
 from __future__ import annotations
 
-import ctypes
-import json
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .functions import FUNCTIONS, casadi_name
+from .catalog import BY_KEY, FUNCTIONS, casadi_name
 from .reference import Reference
+from .runtime import GeneratedLibrary
 
-#: The flags the generated C must be clean under, with either compiler.
-STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
-
-
-class CompileError(RuntimeError):
-    """The compiler rejected the generated C; the message holds its output."""
-
-
-def compile_shared(folder: Path, name: str, build_dir: Path, compiler: str = "cc",
-                   flags: tuple[str, ...] = STRICT_FLAGS, optimisation: str = "-O2") -> Path:
-    """Compile ``folder/NAME.c`` into a shared library in ``build_dir``."""
-    build_dir.mkdir(parents=True, exist_ok=True)
-    library = build_dir / f"lib{name}_{Path(compiler).name}.so"
-    command = [compiler, *flags, optimisation, "-fPIC", "-shared", "-I", str(folder),
-               str(folder / f"{name}.c"), "-o", str(library), "-lm"]
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise CompileError(f"{' '.join(command)}\n{done.stdout}{done.stderr}")
-    return library
-
-
-class GeneratedLibrary:
-    """The generated functions of one folder, called through ctypes on numpy arrays."""
-
-    def __init__(self, library: Path, manifest: dict):
-        self.manifest = manifest
-        self.name = manifest["name"]
-        self.nq, self.nv, self.task_dim = manifest["nq"], manifest["nv"], manifest["task_dim"]
-        self._lib = ctypes.CDLL(str(library))
-        single = manifest.get("real") == "float"
-        self._scalar = ctypes.c_float if single else ctypes.c_double
-        self._pointer = ctypes.POINTER(self._scalar)
-        self._dtype = np.float32 if single else np.float64
-        self._functions = {}
-        for key, entry in manifest["functions"].items():
-            f = getattr(self._lib, entry["symbol"])
-            f.restype = ctypes.c_int
-            f.argtypes = [self._scalar if a["shape"] == [] else self._pointer for a in entry["arguments"]]
-            self._functions[key] = (f, entry["arguments"])
-
-    def call(self, key: str, *inputs: np.ndarray) -> tuple[int, list[np.ndarray]]:
-        """Call ``NAME_<key>``; returns the return code and the outputs, shaped as the manifest says."""
-        f, arguments = self._functions[key]
-        ins = [a for a in arguments if a["direction"] == "in"]
-        outs = [a for a in arguments if a["direction"] == "out"]
-        if len(inputs) != len(ins):
-            raise TypeError(f"{key} takes {len(ins)} arrays, got {len(inputs)}")
-        c_args = []
-        for value, a in zip(inputs, ins):
-            if a["shape"] == []:
-                c_args.append(float(value))
-                continue
-            array = np.ascontiguousarray(value, dtype=self._dtype).reshape(-1)
-            if array.size != int(np.prod(a["shape"])):
-                raise ValueError(f"{key}: {a['name']} needs {int(np.prod(a['shape']))} entries, got {array.size}")
-            c_args.append(array)
-        results = [np.full(int(np.prod(a["shape"])), -12345.0, dtype=self._dtype) for a in outs]
-        rc = f(*[x if isinstance(x, float) else x.ctypes.data_as(self._pointer) for x in c_args + results])
-        shaped = [r.astype(np.float64).reshape(a["shape"], order="F") for r, a in zip(results, outs)]
-        return rc, shaped
-
-
-def load_folder(folder: Path, build_dir: Path, compiler: str = "cc") -> GeneratedLibrary:
-    """Compile a generated folder with the strict flags and load it."""
-    manifest = json.loads(next(folder.glob("*.json")).read_text())
-    return GeneratedLibrary(compile_shared(folder, manifest["name"], build_dir, compiler), manifest)
+#: The largest relative error allowed, and the cond(Ω) beyond which the undamped factoring
+#: functions are left out, per real type: double as the test suite asserts; float as its
+#: float build test (error ≤ cond(Ω)·7e-8 measured).
+TOLERANCE = {"double": 1e-9, "float": 1e-4}
+COND_MAX = {"double": 1e6, "float": 1e3}
 
 
 @dataclass
@@ -132,32 +71,16 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
         if with_payload:
             inputs["payload"] = reference.random_payload(rng)
         ref = reference.values(inputs["q"], inputs["qd"], inputs.get("payload"))
-        f, a_des, tau0 = inputs["f"], inputs["a_des"], inputs["tau0"]
         result.samples += 1
         eye = np.eye(lib.task_dim)
         well_conditioned = np.linalg.cond(ref.omega) <= cond_max
         damped_well_conditioned = np.linalg.cond(ref.omega + damping * eye) <= cond_max
         result.ill_conditioned += not well_conditioned
-        # key: (Pinocchio's outputs, whether to compare at this pose)
-        checks = {
-            "jtf": ((ref.jacobian.T @ f,), True),
-            "omega": ((ref.omega,), True),
-            "lambda": ((ref.lambda_,), well_conditioned),
-            "coriolis": ((ref.mu,), well_conditioned),
-            "gravity": ((ref.p,), well_conditioned),
-            "dynamics": ((ref.lambda_, ref.mu, ref.p), well_conditioned),
-            "lambda_damped": (ref.damped(damping)[:1], damped_well_conditioned),
-            "dynamics_damped": (ref.damped(damping), damped_well_conditioned),
-            "osc": ((ref.osc(a_des, tau0),), well_conditioned),
-            "osc_damped": ((ref.osc(a_des, tau0, damping),), damped_well_conditioned),
-            "pose": ((ref.position, ref.rotation), True),
-            "jacobian": ((ref.jacobian,), True),
-            "bias_acceleration": ((ref.bias_acceleration,), True),
-            "joint_gravity": ((ref.joint_gravity,), True),
-        }
+        compare = {"always": True, "well_conditioned": well_conditioned,
+                   "damped_well_conditioned": damped_well_conditioned}
         for key, entry in lib.manifest["functions"].items():
-            wanted, compare = checks[key]
-            if not compare:
+            spec = BY_KEY[key]
+            if not compare[spec.compared_where]:
                 continue
             rc, outputs = lib.call(key, *[inputs[a["name"]] for a in entry["arguments"] if a["direction"] == "in"])
             result.compared[key] = result.compared.get(key, 0) + 1
@@ -165,7 +88,7 @@ def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples:
                 result.fail(key)
                 result.record(key, np.inf)
                 continue
-            for value, target in zip(outputs, wanted):
+            for value, target in zip(outputs, spec.reference(ref, inputs)):
                 result.record(key, relative_error(value, target))
     return result
 

@@ -12,12 +12,11 @@ import functools
 import numpy as np
 import pytest
 
-from conftest import FRAMES, ROBOTS
-from osc_codegen.functions import FUNCTIONS
+from helpers import FRAMES, ROBOTS, TOLERANCE
+from osc_codegen.catalog import FUNCTIONS
 from osc_codegen.verify import compare_with_pinocchio, relative_error
 
 SAMPLES = 500
-TOLERANCE = 1e-9
 EPS = np.finfo(float).eps
 
 
@@ -129,7 +128,8 @@ def test_snapped_angles_save_operations_and_stay_within_tolerance(generator, rob
     from dataclasses import replace
 
     from osc_codegen.examples import EXAMPLES
-    from osc_codegen.functions import GenerationOptions, build_functions
+    from osc_codegen.catalog import GenerationOptions
+    from osc_codegen.functions import build_functions
     from osc_codegen.model import load_robot
 
     spec = EXAMPLES[robot].spec()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import osc_codegen
-from osc_codegen.binding import OscError
+from osc_codegen.errors import OscError
 
 
 def test_load_builds_into_the_cache_once_and_never_into_the_folder(generator, binding_cache, tmp_path):

@@ -9,9 +9,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import ROBOTS, STAGED
-from osc_codegen.functions import FUNCTIONS
-from osc_codegen.verify import STRICT_FLAGS, GeneratedLibrary, compile_shared
+from helpers import ROBOTS, STAGED
+from osc_codegen.catalog import FUNCTIONS
+from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
 
 COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
 C_ROBOTS = (*ROBOTS, STAGED)  # the C's own checks also run on functions cut into stages
@@ -109,7 +109,7 @@ def test_plain_c_caller_needs_only_the_two_files(generator, robot, tmp_path):
 def test_clang_build_gives_the_same_numbers(generator, robot, tmp_path):
     g = generator.example(robot)
     assert "clang" in COMPILERS
-    clang = GeneratedLibrary(compile_shared(g.folder, g.package.name, tmp_path, "clang"), g.package.manifest)
+    clang = GeneratedLibrary(compile_shared(g.folder, g.package.name, tmp_path / "clang.so", "clang"), g.package.manifest)
     rng = np.random.default_rng(9)
     for _ in range(50):
         q = g.reference.random_configuration(rng)

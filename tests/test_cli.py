@@ -215,7 +215,7 @@ def test_stage_times_show_on_a_terminal(capsys, tmp_path, monkeypatch):
 def test_functions_option_generates_only_those(capsys, tmp_path):
     import subprocess
 
-    from osc_codegen.verify import STRICT_FLAGS
+    from osc_codegen.runtime import STRICT_FLAGS
 
     out = tmp_path / "ur5"
     assert main(["--example", "ur5", "--out", str(out), "--functions", "osc,pose,joint_gravity"]) == 0

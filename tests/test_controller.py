@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import FRAMES, ROBOTS
+from helpers import FRAMES, ROBOTS
 
 SAMPLES = 200
 

@@ -7,9 +7,9 @@ import subprocess
 
 import pytest
 
-from conftest import REPO
+from helpers import REPO
 from osc_codegen.examples import EXAMPLES, example_urdf
-from osc_codegen.verify import STRICT_FLAGS
+from osc_codegen.runtime import STRICT_FLAGS
 
 PANDA_DIR = REPO / "generated" / "panda"
 PANDA_OPTIONS = ["--tip", "panda_hand_tcp", "--lock", "panda_finger_joint1", "panda_finger_joint2"]

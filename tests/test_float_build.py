@@ -12,14 +12,15 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import ROBOTS
+from helpers import ROBOTS
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import GenerationOptions
+from osc_codegen.catalog import GenerationOptions
 from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
 from osc_codegen.render import generate_package
-from osc_codegen.verify import STRICT_FLAGS, GeneratedLibrary, compile_shared, relative_error
+from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
+from osc_codegen.verify import relative_error
 from test_c_code import COMPILERS, EXTRA_STRICT
 
 FLOAT_MATH = {"sinf", "cosf", "sqrtf", "sincosf"}
@@ -30,11 +31,11 @@ def _float_build(robot: str, root: str):
     from pathlib import Path
 
     loaded = load_robot(EXAMPLES[robot].spec())
-    options = GenerationOptions(real="float", pivot_threshold=1e-6)
+    options = GenerationOptions(real="float")  # its pivot threshold defaults to 1e-6
     package = generate_package(loaded, options, robot)
     folder = Path(root) / f"{robot}_float"
     write_folder(folder, package.files)
-    library = GeneratedLibrary(compile_shared(folder, robot, Path(root) / f"{robot}_float_build", "gcc"),
+    library = GeneratedLibrary(compile_shared(folder, robot, Path(root) / f"lib{robot}_float.so", "gcc"),
                                package.manifest)
     return folder, library, Reference.of(loaded, options)
 

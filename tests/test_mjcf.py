@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import assert_matches_pinocchio
+from helpers import assert_matches_pinocchio
 from osc_codegen.cli import main
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import parse_task
+from osc_codegen.catalog import parse_task
 from osc_codegen.model import RobotSpec, list_frames
 from urdfs import FLOATING_MJCF, mjcf_from_urdf
 

@@ -7,10 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import ROBOTS
+from helpers import ROBOTS
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.frames import reframe, same_kinematics
-from osc_codegen.functions import GenerationOptions, build_functions
+from osc_codegen.catalog import GenerationOptions
+from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
 from osc_codegen.verify import compare_with_pinocchio
 from urdfs import random_chain
@@ -110,13 +111,13 @@ def test_mu_and_p_beside_lambda_go_through_its_rotated_factor(robot, monkeypatch
     # World frame: where Λ = Nᵀ D⁻¹ N is computed too, R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v costs less than
     # solving in the last body's axes and rotating (Panda's `dynamics` 24 fewer); alone, the
     # rotation after the solve costs less (`coriolis`, `gravity` keep it).
-    from osc_codegen.functions import _TipBasis
+    from osc_codegen.taskspace import TipBasis
     from osc_codegen.recursions import solve
 
     chain = load_robot(EXAMPLES[robot].spec()).chain
     keys = ("coriolis", "dynamics")
     beside = _ops(chain, functions=keys)
-    monkeypatch.setattr(_TipBasis, "solve_beside_inverse", lambda self, factor, v: self.to_task(solve(factor, v)))
+    monkeypatch.setattr(TipBasis, "solve_beside_inverse", lambda self, factor, v: self.to_task(solve(factor, v)))
     apart = _ops(chain, functions=keys)
     assert beside["dynamics"] <= apart["dynamics"] - 10 and beside["coriolis"] == apart["coriolis"], (beside, apart)
 

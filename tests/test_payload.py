@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import FRAMES, ROBOTS
+from helpers import FRAMES, ROBOTS, TOLERANCE
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.verify import compare_with_pinocchio
 
-TOLERANCE = 1e-9
 
 
 def _with_payload(generator, robot, frame="world"):

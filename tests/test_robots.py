@@ -12,9 +12,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import ROBOTS, assert_matches_pinocchio
+from helpers import ROBOTS, assert_matches_pinocchio
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import parse_task
+from osc_codegen.catalog import parse_task
 from osc_codegen.model import RobotSpec
 from urdfs import random_chain
 
@@ -69,7 +69,7 @@ def test_position_task_matches_pinocchio(generator, frame):
 
 
 def test_orientation_task_matches_pinocchio_in_the_world_frame(generator):
-    # The rotation block alone: the factor works in the last body's axes (functions._TipBasis)
+    # The rotation block alone: the factor works in the last body's axes (taskspace.TipBasis)
     # and R̂ is the one block of the angular rows.
     g = generator.spec(EXAMPLES["ur5"].spec(), "world", "ur5_orientation_world", parse_task("orientation"), "-O1")
     assert g.library.task_dim == 3

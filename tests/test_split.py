@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from conftest import STAGED, assert_matches_pinocchio
+from helpers import STAGED, assert_matches_pinocchio
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import GenerationOptions, build_functions
+from osc_codegen.catalog import GenerationOptions
+from osc_codegen.functions import build_functions
 from osc_codegen.model import load_robot
 
 

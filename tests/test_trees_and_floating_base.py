@@ -12,11 +12,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import assert_matches_pinocchio
+from helpers import assert_matches_pinocchio
 from osc_codegen.cli import main
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import parse_task
-from osc_codegen.model import ModelError, RobotSpec, load_robot
+from osc_codegen.catalog import parse_task
+from osc_codegen.errors import ModelError
+from osc_codegen.model import RobotSpec, load_robot
 from urdfs import random_tree, with_branch, random_chain
 
 

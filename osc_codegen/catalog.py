@@ -1,0 +1,371 @@
+"""The function catalogue: every generated function, declared once, and the options.
+
+Each :class:`FunctionSpec` names a public C function ``NAME_<key>``, its arguments
+and outputs (shapes in terms of the robot, units in the docs), the paper's
+equations, the traced quantities it returns, how its return code is decided, and
+Pinocchio's value of each output. Everything else is derived from :data:`FUNCTIONS`:
+the CasADi functions (functions.py), the header's comments and the manifest
+(render.py), the Python methods (binding.py), the comparison with Pinocchio
+(verify.py) and the C API reference (``docs/api.md``, :func:`api_reference`).
+Adding a function is an entry here and the expressions it returns in taskspace.py.
+
+This module imports neither CasADi nor Pinocchio: the runtime reads it too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from .errors import UsageError
+
+#: The task axes in their fixed order, ``[linear; angular]``.
+TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
+#: Named subsets a user can give instead of a list.
+TASK_ALIASES = {"all": TASK_AXES, "position": ("x", "y", "z"), "orientation": ("rx", "ry", "rz")}
+#: ``world``: origin at the tip, root axes (Pinocchio's LOCAL_WORLD_ALIGNED); ``local``: the tip frame (LOCAL).
+TASK_FRAMES = ("world", "local")
+#: ``recursive``: the paper's O(n) recursions (the product). ``naive``: M by CRBA, its
+#: Cholesky factor and ``J M⁻¹ Jᵀ`` (naive.py), the baseline it is measured against.
+ALGORITHMS = ("recursive", "naive")
+#: The C type of every number.
+REALS = ("double", "float")
+#: Internal frames traced: the URDF's, the DH-like ones (frames.py), or both, the cheaper kept per function.
+FRAMINGS = ("auto", "urdf", "dh")
+#: Pivot thresholds relative to Ω's largest diagonal entry: well above rounding
+#: (1e-16 in double, 6e-8 in float), well below any usable pose.
+DEFAULT_PIVOT_THRESHOLD = {"double": 1e-12, "float": 1e-6}
+#: A function with more operations than this is cut into equal stages of at most this many
+#: (split.py). gcc -O2 compiles a block of this size in about 2 s; below it nothing changes
+#: (every function of a 7-joint arm is a third of it). 0 turns the cutting off.
+STAGE_OPERATIONS = 10000
+#: The smallest stage that is allowed (0 turns staging off).
+MIN_STAGE_OPERATIONS = 1000
+#: A runtime payload's ten numbers: mass [kg], centre of mass in the tip frame [m], and the
+#: rotational inertia about the centre of mass in tip axes [kg m^2].
+PAYLOAD_LAYOUT = ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
+
+#: Extra outputs of every function that factors Ω: its pivots and its diagonal,
+#: read by the C wrapper to decide the return code.
+FACTOR_OUTPUTS = ("pivots", "omega_diag")
+
+#: Argument sizes: vectors of ``nq``, ``nv``, ``task_dim``, 3 or 10 entries, matrices
+#: (column-major) ``task_dim × task_dim``, ``task_dim × nv`` and 3 × 3, or one
+#: number passed by value.
+SIZES = ("nq", "nv", "task_dim", "3", "10", "task_dim^2", "task_dim*nv", "3x3", "scalar")
+
+#: How a function's C wrapper decides its return code.
+#: ``none``: always 0. ``factor``: Ω's Cholesky pivots against the relative threshold.
+#: ``damped``: ``damping`` must be finite and > 0; the pivots then only need to be finite.
+CHECKS = ("none", "factor", "damped")
+
+#: What each check returns, in words (the manifest and the API reference).
+RETURNS = {
+    "none": "0",
+    "factor": "0, or 1 where Omega is not safely positive definite (every output set to NaN)",
+    "damped": "0, or 1 where damping is not finite and > 0 or q is not finite (every output set to NaN)",
+}
+
+#: Where a function is compared with Pinocchio, by its check: an undamped factor only where
+#: cond(Ω) is bounded, a damped one where cond(Ω + damping·1) is.
+COMPARED_WHERE = {"none": "always", "factor": "well_conditioned", "damped": "damped_well_conditioned"}
+
+
+@dataclass(frozen=True)
+class Argument:
+    """One argument of a C function: its name, its size in terms of the robot, and what it is."""
+
+    name: str
+    size: str  # one of SIZES
+    doc: str  # ASCII: it goes into the generated C
+    source: str = ""  # the traced expression an output is filled from (default: its name)
+    default: Any = None  # the Python binding's default: None (required), "zeros", or a number
+
+    def __post_init__(self) -> None:
+        if self.size not in SIZES:
+            raise ValueError(f"argument '{self.name}': size '{self.size}' is not one of {SIZES}")
+        if not self.doc.isascii():
+            raise ValueError(f"argument '{self.name}': its doc goes into C comments and must be ASCII")
+
+    @property
+    def traced(self) -> str:
+        return self.source or self.name
+
+    @property
+    def scalar(self) -> bool:
+        return self.size == "scalar"
+
+
+#: Pinocchio's value of each output, from a :class:`~osc_codegen.reference.ReferenceValues`
+#: and the call's inputs by name.
+Reference = Callable[[Any, dict[str, Any]], tuple[Any, ...]]
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    """A public C function ``NAME_<key>``."""
+
+    key: str
+    inputs: tuple[Argument, ...]
+    outputs: tuple[Argument, ...]
+    check: str  # one of CHECKS
+    summary: str  # ASCII: it goes into the generated C
+    equations: str
+    reference: Reference = field(compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.check not in CHECKS:
+            raise ValueError(f"function '{self.key}': check '{self.check}' is not one of {CHECKS}")
+        if not self.summary.isascii():
+            raise ValueError(f"function '{self.key}': its summary goes into C comments and must be ASCII")
+        names = [a.name for a in self.inputs + self.outputs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"function '{self.key}': an argument name appears twice")
+
+    @property
+    def factored(self) -> bool:
+        """It factors Ω, so CasADi also returns the pivots and Ω's diagonal."""
+        return self.check != "none"
+
+    @property
+    def uses_compliance(self) -> bool:
+        """It needs Ω (eq. 58): it factors it or returns it."""
+        return self.factored or any(a.traced == "omega" for a in self.outputs)
+
+    @property
+    def compared_where(self) -> str:
+        """One of the values of :data:`COMPARED_WHERE`."""
+        return COMPARED_WHERE[self.check]
+
+    @property
+    def method(self) -> str:
+        """The Python binding's method name: the key, with a trailing ``_`` where it is a keyword."""
+        return "lambda_" if self.key == "lambda" else self.key
+
+
+_Q = Argument("q", "nq", "joint coordinates [rad, m], base to tip")
+_QD = Argument("qd", "nv", "joint velocities [rad/s, m/s]")
+_F = Argument("f", "task_dim", "tip force [force; moment] in the task frame [N, N m]")
+_DAMPING = Argument("damping", "scalar", "added to Omega's diagonal before inverting; finite, > 0", default=1e-4)
+_LAMBDA = Argument("lambda", "task_dim^2", "operational-space inertia, column-major")
+_LAMBDA_DAMPED = Argument("lambda", "task_dim^2", "(Omega + damping 1)^-1, column-major")
+_OMEGA = Argument("omega", "task_dim^2", "operational-space compliance J M^-1 J^T, column-major")
+_MU = Argument("mu", "task_dim", "Coriolis/centrifugal force (the paper's c(0))")
+_P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
+# Beside Lambda, mu and p are taken through Lambda's rotated factor (taskspace.TipBasis.solve_beside_inverse).
+_MU_BESIDE_LAMBDA = replace(_MU, source="mu_beside_lambda")
+_P_BESIDE_LAMBDA = replace(_P, source="p_beside_lambda")
+_TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic joints)")
+PAYLOAD = Argument("payload", "10", "tip payload: mass [kg], centre of mass (3) [m] in the task frame, "
+                   "inertia about it Ixx Ixy Ixz Iyy Iyz Izz [kg m^2]")
+_A_DES = Argument("a_des", "task_dim", "commanded task acceleration [m/s^2; rad/s^2] in the task frame")
+_TAU0 = Argument("tau0", "nv", "posture torque, applied in the task's dynamically consistent null space "
+                 "(none where TASK_DIM = NV: then it has no effect)", default="zeros")
+_TAU_OSC = Argument("tau", "nv", "joint torques of the law [N m] (forces [N] for prismatic joints)", "osc_tau")
+_TAU_OSC_DAMPED = Argument("tau", "nv", "joint torques of the damped law [N m, N]", "osc_tau")
+_POS = Argument("pos", "3", "tip position in the root frame [m]")
+_ROT = Argument("rot", "3x3", "rotation root <- tip (the tip's axes in root coordinates), column-major")
+_JACOBIAN = Argument("J", "task_dim*nv", "task Jacobian in the task frame, column-major")
+_BIAS = Argument("a", "task_dim", "Jdot qd: the task acceleration at zero joint acceleration")
+_JOINT_GRAVITY = Argument("g", "nv", "joint torques that hold the robot still against gravity")
+
+FUNCTIONS: tuple[FunctionSpec, ...] = (
+    FunctionSpec("lambda", (_Q,), (_LAMBDA,), "factor",
+                 "Lambda(q) = (J M^-1 J^T)^-1, the operational-space inertia", "eqs. 37, 58, 12",
+                 lambda ref, x: (ref.lambda_,)),
+    FunctionSpec("coriolis", (_Q, _QD), (_MU,), "factor",
+                 "mu(q, qd) = Lambda (J M^-1 C qd - Jdot qd), the Coriolis/centrifugal force",
+                 "eqs. 37, 58, 62-72, 65",
+                 lambda ref, x: (ref.mu,)),
+    FunctionSpec("gravity", (_Q,), (_P,), "factor",
+                 "p(q) = Lambda J M^-1 g, the gravity force", "eqs. 37, 58, 69-72, 65",
+                 lambda ref, x: (ref.p,)),
+    FunctionSpec("jtf", (_Q, _F), (_TAU,), "none",
+                 "tau = J^T f, the joint torques that produce a tip force", "eq. 39",
+                 lambda ref, x: (ref.jacobian.T @ x["f"],)),
+    FunctionSpec("dynamics", (_Q, _QD), (_LAMBDA, _MU_BESIDE_LAMBDA, _P_BESIDE_LAMBDA), "factor",
+                 "Lambda, mu and p at once, sharing the sweeps and the factor",
+                 "eqs. 37, 58, 62-72, 12, 65",
+                 lambda ref, x: (ref.lambda_, ref.mu, ref.p)),
+    FunctionSpec("omega", (_Q,), (_OMEGA,), "none",
+                 "Omega(q) = J M^-1 J^T, the operational-space compliance (defined at every pose)",
+                 "eqs. 37, 58, 60-61",
+                 lambda ref, x: (ref.omega,)),
+    FunctionSpec("lambda_damped", (_Q, _DAMPING), (_LAMBDA_DAMPED,), "damped",
+                 "(Omega + damping 1)^-1: a damped Lambda, finite through singular poses",
+                 "eqs. 37, 58, 12",
+                 lambda ref, x: ref.damped(x["damping"])[:1]),
+    FunctionSpec("dynamics_damped", (_Q, _QD, _DAMPING), (_LAMBDA_DAMPED, _MU_BESIDE_LAMBDA, _P_BESIDE_LAMBDA),
+                 "damped",
+                 "Lambda, mu and p with (Omega + damping 1) in place of Omega",
+                 "eqs. 37, 58, 62-72, 12, 65",
+                 lambda ref, x: ref.damped(x["damping"])),
+    FunctionSpec("osc", (_Q, _QD, _A_DES, _TAU0), (_TAU_OSC,), "factor",
+                 "tau = J^T (Lambda a_des + mu + p) + (1 - J^T Jbar^T) tau0, the operational-space law",
+                 "eqs. 37, 58, 62-72, 65, 39",
+                 lambda ref, x: (ref.osc(x["a_des"], x["tau0"]),)),
+    FunctionSpec("osc_damped", (_Q, _QD, _A_DES, _TAU0, _DAMPING), (_TAU_OSC_DAMPED,), "damped",
+                 "the law with (Omega + damping 1) in place of Omega, finite through singular poses",
+                 "eqs. 37, 58, 62-72, 65, 39",
+                 lambda ref, x: (ref.osc(x["a_des"], x["tau0"], x["damping"]),)),
+    FunctionSpec("pose", (_Q,), (_POS, _ROT), "none",
+                 "the tip's position and rotation in the root frame", "eq. 2 (forward kinematics)",
+                 lambda ref, x: (ref.position, ref.rotation)),
+    FunctionSpec("jacobian", (_Q,), (_JACOBIAN,), "none",
+                 "J(q), the task Jacobian, by forward kinematics", "forward kinematics",
+                 lambda ref, x: (ref.jacobian,)),
+    FunctionSpec("bias_acceleration", (_Q, _QD), (_BIAS,), "none",
+                 "Jdot qd, the tip's task acceleration at zero joint acceleration", "eqs. 69-72 at qdd = 0",
+                 lambda ref, x: (ref.bias_acceleration,)),
+    FunctionSpec("joint_gravity", (_Q,), (_JOINT_GRAVITY,), "none",
+                 "g(q), the joint-space gravity torque (for a posture task)", "Newton-Euler at qd = qdd = 0",
+                 lambda ref, x: (ref.joint_gravity,)),
+)
+
+#: The catalogue by key.
+BY_KEY: dict[str, FunctionSpec] = {spec.key: spec for spec in FUNCTIONS}
+
+
+def parse_task(text: str) -> tuple[str, ...]:
+    """``x,y,z`` (any subset of TASK_AXES, put in its order), or ``position``, ``orientation``, ``all``."""
+    if text in TASK_ALIASES:
+        return TASK_ALIASES[text]
+    axes = [a.strip() for a in text.split(",") if a.strip()]
+    unknown = [a for a in axes if a not in TASK_AXES]
+    if unknown or not axes:
+        raise UsageError(f"--task '{text}': axes are {', '.join(TASK_AXES)} (or {', '.join(TASK_ALIASES)})")
+    if len(set(axes)) != len(axes):
+        raise UsageError(f"--task '{text}' names an axis twice")
+    return tuple(a for a in TASK_AXES if a in axes)
+
+
+def _one_of(what: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise UsageError(f"unknown {what} '{value}' (choose from {', '.join(choices)})")
+
+
+@dataclass(frozen=True)
+class GenerationOptions:
+    """Choices that change the generated code, checked on construction, so the Python API
+    and the command line make the same C for the same options.
+
+    ``pivot_threshold`` left at None takes the real type's default
+    (:data:`DEFAULT_PIVOT_THRESHOLD`): rounding differs by eight orders of magnitude."""
+
+    frame: str = "world"  # one of TASK_FRAMES
+    pivot_threshold: float | None = None  # relative to the largest diagonal entry of Ω; None: the real's default
+    real: str = "double"  # one of REALS
+    task: tuple[str, ...] = TASK_AXES  # the task axes, a subset of TASK_AXES in its order
+    payload: bool = False  # a runtime tip payload (10 numbers) after q in every function
+    algorithm: str = "recursive"  # one of ALGORITHMS; "naive" only as a baseline and cross-check
+    frames: str = "auto"  # one of FRAMINGS
+    functions: tuple[str, ...] = ()  # the keys of FUNCTIONS to generate; () for all of them
+    stage_operations: int = STAGE_OPERATIONS  # longer functions are cut into stages (split.py); 0: never
+
+    def __post_init__(self) -> None:
+        _one_of("task frame", self.frame, TASK_FRAMES)
+        _one_of("real type", self.real, REALS)
+        _one_of("algorithm", self.algorithm, ALGORITHMS)
+        _one_of("internal frames", self.frames, FRAMINGS)
+        object.__setattr__(self, "task", tuple(self.task))
+        object.__setattr__(self, "functions", tuple(self.functions))
+        if not self.task or any(a not in TASK_AXES for a in self.task) or \
+                list(self.task) != [a for a in TASK_AXES if a in self.task]:
+            raise UsageError(f"task {','.join(self.task)}: a non-empty subset of {','.join(TASK_AXES)} in that order")
+        unknown = [key for key in self.functions if key not in BY_KEY]
+        if unknown:
+            raise UsageError(f"--functions: unknown {', '.join(unknown)} (choose from {', '.join(BY_KEY)})")
+        if self.pivot_threshold is None:
+            object.__setattr__(self, "pivot_threshold", DEFAULT_PIVOT_THRESHOLD[self.real])
+        if not 0.0 <= self.pivot_threshold < 1.0:
+            raise UsageError(f"--pivot-threshold {self.pivot_threshold} must be in [0, 1)")
+        if self.stage_operations < 0 or 0 < self.stage_operations < MIN_STAGE_OPERATIONS:
+            raise UsageError(f"--stage-operations {self.stage_operations}: give 0 (never cut) or at least "
+                             f"{MIN_STAGE_OPERATIONS}")
+
+    @property
+    def task_dim(self) -> int:
+        return len(self.task)
+
+    @property
+    def task_indices(self) -> list[int]:
+        return [TASK_AXES.index(axis) for axis in self.task]
+
+    def specs(self) -> tuple[FunctionSpec, ...]:
+        """FUNCTIONS as generated with these options: the chosen ones, in FUNCTIONS' order;
+        with a runtime payload, every function takes it right after ``q``."""
+        specs = tuple(spec for spec in FUNCTIONS if not self.functions or spec.key in self.functions)
+        if not self.payload:
+            return specs
+        return tuple(replace(spec, inputs=(spec.inputs[0], PAYLOAD, *spec.inputs[1:])) for spec in specs)
+
+
+def argument_shape(size: str, nq: int, nv: int, task_dim: int) -> list[int]:
+    """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``."""
+    shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3], "10": [10],
+              "task_dim^2": [task_dim, task_dim], "task_dim*nv": [task_dim, nv], "3x3": [3, 3], "scalar": []}
+    return shapes[size]
+
+
+def casadi_name(prefix: str, key: str) -> str:
+    """CasADi's name for a function: a letter first, no consecutive underscores (CasADi's
+    rule, stricter than C's). It is static in the generated C, so only needs to be unique there."""
+    words = [w for w in prefix.split("_") if w]
+    return "_".join(["osc", *words, key])
+
+
+def size_words(size: str, name: str) -> str:
+    """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM``: an argument's size as the header says it."""
+    NAME = name.upper()
+    words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
+             "3": "3", "10": "10", "3x3": "3 * 3", "scalar": "by value"}
+    return words.get(size, f"{NAME}_{size.upper()}")
+
+
+def c_signature(spec: FunctionSpec, name: str, real: str = "double") -> str:
+    """``int NAME_key(const double *q, ..., double *out)``: the header's prototype."""
+    params = [f"{real} {a.name}" if a.scalar else f"const {real} *{a.name}" for a in spec.inputs]
+    params += [f"{real} *{a.name}" for a in spec.outputs]
+    return f"int {name}_{spec.key}({', '.join(params)})"
+
+
+def api_reference() -> str:
+    """``docs/api.md``: the C API, one section per catalogue entry (checked by the golden test)."""
+    lines = [
+        "# C API reference",
+        "",
+        "Every function a generated folder can hold, for a robot prefix `NAME` (the `--name`",
+        "option; `double` is `float` in a `--real float` build). This page is made from the",
+        "function catalogue, `osc_codegen/catalog.py`, by `python tests/update_golden.py`; a",
+        "test fails when it is out of date. With `--payload`, every function takes",
+        "`const double *payload` (10 numbers) right after `q`. Arrays are column-major;",
+        "`NAME_NQ`, `NAME_NV` and `NAME_TASK_DIM` are defined in `NAME.h`. Conventions: [conventions.md](conventions.md).",
+        "",
+        "| function | computes | paper |",
+        "|---|---|---|",
+    ]
+    lines += [f"| [`NAME_{s.key}`](#name_{s.key}) | {s.summary.replace('|', '/')} | {s.equations} |" for s in FUNCTIONS]
+    for spec in FUNCTIONS:
+        lines += ["", f"## NAME_{spec.key}", "", "```c", c_signature(spec, "NAME") + ";", "```", "",
+                  f"{spec.summary} [{spec.equations}].", "",
+                  "| argument | direction | size | meaning |", "|---|---|---|---|"]
+        lines += [f"| `{a.name}` | {direction} | {size_words(a.size, 'NAME')} | {a.doc.replace('|', '/')} |"
+                  for direction, group in (("in", spec.inputs), ("out", spec.outputs)) for a in group]
+        binding_args = ", ".join(_binding_parameter(a) for a in spec.inputs)
+        lines += ["", f"Returns {RETURNS[spec.check]}. Compared with Pinocchio {_COMPARED_WORDS[spec.compared_where]}.",
+                  f"Python: `robot.{spec.method}({binding_args})`."]
+    return "\n".join(lines) + "\n"
+
+
+_COMPARED_WORDS = {
+    "always": "at every sampled pose",
+    "well_conditioned": "where cond(Omega) <= 1e6",
+    "damped_well_conditioned": "where cond(Omega + damping 1) <= 1e6",
+}
+
+
+def _binding_parameter(a: Argument) -> str:
+    if a.default is None:
+        return a.name
+    return f"{a.name}=None" if a.default == "zeros" else f"{a.name}={a.default!r}"

@@ -1,0 +1,116 @@
+"""The command-line options shared by ``osc-codegen`` and its ``verify`` subcommand,
+and their parsing into the model's and the generator's inputs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from .errors import UsageError
+from .examples import EXAMPLES
+from .model import ROUND_OFF, RobotSpec
+
+
+def model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
+    """The options that shape the robot model; without ``defaults`` an option left out is
+    None (``verify`` then takes it from the folder's manifest)."""
+    p.add_argument("--tip", help="the frame (link, joint or other frame) whose task space is computed")
+    p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
+                   help="joints held rigid at 0 or at V (rad or m); joints off the chain are locked too, "
+                   "unless --free-branches")
+    p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81) if defaults else None,
+                   metavar=("GX", "GY", "GZ"), help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
+    p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=ROUND_OFF if defaults else None,
+                   metavar="TOL",
+                   help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
+                   "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
+                   "saves operations where a URDF writes right angles with a truncated pi; changes the "
+                   "model by at most TOL. " + (
+                       f"Without the option TOL is {ROUND_OFF:g}, the round-off of the URDF's own numbers "
+                       "(pi/2 written to full precision is exact); 0 keeps every constant as Pinocchio "
+                       "computes it" if defaults else "Default: the tolerance in the folder's manifest"))
+    p.add_argument("--tip-offset", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
+                   "in the tip frame (a tool centre point not in the URDF)")
+    p.add_argument("--armature", nargs="+", action="extend", default=[], metavar="J=V|FILE.json",
+                   help="reflected rotor inertia [kg m^2, or kg for a prismatic joint] added to each "
+                   "named joint (Pinocchio's model.armature); or a JSON file {joint: value}")
+    p.add_argument("--free-branches", action="store_true", default=False if defaults else None,
+                   help="keep the joints off the chain to the tip free (default: locked at 0): they "
+                   "follow the chain's joints in q, qd and tau, in the URDF's depth-first order")
+    p.add_argument("--floating-base", action="store_true", default=False if defaults else None,
+                   help="put a free 6-DOF joint under the root link (Pinocchio's free-flyer): q starts "
+                   "with x y z qx qy qz qw, qd with the base's linear and angular velocity in its axes; "
+                   "a URDF floating joint at the root does the same")
+
+
+def function_keys(text: str | None) -> tuple[str, ...]:
+    if text is None:
+        return ()
+    keys = tuple(k.strip() for k in text.split(",") if k.strip())
+    if not keys:
+        raise UsageError("--functions needs at least one function name")
+    return keys
+
+
+def task_text(args: argparse.Namespace) -> str:
+    if args.task is not None:
+        return args.task
+    return EXAMPLES[args.example].task if args.example else "all"
+
+
+def robot_spec(args: argparse.Namespace) -> RobotSpec:
+    locks = tuple(parse_lock(item) for item in args.lock)
+    gravity = tuple(float(g) for g in args.gravity)
+    offset = tuple(args.tip_offset) if args.tip_offset else ()
+    armature = parse_armature(args.armature)
+    snap = float(args.snap_angles)
+    if not 0.0 <= snap < 1e-3:
+        raise UsageError(f"--snap-angles {snap}: the tolerance must be in [0, 1e-3)")
+    if args.example:
+        if args.urdf is not None:
+            raise UsageError("give either a URDF file or --example, not both")
+        example = EXAMPLES[args.example].spec()
+        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap,
+                         offset, armature, args.free_branches or example.free_branches,
+                         args.floating_base or example.floating_base)
+    if args.urdf is None:
+        raise UsageError("a URDF file (or --example NAME) is required")
+    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap, offset, armature, args.free_branches,
+                     args.floating_base)
+
+
+def parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:
+    """``J=V`` pairs and JSON files ``{"joint": value}``, in the order given."""
+    pairs: list[tuple[str, float]] = []
+    for item in items:
+        if "=" not in item:
+            path = Path(item)
+            try:
+                table = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as err:
+                raise UsageError(f"--armature {item}: not J=VALUE and not a readable JSON file ({err})") from err
+            if not isinstance(table, dict):
+                raise UsageError(f"--armature {item}: the JSON file must hold an object {{joint: value}}")
+            entries = list(table.items())
+        else:
+            entries = [tuple(item.split("=", 1))]
+        for joint, value in entries:
+            try:
+                pairs.append((str(joint), float(value)))
+            except (TypeError, ValueError) as err:
+                raise UsageError(f"--armature {joint}: '{value}' is not a number") from err
+    return tuple(pairs)
+
+
+def parse_lock(item: str) -> tuple[str, float | None]:
+    joint, sep, value = item.partition("=")
+    if not joint:
+        raise UsageError(f"--lock '{item}': no joint name")
+    if not sep:
+        return joint, None
+    try:
+        return joint, float(value)
+    except ValueError as err:
+        raise UsageError(f"--lock '{item}': '{value}' is not a number") from err

@@ -1,0 +1,91 @@
+"""What the tests share: the robots they run on, a generator that makes and compiles each
+robot once per run, and the comparison with Pinocchio at the suite's one tolerance.
+(conftest.py holds only fixtures.)"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+from osc_codegen.catalog import STAGE_OPERATIONS, TASK_AXES, GenerationOptions, parse_task
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.model import LoadedRobot, RobotSpec, c_identifier, load_robot
+from osc_codegen.output import write_folder
+from osc_codegen.reference import Reference
+from osc_codegen.render import Package, generate_package
+from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
+from osc_codegen.verify import TOLERANCE as TOLERANCES
+
+REPO = Path(__file__).resolve().parent.parent
+ROBOTS = ("panda", "ur5")  # the core issue's pair: every check runs on them
+STAGED = "panda_staged"  # Panda cut into stages of 1000 operations: the C checks run on it too
+FRAMES = ("world", "local")
+
+
+@dataclass(frozen=True)
+class Generated:
+    robot: LoadedRobot
+    package: Package
+    folder: Path
+    library: GeneratedLibrary
+    reference: Reference
+
+
+class Generator:
+    """Generates a robot once per run (:meth:`package`, for the tests that read text) and
+    writes and compiles it with gcc under the strict flags once (:meth:`example`, :meth:`spec`)."""
+
+    def __init__(self, root: Path):
+        self.root = root
+
+    def package(self, robot: str) -> Package:
+        """An example robot's package as ``osc-codegen --example ROBOT`` makes it: text only."""
+        example = EXAMPLES[robot]
+        return self._generate(example.spec(), "world", parse_task(example.task), False, "recursive", "auto",
+                              STAGE_OPERATIONS)[2]
+
+    @functools.lru_cache(maxsize=None)
+    def example(self, robot: str, frame: str = "world", optimisation: str = "-O2") -> Generated:
+        if robot == STAGED:  # Panda with every long function cut into stages (split.py)
+            return self.spec(EXAMPLES["panda"].spec(), frame, f"{robot}_{frame}", optimisation=optimisation,
+                             stage_operations=1000)
+        example = EXAMPLES[robot]
+        return self.spec(example.spec(), frame, f"{robot}_{frame}", parse_task(example.task), optimisation)
+
+    @functools.lru_cache(maxsize=None)
+    def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
+             optimisation: str = "-O2", payload: bool = False, algorithm: str = "recursive",
+             frames: str = "auto", stage_operations: int = STAGE_OPERATIONS) -> Generated:
+        robot, options, package = self._generate(spec, frame, task, payload, algorithm, frames, stage_operations)
+        folder = self.root / label
+        write_folder(folder, package.files)
+        library = GeneratedLibrary(compile_shared(folder, package.name, self.root / f"{label}_build" /
+                                                  f"lib{package.name}.so", "gcc", (*STRICT_FLAGS, optimisation)),
+                                   package.manifest)
+        return Generated(robot, package, folder, library, Reference.of(robot, options))
+
+    @functools.lru_cache(maxsize=None)
+    def _generate(self, spec: RobotSpec, frame: str, task: tuple[str, ...] = TASK_AXES, payload: bool = False,
+                  algorithm: str = "recursive", frames: str = "auto",
+                  stage_operations: int = STAGE_OPERATIONS) -> tuple[LoadedRobot, GenerationOptions, Package]:
+        robot = load_robot(spec)
+        options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, frames=frames,
+                                    stage_operations=stage_operations)
+        return robot, options, generate_package(robot, options, c_identifier(robot.chain.name))
+
+
+#: Every function within this relative error of Pinocchio where cond(Ω) ≤ 1e6 (verify's own bound).
+TOLERANCE = TOLERANCES["double"]
+
+
+def assert_matches_pinocchio(g: Generated, samples: int, seed: int = 0):
+    """Every function of ``g`` against Pinocchio at ``samples`` random poses: no failed call,
+    at least half the poses well-conditioned, every error within :data:`TOLERANCE`."""
+    from osc_codegen.verify import compare_with_pinocchio
+
+    result = compare_with_pinocchio(g.library, g.reference, samples, seed=seed)
+    assert result.samples - result.ill_conditioned >= samples // 2, result
+    assert not result.failed_calls, result.failed_calls
+    assert max(result.max_error.values()) <= TOLERANCE, result.max_error
+    return result
