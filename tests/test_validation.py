@@ -14,7 +14,7 @@ from osc_codegen import validate
 from osc_codegen.cli import main
 from osc_codegen.examples import example_urdf
 from osc_codegen.model import list_frames
-from osc_codegen.verify import STRICT_FLAGS
+from osc_codegen.runtime import STRICT_FLAGS
 from urdfs import random_chain
 
 GOOD = random_chain(6, seed=21)
