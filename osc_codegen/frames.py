@@ -1,4 +1,4 @@
-"""Internal frames: a Denavit–Hartenberg-like re-parametrisation of the chain (issue 4).
+"""Internal frames: a Denavit–Hartenberg-like re-parametrisation of the chain.
 
 Each body's internal frame may be turned about its joint axis ``z`` and slid
 along it, ``F_i' = F_i C_i`` with ``C_i = (R_z(φ_i), d_i e_z)``: ``C_i`` commutes

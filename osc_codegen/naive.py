@@ -1,4 +1,4 @@
-"""The naive route, for comparison only (issue 4): what a controller computes today.
+"""The naive route, for comparison only: what a controller computes today.
 
 The task Jacobian by forward kinematics (recursions.task_jacobian), the joint-space mass matrix by the
 composite-rigid-body algorithm (O(n²)), its square-root-free Cholesky factor

@@ -1,7 +1,7 @@
 """Stage 2: the recursions of Kreutz-Delgado, Jain and Rodriguez (IJRR 1992).
 
 Bodies are numbered from the base (1..n) as in Featherstone; the paper numbers
-them from the tip. ``../shared/design/recursions.md`` maps one onto the other.
+them from the tip; docs/design.md, "Conventions and notation", maps one onto the other.
 Every function takes the :class:`~osc_codegen.model.Chain` and CasADi symbols
 and returns expressions; nothing else happens here.
 
@@ -80,7 +80,7 @@ def link_transforms(chain: Chain, q: ca.SX, one=1.0) -> Kinematics:
     permutation) the two factors are applied in turn, so that each keeps its zeros and the
     joint's turn its structure; where it is dense they are multiplied out
     (_dense_rotation). Chosen per body, this beat tracing every body one way or the other
-    and keeping the cheaper on every robot and random chain tried (16 December 2026).
+    and keeping the cheaper on every robot and random chain tried.
     ``q`` is the whole coordinate vector (the floating base's 7 first, where there is
     one); ``one`` as in articulated_inertias."""
     X = []
@@ -291,7 +291,7 @@ class Columns:
     column ``y_k = S_k`` at body k, then ``y_k ← τ̄_i X_i y_k`` (``τ̄_i = 1 − S_i u_iᵀ``, whose
     one non-unit row is ``g_i``, tau_bar_row) at each body i after it: the step of eq. 58 is a
     congruence, so it moves each rank-one term, and adds body i's. Moving a few columns costs
-    less than moving the dense 6×6 (Panda: ``lambda`` 2,398 → 2,136 operations, UR5 1,216 → 942)."""
+    less than moving the dense 6×6 (docs/operation-counts.md has the measured savings)."""
 
     y: tuple[Vec6, ...] = ()
     d: tuple[ca.SX, ...] = ()

@@ -1,8 +1,9 @@
-"""Pinocchio's numbers for the same quantities, the naive way (design note, section 6).
+"""Pinocchio's numbers for the same quantities, the naive way (docs/design.md, "How each
+number is checked against Pinocchio").
 
 ``J = computeFrameJacobian``, ``M = crba`` (symmetrised), ``J̇`` from
 ``computeJointJacobiansTimeVariation``, ``C q̇ = nonLinearEffects − gravity``,
-then the formulas of section 1. Used only to check the generated code.
+then the formulas of docs/design.md, "Λ, μ and p from the factor of Ω (eqs. 12, 65)". Used only to check the generated code.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .model import frame_id
 
 _FRAMES = {"world": "LOCAL_WORLD_ALIGNED", "local": "LOCAL"}
 
@@ -63,8 +66,6 @@ class Reference:
         self._pin = pin
         self.model = model
         self.data = model.createData()
-        from .model import frame_id
-
         self.frame_id = frame_id(model, tip)
         self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
         self.rows = list(range(6)) if task_rows is None else list(task_rows)

@@ -1,4 +1,4 @@
-"""Long functions as a chain of stages, so that the C compiler's time stays linear (issue 4).
+"""Long functions as a chain of stages, so that the C compiler's time stays linear.
 
 A traced function is one straight-line block of tens of thousands of operations
 for a long chain. gcc's register allocation is quadratic in such a block (a

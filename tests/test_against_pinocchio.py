@@ -1,6 +1,6 @@
 """Every generated function against Pinocchio, at many random configurations.
 
-Measure (issue 2): relative error of one call, Frobenius norm of the difference
+Measure: relative error of one call, Frobenius norm of the difference
 over that of Pinocchio's value; at most 1e-9 wherever cond(Ω) ≤ 1e6. Beyond
 that, the error is allowed to grow as cond(Ω)·ε, and is checked as such.
 """

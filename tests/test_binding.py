@@ -1,4 +1,4 @@
-"""``osc_codegen.load(DIR)``: the generated folder from Python (issue 6)."""
+"""``osc_codegen.load(DIR)``: the generated folder from Python."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The law ``NAME_osc`` is a controller: the plant's task acceleration under its torque
-is the commanded one, whatever the posture torque (issue 6), and it costs less than the
+is the commanded one, whatever the posture torque, and it costs less than the
 functions it replaces called one after the other."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The closed loop (issue 6): the generated law, through the binding, tracks a
+"""The closed loop: the generated law, through the binding, tracks a
 figure-eight on Pinocchio's forward dynamics within the README's bound, and the
 bound is tight enough to catch a law with a term dropped."""
 

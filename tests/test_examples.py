@@ -1,4 +1,4 @@
-"""examples/: the controller skeleton and the CI drift check, against the committed panda folder (issue 6)."""
+"""examples/: the controller skeleton and the CI drift check, against the committed panda folder."""
 
 from __future__ import annotations
 

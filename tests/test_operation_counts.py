@@ -1,4 +1,4 @@
-"""Operation counts (issue 4): deterministic, so they are checked here; timings are not
+"""Operation counts: deterministic, so they are checked here; timings are not
 (benchmarks/run.py measures those). The naive route is the baseline the recursions are
 measured against, and a cross-check of the numbers."""
 

@@ -1,4 +1,4 @@
-"""``--payload``: the tip body's extra inertia as a runtime input of every function (issue 6)."""
+"""``--payload``: the tip body's extra inertia as a runtime input of every function."""
 
 from __future__ import annotations
 

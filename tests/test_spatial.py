@@ -1,4 +1,4 @@
-"""The spatial algebra's structured shortcuts (issue 4) agree with the dense products they
+"""The spatial algebra's structured shortcuts agree with the dense products they
 replace; the end-to-end numbers are checked against Pinocchio elsewhere."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``osc-codegen verify DIR --urdf URDF``: the Pinocchio comparison on an existing folder (issue 6)."""
+"""``osc-codegen verify DIR --urdf URDF``: the Pinocchio comparison on an existing folder."""
 
 from __future__ import annotations
 
