@@ -244,7 +244,8 @@ def check_structure(root: Node, path: Path) -> None:
                 raise _error(f"{path}:{(node or joint).line}: joint '{_shown(name)}' has no <{end} link=...>: "
                              f"a joint names its {end} link")
             if link not in link_names:
-                raise _error(f"{path}:{node.line}: joint '{_shown(name)}' names unknown {end} link '{_shown(link)}'")
+                raise _error(f"{path}:{node.line}: joint '{_shown(name)}' names unknown {end} link '{_shown(link)}'"
+                             + _look_alike(link, link_names))
             ends[end] = link
         if ends["child"] in parent_of:
             first = parent_of[ends["child"]].attrib["name"]
@@ -345,7 +346,9 @@ def _number(word: str, where: str) -> float:
     try:
         value = float(word)
     except ValueError:
-        raise _error(f"{where}: '{_shown(word)}' is not a number") from None
+        odd = next((c for c in word if not (c.isascii() and c.isprintable())), None)
+        why = f" ({_character(odd)} has no place in one)" if odd is not None else ""
+        raise _error(f"{where}: '{_shown(word)}' is not a number{why}") from None
     if not math.isfinite(value):
         raise _error(f"{where}: '{_shown(word)}' is not finite")
     odd = next((c for c in word if c not in "0123456789+-.eE"), None)
@@ -374,6 +377,9 @@ def _check_bound(node: Node, key: str, words: list[str], values: list[float], bo
     units = f" {unit}" if unit else ""
     if what == "a mass" and values[0] < 0.0:
         raise _error(f"{where}: negative mass; a mass is at least 0 (and at most {_amount(limit)} kg)")
+    if what == "a mass" and values[0] > limit:
+        raise _error(f"{where}: {words[0]} is out of range: a mass must be within 0 and {_amount(limit)} kg "
+                     "(see docs/validation.md)")
     for word, value in zip(words, values):
         if abs(value) > limit:
             raise _error(f"{where}: {word} is out of range: {what} must be within ±{_amount(limit)}{units} "
@@ -518,11 +524,16 @@ def _check_joint_elements(joint: Node, path: Path) -> None:
         if missing:
             raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has no {' and no '.join(missing)}: "
                          "URDF requires both (the generated code does not use them; any finite value will do)")
+        for key in ("effort", "velocity"):
+            if float(limit.attrib[key]) < 0.0:
+                raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has a negative {key} "
+                             f"{limit.attrib[key]}: it is a bound on |{key}|, at least 0")
         if kind in ("revolute", "prismatic"):
             lower, upper = (float(limit.attrib.get(k, "0")) for k in ("lower", "upper"))
             if lower > upper:
-                raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has lower {limit.attrib['lower']} "
-                             f"above upper {limit.attrib['upper']}")
+                shown = {k: limit.attrib.get(k, "0 (the default)") for k in ("lower", "upper")}
+                raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has lower {shown['lower']} "
+                             f"above upper {shown['upper']}")
     mimic = joint.find("mimic")
     if mimic is not None and "joint" not in mimic.attrib:
         raise _error(f"{path}:{mimic.line}: the <mimic> of joint '{name}' names no joint=...")
@@ -551,6 +562,16 @@ def _check_numbers(root: Node, path: Path) -> None:
         for key, count in _NUMERIC.get(node.tag, {}).items():
             if key in node.attrib:
                 _check_number_list(node, key, count, path, f"of {node.owner()}")
+
+
+def _look_alike(name: str, names: set[str]) -> str:
+    """``; a link is named 'x '`` where one of ``names`` differs from ``name`` only in case,
+    spaces or invisible characters (empty otherwise)."""
+    def key(text: str) -> str:
+        return "".join(c for c in text if c.isprintable() and not c.isspace() and c != "\u200b").casefold()
+
+    alike = sorted(n for n in names if n != name and key(n) == key(name))
+    return f"; a link is named '{_shown(alike[0])}' (case, spaces or invisible characters differ)" if alike else ""
 
 
 def _unique_names(nodes: list[Node], kind: str, path: Path) -> set[str]:

@@ -358,7 +358,7 @@ def test_negative_mass_names_the_link_and_its_line(capfd, tmp_path):
 
 
 @pytest.mark.parametrize("old, new, words", [
-    ('value="1.219"', 'value="2e6"', "a mass must be within ±1e6 kg"),
+    ('value="1.219"', 'value="2e6"', "a mass must be within 0 and 1e6 kg"),
     ('izz="0.21942"', 'izz="1e7"', "an inertia entry must be within ±1e6 kg m^2"),
     ('rpy="0 0 0"', 'rpy="0 1e10 0"', "an angle must be within ±1e3 rad"),
 ])
