@@ -19,8 +19,9 @@ def model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
     p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
                    help="joints held rigid at 0 or at V (rad or m); joints off the chain are locked too, "
                    "unless --free-branches")
-    p.add_argument("--gravity", nargs=3, type=float, default=(0.0, 0.0, -9.81) if defaults else None,
-                   metavar=("GX", "GY", "GZ"), help="gravity in the root frame [m/s^2] (default 0 0 -9.81)")
+    p.add_argument("--gravity", nargs=3, type=float, default=None, metavar=("GX", "GY", "GZ"),
+                   help="gravity in the root frame [m/s^2] (default: an MJCF file's <option gravity>, else "
+                   "0 0 -9.81" + ("" if defaults else "; for verify, the folder's manifest") + ")")
     p.add_argument("--snap-angles", type=float, nargs="?", const=1e-9, default=ROUND_OFF if defaults else None,
                    metavar="TOL",
                    help="replace constant rotations whose entries are all within TOL (default 1e-9) of "
@@ -62,7 +63,7 @@ def task_text(args: argparse.Namespace) -> str:
 
 def robot_spec(args: argparse.Namespace) -> RobotSpec:
     locks = tuple(parse_lock(item) for item in args.lock)
-    gravity = tuple(float(g) for g in args.gravity)
+    gravity = tuple(float(g) for g in args.gravity) if args.gravity is not None else None
     offset = tuple(args.tip_offset) if args.tip_offset else ()
     armature = parse_armature(args.armature)
     snap = float(args.snap_angles)

@@ -37,7 +37,6 @@ def verify(argv: list[str]) -> int:
 
     from .catalog import GenerationOptions
     from .model import load_robot
-    from .reference import Reference
     from .runtime import GeneratedLibrary, build_library, read_manifest
     from .verify import COND_MAX, TOLERANCE, compare_with_pinocchio
 
@@ -57,8 +56,26 @@ def verify(argv: list[str]) -> int:
         raise UsageError("--samples must be at least 1")
     options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
-    result = compare_with_pinocchio(library, Reference.of(robot, options), args.samples, args.seed, cond_max)
-    return _print_verification(args.folder, spec.urdf, manifest, result, tolerance, cond_max)
+    reference, against = _reference(robot, options, manifest)
+    result = compare_with_pinocchio(library, reference, args.samples, args.seed, cond_max)
+    return _print_verification(args.folder, spec.urdf, manifest, result, tolerance, cond_max, against)
+
+
+def _reference(robot, options, manifest: dict):
+    """MuJoCo's own dynamics for a package of an MJCF file (what a MuJoCo user simulates),
+    Pinocchio's for a URDF, for a runtime payload, and for a floating base the file does not
+    have (``--floating-base``): the reference and its name."""
+    if robot.mujoco is not None and not manifest.get("payload"):
+        import mujoco
+
+        from .reference_mujoco import MujocoReference
+
+        return MujocoReference(robot, options), f"MuJoCo {mujoco.__version__} (its compiled model)"
+    import pinocchio as pin
+
+    from .reference import Reference
+
+    return Reference.of(robot, options), f"Pinocchio {pin.__version__}"
 
 
 def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
@@ -83,10 +100,9 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
     )
 
 
-def _print_verification(folder: Path, urdf: Path, manifest: dict, result, tolerance: float, cond_max: float) -> int:
-    import pinocchio as pin
-
-    print(f"verify {folder} against Pinocchio {pin.__version__} ({urdf.name}): "
+def _print_verification(folder: Path, urdf: Path, manifest: dict, result, tolerance: float, cond_max: float,
+                        against: str) -> int:
+    print(f"verify {folder} against {against} ({urdf.name}): "
           f"{result.samples} random configurations")
     print(f"  tip {manifest['tip']}, frame {manifest['frame']}, task {','.join(manifest['task'])}, "
           f"{manifest.get('real', 'double')}; {result.ill_conditioned} poses with cond(Omega) > {cond_max:g} "

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import mjcf as mjcf_model
 from . import validate
 from .errors import ModelError
 
@@ -193,7 +194,7 @@ class RobotSpec:
     urdf: Path
     tip: str
     locks: tuple[tuple[str, float | None], ...] = ()
-    gravity: Vector3 = (0.0, 0.0, -9.81)
+    gravity: Vector3 | None = None  # None: an MJCF file's own, else STANDARD_GRAVITY
     snap_tolerance: float = ROUND_OFF  # constants this near exact are exact (snap_rotation); 0: as parsed
     tip_offset: tuple[float, ...] = ()  # x y z roll pitch yaw of the task frame in the tip frame
     armature: tuple[tuple[str, float], ...] = ()  # (joint, reflected rotor inertia)
@@ -215,6 +216,8 @@ class LoadedRobot:
     spec: RobotSpec
     urdf_name: str
     urdf_sha256: str
+    gravity_source: str = "default"  # "option", "file" (an MJCF <option gravity>) or "default"
+    mujoco: object = None  # mjcf.CompiledMjcf for an MJCF file (its MuJoCo model, for verify), else None
 
 
 def c_identifier(name: str) -> str:
@@ -235,13 +238,17 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     validate.check_structure(root, spec.urdf)
     coupled = validate.coupled_joints(root)
     mjcf = validate.is_mjcf(root)
-    model = _parse(text, spec.urdf, mjcf=mjcf, root=root)
+    model, compiled = _read_model(text, spec.urdf, root, mjcf)
+    gravity, gravity_source = _gravity(spec, compiled)
     floating = _floating_root(model)
     if spec.floating_base and not floating:
-        model = _parse(text, spec.urdf, free_flyer=True, mjcf=mjcf, root=root)
-        floating = True
+        # A free joint the file does not have: MuJoCo's model of the file is then not this robot.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # said once, on the first reading
+            model, _ = _read_model(text, spec.urdf, root, mjcf, free_flyer=True)
+        compiled, floating = None, True
     base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
-    model.gravity.linear = np.array(spec.gravity, dtype=float)
+    model.gravity.linear = np.array(gravity, dtype=float)
 
     tip_frame = _find_frame(model, spec.tip, spec.urdf)
     tip_joint = model.frames[tip_frame].parentJoint
@@ -264,11 +271,13 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     _rename_shadowed_frames(model)
     tip = model.frames[tip_frame].name  # the user's name, or it with '#body' where a joint shares it
     reduced = _reduce(model, locked_ids, q_ref)
-    reduced.gravity.linear = np.array(spec.gravity, dtype=float)
+    reduced.gravity.linear = np.array(gravity, dtype=float)
+    if compiled is not None:  # MuJoCo's armature of the joints that stay free; --armature may override it
+        _set_armature(reduced, tuple((j, v) for j, v in compiled.armature if reduced.existJointName(j)))
     _set_armature(reduced, spec.armature)
     reference_frame = _add_tip_offset(reduced, tip, spec.tip_offset)
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
-    chain = _chain_from_reduced(reduced, reference_frame, spec.gravity, locked, spec.snap_tolerance, floating)
+    chain = _chain_from_reduced(reduced, reference_frame, gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
     validate.check_bodies(chain, spec.urdf, root)
     return LoadedRobot(
@@ -278,7 +287,33 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         spec=spec,
         urdf_name=spec.urdf.name,
         urdf_sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+        gravity_source=gravity_source,
+        mujoco=compiled,
     )
+
+
+#: Gravity where neither the option nor the file gives one [m/s^2].
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)
+
+
+def _gravity(spec: RobotSpec, compiled) -> tuple[Vector3, str]:
+    """The gravity to generate with, and where it came from: ``--gravity`` (``option``), an
+    MJCF file's ``<option gravity>`` as MuJoCo compiled it (``file``), or the standard (``default``)."""
+    if spec.gravity is not None:
+        return tuple(float(g) for g in spec.gravity), "option"
+    if compiled is not None:
+        return compiled.gravity, "file"
+    return STANDARD_GRAVITY, "default"
+
+
+def _read_model(text: str, path: Path, root, mjcf: bool, free_flyer: bool = False):
+    """Pinocchio's model of the file and, for MJCF, MuJoCo's compiled model it was built from
+    (mjcf.py: an MJCF file means what MuJoCo's compiler makes of it)."""
+    if not mjcf:
+        return _parse(text, path, free_flyer=free_flyer, root=root), None
+    with _captured_output():  # MuJoCo's compiler may print warnings of its own
+        compiled = mjcf_model.pinocchio_model(path, free_flyer=free_flyer)
+    return compiled.model, compiled
 
 
 def _floating_root(model) -> bool:
@@ -291,7 +326,7 @@ def list_frames(urdf: Path) -> list[str]:
     text = validate.read_urdf(urdf)
     root = validate.parse_xml(text, urdf)
     validate.check_structure(root, urdf)
-    model = _parse(text, urdf, mjcf=validate.is_mjcf(root), root=root)
+    model, _ = _read_model(text, urdf, root, validate.is_mjcf(root))
     return [f.name for f in model.frames if f.name != "universe"]
 
 
@@ -299,10 +334,9 @@ def list_frames(urdf: Path) -> list[str]:
 # Reading and checking
 
 
-def _parse(text: str, path: Path, free_flyer: bool = False, mjcf: bool = False, root=None):
-    """Pinocchio's model of a URDF (from the checked text) or an MJCF file (from its path,
-    so that its ``<include>`` files are found); with ``free_flyer``, under a free joint
-    named ``root_joint``.
+def _parse(text: str, path: Path, free_flyer: bool = False, root=None):
+    """Pinocchio's model of a URDF (from the checked text); with ``free_flyer``, under a free
+    joint named ``root_joint``.
 
     What the C++ parsers print (urdfdom's ``Error:`` lines on stderr) is captured at the
     file-descriptor level and never reaches the terminal; an ``Error:`` line is a refusal
@@ -311,10 +345,6 @@ def _parse(text: str, path: Path, free_flyer: bool = False, mjcf: bool = False, 
     import pinocchio as pin
 
     def build():
-        if mjcf:
-            if free_flyer:
-                return pin.buildModelFromMJCFAndRootJoint(str(path), pin.JointModelFreeFlyer(), "root_joint")
-            return pin.buildModelFromMJCF(str(path))
         return pin.buildModelFromXML(text, pin.JointModelFreeFlyer()) if free_flyer else pin.buildModelFromXML(text)
 
     failure: Exception | None = None
@@ -328,7 +358,7 @@ def _parse(text: str, path: Path, free_flyer: bool = False, mjcf: bool = False, 
         return model
     where = _culprit_line(errors, root, path) if errors else f"{path}"
     if errors:
-        reader = "Pinocchio's MJCF reader" if mjcf else "urdfdom, Pinocchio's URDF reader,"
+        reader = "urdfdom, Pinocchio's URDF reader,"
         raise ModelError(f"{where}: {reader} refuses it: {errors[0]}") from failure
     first = str(failure).strip().splitlines()[0] if str(failure).strip() else type(failure).__name__
     raise ModelError(f"{where}: Pinocchio cannot parse it ({validate._shown(first, 200)})") from failure

@@ -140,6 +140,12 @@ class Reference:
             self.model.inertias[self._tip_joint] = base
 
     def _values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
+        return assemble(*self.joint_space(q, qd))
+
+    def joint_space(self, q: np.ndarray, qd: np.ndarray):
+        """``(J, M, J̇ q̇, h, g, position, rotation)`` at ``(q, q̇)`` in osc-codegen's order: the
+        task rows of the Jacobian, the mass matrix, the bias acceleration, ``h = C q̇ + g``,
+        ``g``, and the task frame's placement in the root frame."""
         pin, model, data = self._pin, self.model, self.data
         J = self.jacobian(q)
         q, v = self.pinocchio_q(q), self.pinocchio_v(qd)
@@ -151,18 +157,9 @@ class Reference:
         dJ = self._columns(pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf))[self.rows][:, perm]
         h = pin.nonLinearEffects(model, data, q, v)[perm]
         g = pin.computeGeneralizedGravity(model, data, q)[perm]
-        Minv_JT = np.linalg.solve(M, J.T)
-        omega = J @ Minv_JT
-        omega = 0.5 * (omega + omega.T)
-        lam = np.linalg.pinv(omega, hermitian=True)
-        lam = 0.5 * (lam + lam.T)
-        JMinv = Minv_JT.T
-        velocity_bias = JMinv @ (h - g) - dJ @ qd
-        gravity_bias = JMinv @ g
         pin.updateFramePlacements(model, data)
         placement = data.oMf[self.frame_id]
-        return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias,
-                               M, h, g, dJ @ qd, placement.translation.copy(), placement.rotation.copy())
+        return J, M, dJ @ qd, h, g, placement.translation.copy(), placement.rotation.copy()
 
     @staticmethod
     def random_payload(rng: np.random.Generator) -> np.ndarray:
@@ -191,3 +188,19 @@ class Reference:
             quaternion = rng.normal(size=4)
             q[0:3], q[3:7] = rng.uniform(-1.0, 1.0, 3), quaternion / np.linalg.norm(quaternion)
         return q
+
+
+def assemble(J: np.ndarray, M: np.ndarray, bias_acceleration: np.ndarray, h: np.ndarray, g: np.ndarray,
+             position: np.ndarray, rotation: np.ndarray) -> ReferenceValues:
+    """The operational-space quantities from the joint-space ones, the textbook way:
+    ``Ω = J M⁻¹ Jᵀ``, ``Λ = Ω⁺``, ``μ = Λ (J M⁻¹ (h − g) − J̇ q̇)``, ``p = Λ J M⁻¹ g``."""
+    Minv_JT = np.linalg.solve(M, J.T)
+    omega = J @ Minv_JT
+    omega = 0.5 * (omega + omega.T)
+    lam = np.linalg.pinv(omega, hermitian=True)
+    lam = 0.5 * (lam + lam.T)
+    JMinv = Minv_JT.T
+    velocity_bias = JMinv @ (h - g) - bias_acceleration
+    gravity_bias = JMinv @ g
+    return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias,
+                           M, h, g, bias_acceleration, position, rotation)

@@ -230,6 +230,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "tip": chain.tip,
         "frame": options.frame,
         "gravity": list(chain.gravity),
+        "gravity_source": robot.gravity_source,
         "locked": [{"joint": j, "value": v} for j, v in chain.locked],
         "pivot_threshold": options.pivot_threshold,
         "real": options.real,

@@ -1,21 +1,26 @@
-"""MJCF input: where Pinocchio's MJCF parser reads the file, it works like a URDF.
+"""MJCF input, read as MuJoCo's compiler makes it (osc_codegen/mjcf.py).
 
-The arm is Panda from example-robot-data, turned into MJCF by MuJoCo's own URDF
-importer (the ``mujoco`` package from PyPI): mujoco-menagerie's PyPI package only
-downloads its robots from GitHub at first use, which neither CI nor these
-machines can reach.
+Two kinds of file: Panda from example-robot-data turned into MJCF by MuJoCo's own
+URDF importer (the ``mujoco`` package from PyPI; mujoco-menagerie's PyPI package
+only downloads its robots from GitHub at first use, which neither CI nor these
+machines can reach), compared with Pinocchio on the model it gives; and files
+written for MuJoCo (tests/data/), compared with MuJoCo's own dynamics.
 """
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from helpers import assert_matches_pinocchio
+from helpers import TOLERANCE, assert_matches_pinocchio
+from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
+from osc_codegen.errors import ModelError
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.catalog import parse_task
-from osc_codegen.model import RobotSpec, list_frames
+from osc_codegen.model import RobotSpec, list_frames, load_robot
 from urdfs import FLOATING_MJCF, mjcf_from_urdf
 
 PANDA_LOCKS = (("panda_finger_joint1", None), ("panda_finger_joint2", None))
@@ -87,3 +92,102 @@ def test_mjcf_number_that_is_not_one_is_refused(capsys, tmp_path):
     code = main([str(path), "--tip", "tool", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 1 and "mass='1,2'" in err and "not a number" in err
+
+
+# --- MJCF as MuJoCo compiles it: files written for MuJoCo, compared with MuJoCo's dynamics ---
+
+DATA = Path(__file__).resolve().parent / "data"
+ARM = DATA / "mjcf_arm.xml"  # inertias from geoms, classes, every orientation form, degrees, armature
+FLOATING = DATA / "mjcf_floating.xml"  # a <freejoint> base, zero gravity, an actuator and damping
+
+
+def _against_mujoco(g, samples: int = 200, seed: int = 0):
+    from osc_codegen.reference_mujoco import MujocoReference
+    from osc_codegen.verify import compare_with_pinocchio
+
+    options = GenerationOptions(frame=g.package.manifest["frame"], task=tuple(g.package.manifest["task"]))
+    result = compare_with_pinocchio(g.library, MujocoReference(g.robot, options), samples, seed=seed)
+    assert result.samples - result.ill_conditioned >= samples // 2, result
+    assert not result.failed_calls, result.failed_calls
+    assert max(result.max_error.values()) <= TOLERANCE, result.max_error
+    return result
+
+
+@pytest.mark.parametrize("frame", ["world", "local"])
+def test_mjcf_arm_with_inertias_from_geoms_matches_mujoco(generator, frame):
+    g = generator.spec(RobotSpec(ARM, "tool"), frame, f"mjcf_arm_{frame}", optimisation="-O1")
+    assert g.library.nv == 7
+    _against_mujoco(g)
+
+
+def test_mjcf_arm_takes_masses_and_armature_from_mujocos_compiler(generator):
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_path(str(ARM))
+    chain = generator.spec(RobotSpec(ARM, "tool"), "world", "mjcf_arm_world", optimisation="-O1").robot.chain
+    # link1 .. link7 each carry their own geoms (the base is fixed to the world).
+    np.testing.assert_allclose([link.mass for link in chain.links], m.body_mass[2:9], rtol=1e-12)
+    np.testing.assert_allclose([link.armature for link in chain.links],
+                               [0.02, 0.02, 0.02, 0.02, 0.02, 0.005, 0.005], rtol=0, atol=0)
+
+
+def test_mjcf_arm_generates_without_a_warning(capsys, tmp_path):
+    assert main([str(ARM), "--tip", "tool", "--out", str(tmp_path / "arm"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_mjcf_free_joint_base_in_zero_gravity_matches_mujoco(generator):
+    g = generator.spec(RobotSpec(FLOATING, "palm"), "world", "mjcf_floating_world", optimisation="-O1")
+    assert (g.library.nq, g.library.nv) == (11, 10)
+    assert g.package.manifest["gravity"] == [0.0, 0.0, 0.0]
+    _against_mujoco(g)
+
+
+def test_mjcf_gravity_option_is_the_default_and_the_manifest_says_which(capsys, tmp_path):
+    assert main([str(FLOATING), "--tip", "palm", "--out", str(tmp_path / "file"), "--quiet"]) == 0
+    assert main([str(FLOATING), "--tip", "palm", "--out", str(tmp_path / "given"), "--quiet",
+                 "--gravity", "0", "0", "-9.81"]) == 0
+    file_ = json.loads((tmp_path / "file" / "mjcf_floating.json").read_text())
+    given = json.loads((tmp_path / "given" / "mjcf_floating.json").read_text())
+    assert (file_["gravity"], file_["gravity_source"]) == ([0.0, 0.0, 0.0], "file")
+    assert (given["gravity"], given["gravity_source"]) == ([0.0, 0.0, -9.81], "option")
+
+
+def test_what_mujoco_models_and_these_dynamics_leave_out_is_said_once(capsys, tmp_path):
+    assert main([str(FLOATING), "--tip", "palm", "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    warnings_ = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings_) == 2, warnings_
+    assert "actuators" in warnings_[0] and "m_s1" in warnings_[0]
+    assert "damping" in warnings_[1] and "s1" in warnings_[1]
+
+
+def test_a_missing_include_names_the_file_it_needs(capsys, tmp_path):
+    path = tmp_path / "robot.xml"
+    path.write_text(ARM.read_text().replace("<worldbody>", '<include file="parts/missing.xml"/>\n  <worldbody>'))
+    assert main([str(path), "--tip", "tool", "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("osc-codegen: error:") and "missing.xml" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_mjcf_without_mujoco_says_what_to_install(monkeypatch, tmp_path):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_mujoco(name, *args, **kwargs):
+        if name == "mujoco":
+            raise ImportError("No module named 'mujoco'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_mujoco)
+    with pytest.raises(ModelError, match=r"pip install 'osc-codegen\[mjcf\]'"):
+        load_robot(RobotSpec(ARM, "tool"))
+
+
+def test_verify_of_an_mjcf_package_compares_with_mujoco(capsys, tmp_path):
+    out = tmp_path / "arm"
+    assert main([str(ARM), "--tip", "tool", "--out", str(out), "--quiet"]) == 0
+    assert main(["verify", str(out), "--urdf", str(ARM), "--samples", "40"]) == 0
+    printed = capsys.readouterr().out
+    assert "against MuJoCo" in printed and "all 14 functions within 1e-09" in printed

@@ -1,0 +1,199 @@
+"""An MJCF file as MuJoCo's compiler makes it, as a Pinocchio model.
+
+A robot file written for MuJoCo means what MuJoCo's compiler makes of it: inertias
+from geoms (``inertiafromgeom``, densities, meshes), ``<default>`` classes,
+``<include>``, every orientation form, ``fromto``, ``angle="degree"``,
+``autolimits``, joint ``armature`` defaults. Pinocchio's own MJCF parser reads a
+subset, so the model here is built from MuJoCo's compiled ``mjModel`` instead:
+per body its placement in its parent, its inertial frame, mass and principal
+inertia; per joint its kind, position, axis, reference angle, range and armature;
+sites as frames. The rest of the pipeline (locks, reduction, the chain) then works
+on that model as on a URDF's.
+
+What MuJoCo models and these dynamics do not is said once by name: ball joints are
+refused unless locked (as Pinocchio's spherical joints are); tendons, actuator gears,
+joint damping, friction loss and springs are ignored with a warning; equality
+constraints are refused where they couple joints that move (validate.coupled_joints).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ModelError
+
+#: MuJoCo's joint types (mjtJoint).
+_FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class CompiledMjcf:
+    """Pinocchio's model of the compiled file, the file's gravity, and MuJoCo's model itself
+    (for the comparison with MuJoCo's own dynamics)."""
+
+    model: object  # pinocchio.Model
+    gravity: tuple[float, float, float]
+    mujoco_model: object  # mujoco.MjModel
+    armature: tuple[tuple[str, float], ...]  # (joint, armature) where MuJoCo's is non-zero
+
+
+def compile_mjcf(path: Path):
+    """MuJoCo's compiled model of ``path``; a one-line refusal where MuJoCo is missing or
+    its compiler refuses the file (a missing mesh or include names the file it needs)."""
+    try:
+        import mujoco
+    except ImportError as err:
+        raise ModelError(f"{path}: an MJCF file is read by MuJoCo's compiler, and the mujoco package is "
+                         "not installed: pip install 'osc-codegen[mjcf]'") from err
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        message = " ".join(str(err).split())
+        raise ModelError(f"{path}: MuJoCo's compiler refuses it: {message[:300]}") from err
+
+
+def pinocchio_model(path: Path, free_flyer: bool = False) -> CompiledMjcf:
+    """The Pinocchio model of MuJoCo's compiled ``path``; with ``free_flyer`` a free joint
+    ``root_joint`` under the world carries every top-level body (as Pinocchio's own
+    ``buildModelFromMJCFAndRootJoint``)."""
+    m = compile_mjcf(path)  # first: it says what to install where MuJoCo is missing
+    import mujoco
+    import pinocchio as pin
+
+    _say_what_is_ignored(m, path)
+    model = pin.Model()
+    model.name = Path(path).stem
+    # Per MuJoCo body: the Pinocchio joint that moves it and its placement in that joint's frame.
+    carrier: dict[int, tuple[int, object, int]] = {0: (0, pin.SE3.Identity(), 0)}  # body -> (joint, placement, frame)
+    if free_flyer:
+        joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+        model.addJointFrame(joint, 0)
+        carrier[0] = (joint, pin.SE3.Identity(), len(model.frames) - 1)
+    armature = []
+    for body in range(1, m.nbody):
+        name = _name(m, mujoco.mjtObj.mjOBJ_BODY, body, f"body{body}")
+        parent_joint, parent_placement, parent_frame = carrier[int(m.body_parentid[body])]
+        placement = parent_placement * _se3(m.body_pos[body], m.body_quat[body])
+        joints = [int(j) for j in range(m.body_jntadr[body], m.body_jntadr[body] + m.body_jntnum[body])]
+        if len(joints) > 1:
+            names = ", ".join(_name(m, mujoco.mjtObj.mjOBJ_JOINT, j, f"joint{j}") for j in joints)
+            raise ModelError(f"{path}: body '{name}' has {len(joints)} joints ({names}): several joints in one "
+                             "body (a composite joint) are not supported; lock them or split the body")
+        offset = pin.SE3.Identity()  # the body's frame in its joint's frame
+        if joints:
+            j = joints[0]
+            joint_name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j, f"joint{j}")
+            joint_model, joint_placement, offset = _joint(m, j, body, joint_name, path, parent_joint, free_flyer)
+            parent_joint = model.addJoint(parent_joint, joint_model, placement * joint_placement, joint_name)
+            _set_limits(model, parent_joint, m, j)
+            model.addJointFrame(parent_joint, parent_frame)
+            parent_frame = len(model.frames) - 1
+            placement = offset
+            for dof in range(m.jnt_dofadr[j], m.jnt_dofadr[j] + _dofs(int(m.jnt_type[j]))):
+                if m.dof_armature[dof] != 0.0 and int(m.jnt_type[j]) in (_HINGE, _SLIDE):
+                    armature.append((joint_name, float(m.dof_armature[dof])))
+        inertial = placement * _se3(m.body_ipos[body], m.body_iquat[body])
+        inertia = pin.Inertia(float(m.body_mass[body]), np.zeros(3), np.diag(m.body_inertia[body]))
+        model.appendBodyToJoint(parent_joint, inertial.act(inertia), pin.SE3.Identity())
+        frame = model.addFrame(pin.Frame(name, parent_joint, parent_frame, placement, pin.FrameType.BODY))
+        carrier[body] = (parent_joint, placement, frame)
+    for site in range(m.nsite):
+        joint, placement, frame = carrier[int(m.site_bodyid[site])]
+        name = _name(m, mujoco.mjtObj.mjOBJ_SITE, site, f"site{site}")
+        model.addFrame(pin.Frame(name, joint, frame, placement * _se3(m.site_pos[site], m.site_quat[site]),
+                                 pin.FrameType.OP_FRAME))
+    gravity = tuple(float(g) for g in m.opt.gravity)
+    model.gravity.linear = np.array(gravity)
+    return CompiledMjcf(model, gravity, m, tuple(armature))
+
+
+def _joint(m, j: int, body: int, name: str, path: Path, parent_joint: int, free_flyer: bool):
+    """Pinocchio's joint model for MuJoCo joint ``j``, the joint frame in the body's (before
+    the motion) and the body's frame in the joint's: the body turns (slides) about its axis
+    through ``jnt_pos`` by ``q − ref`` (MuJoCo's ``qpos0``)."""
+    import pinocchio as pin
+
+    kind = int(m.jnt_type[j])
+    position, axis = np.array(m.jnt_pos[j], dtype=float), np.array(m.jnt_axis[j], dtype=float)
+    if kind == _FREE:
+        if int(m.body_parentid[body]) != 0 or free_flyer:
+            raise ModelError(f"{path}: joint '{name}' is a free joint below the root: only a top-level body's "
+                             "<freejoint> (the floating base) is supported")
+        # MuJoCo's qpos0 of a free joint is the body's pose in the world: q is that pose itself.
+        return pin.JointModelFreeFlyer(), _se3(m.body_pos[body], m.body_quat[body]).inverse(), pin.SE3.Identity()
+    if kind == _BALL:
+        return pin.JointModelSpherical(), pin.SE3(np.eye(3), position), pin.SE3(np.eye(3), -position)
+    # About (along) z of a joint frame turned onto the axis: R(a, θ) = A R(z, θ) Aᵀ.
+    A = _onto_z(axis / np.linalg.norm(axis))
+    ref = float(m.qpos0[m.jnt_qposadr[j]])
+    back = pin.SE3(A.T, -A.T @ position)  # Aᵀ T(−pos): the body's frame in the joint's
+    if kind == _HINGE:
+        joint = pin.JointModelRZ() if m.jnt_limited[j] else pin.JointModelRUBZ()
+        return joint, pin.SE3(A, position) * pin.SE3(pin.AngleAxis(-ref, np.array([0.0, 0.0, 1.0])).matrix(),
+                                                      np.zeros(3)), back
+    return pin.JointModelPZ(), pin.SE3(A, position) * pin.SE3(np.eye(3), np.array([0.0, 0.0, -ref])), back
+
+
+def _onto_z(axis: np.ndarray) -> np.ndarray:
+    """A rotation whose third column is the unit vector ``axis`` (the shortest turn from z)."""
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(axis @ z)
+    if c > 1.0 - 1e-15:
+        return np.eye(3)
+    if c < -1.0 + 1e-15:
+        return np.diag([1.0, -1.0, -1.0])
+    v = np.cross(z, axis)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)
+
+
+def _set_limits(model, joint: int, m, j: int) -> None:
+    """A limited hinge or slide keeps MuJoCo's range (the samples of the checks stay inside it)."""
+    if int(m.jnt_type[j]) in (_HINGE, _SLIDE) and m.jnt_limited[j]:
+        index = model.joints[joint].idx_q
+        model.lowerPositionLimit[index] = float(m.jnt_range[j][0])
+        model.upperPositionLimit[index] = float(m.jnt_range[j][1])
+
+
+def _dofs(kind: int) -> int:
+    return {_FREE: 6, _BALL: 3, _SLIDE: 1, _HINGE: 1}[kind]
+
+
+def _say_what_is_ignored(m, path: Path) -> None:
+    """One warning per kind of thing MuJoCo models and these dynamics leave out."""
+    import mujoco
+
+    def names(kind, count: int, wanted) -> list[str]:
+        return [_name(m, kind, i, f"#{i}") for i in range(count) if wanted(i)]
+
+    joint = mujoco.mjtObj.mjOBJ_JOINT
+    ignored = {
+        "tendons": names(mujoco.mjtObj.mjOBJ_TENDON, m.ntendon, lambda i: True),
+        "actuators (their gear and transmission)": names(mujoco.mjtObj.mjOBJ_ACTUATOR, m.nu, lambda i: True),
+        "joint damping": names(joint, m.njnt, lambda i: np.any(m.dof_damping[m.jnt_dofadr[i]:m.jnt_dofadr[i] + _dofs(int(m.jnt_type[i]))] != 0)),
+        "joint friction loss": names(joint, m.njnt, lambda i: np.any(m.dof_frictionloss[m.jnt_dofadr[i]:m.jnt_dofadr[i] + _dofs(int(m.jnt_type[i]))] != 0)),
+        "joint springs (stiffness)": names(joint, m.njnt, lambda i: m.jnt_stiffness[i] != 0),
+    }
+    for what, which in ignored.items():
+        if which:
+            shown = ", ".join(which[:5]) + (f" and {len(which) - 5} more" if len(which) > 5 else "")
+            warnings.warn(f"{path}: ignored, not part of these dynamics: {what} ({shown})", stacklevel=3)
+
+
+def _name(m, kind, index: int, fallback: str) -> str:
+    import mujoco
+
+    return mujoco.mj_id2name(m, kind, index) or fallback
+
+
+def _se3(position, quaternion_wxyz):
+    """Pinocchio's placement of a MuJoCo ``pos`` and ``quat`` (w, x, y, z)."""
+    import pinocchio as pin
+
+    w, x, y, z = (float(v) for v in quaternion_wxyz)
+    rotation = pin.Quaternion(w, x, y, z).normalized().matrix()
+    return pin.SE3(rotation, np.array(position, dtype=float))
