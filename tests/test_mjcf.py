@@ -191,3 +191,18 @@ def test_verify_of_an_mjcf_package_compares_with_mujoco(capsys, tmp_path):
     assert main(["verify", str(out), "--urdf", str(ARM), "--samples", "40"]) == 0
     printed = capsys.readouterr().out
     assert "against MuJoCo" in printed and "all 14 functions within 1e-09" in printed
+
+
+def test_mjcf_arm_with_locked_joints_matches_mujocos_free_rows_and_columns(generator, panda_mjcf):
+    # The fingers are locked (their <equality> couples them): MuJoCo holds them at their
+    # values with zero velocity and its rows and columns of the seven arm joints are compared.
+    g = generator.spec(RobotSpec(panda_mjcf, "panda_hand_tcp", PANDA_LOCKS), "world", "panda_mjcf_world",
+                       optimisation="-O1")
+    _against_mujoco(g, samples=100)
+
+
+def test_a_locked_slide_is_held_at_its_value_in_mujoco(generator):
+    g = generator.spec(RobotSpec(ARM, "tool", (("j4", 0.05),)), "local", "mjcf_arm_locked_local",
+                       optimisation="-O1")
+    assert g.library.nv == 6
+    _against_mujoco(g, samples=100)
