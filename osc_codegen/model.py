@@ -242,6 +242,9 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     gravity, gravity_source = _gravity(spec, compiled)
     floating = _floating_root(model)
     if spec.floating_base and not floating:
+        if model.existJointName(FREE_FLYER):
+            raise ModelError(f"{spec.urdf}: --floating-base adds a free joint named '{FREE_FLYER}', and the file has a "
+                             "joint of that name: rename it")
         # A free joint the file does not have: MuJoCo's model of the file is then not this robot.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once, on the first reading
@@ -314,6 +317,10 @@ def _read_model(text: str, path: Path, root, mjcf: bool, free_flyer: bool = Fals
     with _captured_output():  # MuJoCo's compiler may print warnings of its own
         compiled = mjcf_model.pinocchio_model(path, free_flyer=free_flyer)
     return compiled.model, compiled
+
+
+#: The name of the free joint that --floating-base puts under the root body.
+FREE_FLYER = "root_joint"
 
 
 def _floating_root(model) -> bool:

@@ -232,6 +232,9 @@ def check_structure(root: Node, path: Path) -> None:
     for joint in joints:
         name = joint.attrib["name"]
         kind = joint.attrib.get("type", "")
+        if name == "universe" and kind != "fixed":
+            raise _error(f"{path}:{joint.line}: a {_shown(kind)} joint named 'universe': Pinocchio gives that name to "
+                         "the world's joint, so the two would be confused; rename the joint")
         if kind not in JOINT_KINDS:
             raise _error(f"{path}:{joint.line}: joint '{_shown(name)}' has unknown type '{_shown(kind)}' "
                          f"(URDF types: {', '.join(JOINT_KINDS)})")

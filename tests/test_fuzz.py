@@ -466,7 +466,7 @@ def test_corpus_case(capfd, tmp_path, entry):
     path.write_text(_apply(entry), encoding="utf-8")
     out = tmp_path / "out"
     capfd.readouterr()
-    code = _run_main(path, entry["robot"], out, "--functions", "pose")
+    code = _run_main(path, entry["robot"], out, "--functions", "pose", *entry.get("args", ()))
     captured = capfd.readouterr()
     assert captured.out == ""
     if entry["now"] == "refused":
