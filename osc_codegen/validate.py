@@ -329,6 +329,8 @@ def _check_number_list(node: Node, key: str, count: int, path: Path, owner: str,
         if odd is not None:
             raise _error(f"{where}: holds {_character(odd)}: separate numbers with spaces")
     words = raw.split() if any_space else [w for w in raw.split(" ") if w]
+    if not any_space and count == 1 and len(words) == 1 and raw.endswith(" "):
+        raise _error(f"{where}: a space after the number, which urdfdom does not read: remove it")
     if len(words) != count:
         raise _error(f"{where} needs {count} number{'s' if count > 1 else ''}")
     values = []

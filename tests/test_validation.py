@@ -323,6 +323,15 @@ def test_numbers_separated_by_anything_but_spaces_are_refused(capfd, tmp_path, s
                  "of joint 'shoulder_pan_joint'", "separate numbers with spaces")
 
 
+def test_a_space_after_a_single_number_is_refused_by_us_not_by_urdfdom(capfd, tmp_path):
+    """urdfdom reads ' 3.7' and refuses '3.7 ' (then drops the link's inertia)."""
+    line = _line(UR5, 'value="3.7"')
+    _ur5_refused(capfd, tmp_path, UR5.replace('value="3.7"', 'value="3.7 "'),
+                 f"ur5_robot.urdf:{line}: <mass> value='3.7 ' of link 'shoulder_link': a space after the number")
+    code, err, _ = _main(capfd, tmp_path, UR5.replace('value="3.7"', 'value=" 3.7"'))
+    assert code == 0, err
+
+
 def test_prismatic_joint_without_limit_is_refused_at_its_line(capfd, tmp_path):
     start = UR5.index('<joint name="elbow_joint" type="revolute">')
     end = UR5.index("</joint>", start)
