@@ -380,22 +380,22 @@ def _captured_output():
     """Everything written to file descriptors 1 and 2 inside (by C++ as much as by Python),
     kept in ``.text`` instead of reaching the terminal; both restored on the way out."""
     printed = _Printed()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        saved = [os.dup(1), os.dup(2)]
-    except OSError:  # no such descriptors (an embedding host): nothing to capture
-        yield printed
-        return
+    _flush()
     with tempfile.TemporaryFile() as sink:
+        try:
+            saved = [os.dup(1), os.dup(2)]
+        except OSError:  # no such descriptors (an embedding host): nothing to capture
+            saved = None
+        if saved is None:
+            yield printed
+            return
         try:
             os.dup2(sink.fileno(), 1)
             os.dup2(sink.fileno(), 2)
             yield printed
         finally:
             try:
-                sys.stdout.flush()
-                sys.stderr.flush()
+                _flush()
             finally:
                 os.dup2(saved[0], 1)
                 os.dup2(saved[1], 2)
@@ -403,6 +403,12 @@ def _captured_output():
                 os.close(saved[1])
             sink.seek(0)
             printed.text = sink.read(1 << 16).decode("utf-8", "replace")
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:
+            stream.flush()
 
 
 #: urdfdom (console_bridge) writes ``Error:   message`` and, on the next line, ``at line N in
