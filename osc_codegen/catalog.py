@@ -257,11 +257,13 @@ class GenerationOptions:
     pivot_threshold: float | None = None  # relative to the largest diagonal entry of Ω; None: the real's default
     real: str = "double"  # one of REALS
     task: tuple[str, ...] = TASK_AXES  # the task axes, a subset of TASK_AXES in its order
+    extra_tasks: tuple[tuple[str, ...], ...] = ()  # the axes of the second, third, ... task frames
     payload: bool = False  # a runtime tip payload (10 numbers) after q in every function
     algorithm: str = "recursive"  # one of ALGORITHMS; "naive" only as a baseline and cross-check
     frames: str = "auto"  # one of FRAMINGS
     functions: tuple[str, ...] = ()  # the keys of FUNCTIONS to generate; () for all of them
     stage_operations: int = STAGE_OPERATIONS  # longer functions are cut into stages (split.py); 0: never
+    batch: bool = False  # also a lane-parallel twin NAME_<key>_batch of every function (lanes.py)
 
     def __post_init__(self) -> None:
         _one_of("task frame", self.frame, TASK_FRAMES)
@@ -269,10 +271,11 @@ class GenerationOptions:
         _one_of("algorithm", self.algorithm, ALGORITHMS)
         _one_of("internal frames", self.frames, FRAMINGS)
         object.__setattr__(self, "task", tuple(self.task))
+        object.__setattr__(self, "extra_tasks", tuple(tuple(t) for t in self.extra_tasks))
         object.__setattr__(self, "functions", tuple(self.functions))
-        if not self.task or any(a not in TASK_AXES for a in self.task) or \
-                list(self.task) != [a for a in TASK_AXES if a in self.task]:
-            raise UsageError(f"task {','.join(self.task)}: a non-empty subset of {','.join(TASK_AXES)} in that order")
+        for task in self.tasks:
+            if not task or any(a not in TASK_AXES for a in task) or list(task) != [a for a in TASK_AXES if a in task]:
+                raise UsageError(f"task {','.join(task)}: a non-empty subset of {','.join(TASK_AXES)} in that order")
         unknown = [key for key in self.functions if key not in BY_KEY]
         if unknown:
             raise UsageError(f"--functions: unknown {', '.join(unknown)} (choose from {', '.join(BY_KEY)})")
@@ -280,17 +283,31 @@ class GenerationOptions:
             object.__setattr__(self, "pivot_threshold", DEFAULT_PIVOT_THRESHOLD[self.real])
         if not 0.0 <= self.pivot_threshold < 1.0:
             raise UsageError(f"--pivot-threshold {self.pivot_threshold} must be in [0, 1)")
+        if not isinstance(self.batch, bool):
+            raise UsageError(f"batch must be True or False, got {self.batch!r}")
         if self.stage_operations < 0 or 0 < self.stage_operations < MIN_STAGE_OPERATIONS:
             raise UsageError(f"--stage-operations {self.stage_operations}: give 0 (never cut) or at least "
                              f"{MIN_STAGE_OPERATIONS}")
 
     @property
+    def tasks(self) -> tuple[tuple[str, ...], ...]:
+        """Every task frame's axes, in task order (one for a single tip)."""
+        return (self.task, *self.extra_tasks)
+
+    @property
     def task_dim(self) -> int:
-        return len(self.task)
+        """The rows of the stacked task vector: the sum over the task frames."""
+        return sum(len(task) for task in self.tasks)
 
     @property
     def task_indices(self) -> list[int]:
+        """The first (or only) task frame's rows among ``x y z rx ry rz``."""
         return [TASK_AXES.index(axis) for axis in self.task]
+
+    @property
+    def rows_per_tip(self) -> list[list[int]]:
+        """Each task frame's rows among ``x y z rx ry rz``."""
+        return [[TASK_AXES.index(axis) for axis in task] for task in self.tasks]
 
     def specs(self) -> tuple[FunctionSpec, ...]:
         """FUNCTIONS as generated with these options: the chosen ones, in FUNCTIONS' order;
@@ -328,6 +345,14 @@ def c_signature(spec: FunctionSpec, name: str, real: str = "double") -> str:
     params = [f"{real} {a.name}" if a.scalar else f"const {real} *{a.name}" for a in spec.inputs]
     params += [f"{real} *{a.name}" for a in spec.outputs]
     return f"int {name}_{spec.key}({', '.join(params)})"
+
+
+def batch_signature(spec: FunctionSpec, name: str, real: str = "double") -> str:
+    """``long NAME_key_batch(long count, const double *q, ..., double *out, int *status)``: the
+    batch twin's prototype. Every argument is an array of ``count`` blocks, a scalar one too."""
+    params = ["long count"] + [f"const {real} *{a.name}" for a in spec.inputs]
+    params += [f"{real} *{a.name}" for a in spec.outputs] + ["int *status"]
+    return f"long {name}_{spec.key}_batch({', '.join(params)})"
 
 
 def api_reference() -> str:

@@ -38,12 +38,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     frames of :mod:`osc_codegen.frames`); each function is kept in the one where it
     has the fewest operations."""
     m = options.task_dim
-    n = len(chain.path) + chain.v_offset  # the coordinates that move the tip
-    if n < m:
-        raise ModelError(
-            f"the chain to '{chain.tip}' has {n} moving joints: a {m}-D task needs at least {m} "
-            f"(choose fewer task axes with --task, e.g. --task position)"
-        )
+    _check_task_dimensions(chain, options)
     if options.algorithm == "naive" and chain.base is not None:
         raise ModelError("--algorithm naive (the baseline) has no floating base: use the recursions (the default)")
     check_dynamics(chain, options)
@@ -52,7 +47,9 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
                "payload": ca.SX.sym("payload", 10),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     framings = {"urdf": chain, "dh": reframe(chain)}
-    if options.frames != "auto":
+    if chain.tips:  # several task frames: the URDF's (frames.reframe places one tip)
+        framings = {"urdf": chain}
+    elif options.frames != "auto":
         framings = {options.frames: framings[options.frames]}
     candidates = [_build(framed, options, prefix, symbols, label) for label, framed in framings.items()]
     # Each function in the frames where it costs least: they give the same numbers to rounding,
@@ -60,6 +57,26 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     cheapest = [min(versions, key=lambda built: built.ops) for versions in zip(*candidates)]
     # Counted as traced; the long ones are then cut into stages for the compiler (split.py).
     return tuple(replace(b, function=split_function(b.function, options.stage_operations)) for b in cheapest)
+
+
+def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
+    """Each task frame needs at least as many coordinates moving it as it has axes, and the
+    stacked task no more rows than the robot has velocities."""
+    if len(options.tasks) != max(1, len(chain.tips)):
+        raise ModelError(f"{max(1, len(chain.tips))} task frames but {len(options.tasks)} task axis sets")
+    views = [chain.for_tip(k) for k in range(len(chain.tips))] if chain.tips else [chain]
+    for view, task in zip(views, options.tasks):
+        n = len(view.path) + chain.v_offset  # the coordinates that move the tip
+        if n < len(task):
+            raise ModelError(
+                f"the chain to '{view.tip}' has {n} moving joints: a {len(task)}-D task needs at least {len(task)} "
+                f"(choose fewer task axes with --task, e.g. --task position)"
+            )
+    if options.task_dim > chain.nv:
+        raise ModelError(f"the task frames have {options.task_dim} rows together, more than the {chain.nv} "
+                         "velocities that move them: choose task subsets with --task")
+    if chain.tips and options.payload:
+        raise ModelError("--payload with several task frames is not supported yet: give one --tip")
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],

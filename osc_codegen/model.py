@@ -122,13 +122,27 @@ class FloatingBase:
 
 
 @dataclass(frozen=True)
+class TipFrame:
+    """One task frame of several: its name, its placement in the internal frame of the
+    body that carries it, and the links from the root to that body."""
+
+    name: str
+    placement: Placement
+    path: tuple[int, ...]
+
+
+@dataclass(frozen=True)
 class Chain:
     """What the recursions need: the moving bodies, the tip, gravity.
 
     ``links[:path]`` is the chain from the root to the body that carries the tip,
     in that order; further links (free branches) follow in the URDF's depth-first
     order. ``parents[i]`` is the index of link i's parent, ``-1`` for the root (the
-    fixed world, or the floating base); empty for a serial chain."""
+    fixed world, or the floating base); empty for a serial chain.
+
+    With several task frames, ``tips`` lists them all (``tip``, ``tip_placement`` and
+    ``path`` are then the first's): the links that carry any of them come first, in the
+    URDF's depth-first order, then the free branches. One tip leaves ``tips`` empty."""
 
     name: str
     links: tuple[Link, ...]
@@ -139,6 +153,8 @@ class Chain:
     parents: tuple[int, ...] = ()  # () for a serial chain
     path_length: int = 0  # 0: every link is on the path (a serial chain)
     base: FloatingBase | None = None
+    tips: tuple[TipFrame, ...] = ()  # several task frames, in task order; () for one
+    path_indices: tuple[int, ...] = ()  # the path where it is not links[:path_length] (one of several tips)
 
     @property
     def n(self) -> int:
@@ -149,9 +165,14 @@ class Chain:
         return not self.parents
 
     @property
-    def path(self) -> range:
+    def path(self) -> "range | tuple[int, ...]":
         """The links from the root to the tip body."""
-        return range(self.path_length or self.n)
+        return self.path_indices or range(self.path_length or self.n)
+
+    def for_tip(self, k: int) -> "Chain":
+        """The chain seen from task frame ``k`` of several: its tip and path."""
+        tip = self.tips[k]
+        return replace(self, tip=tip.name, tip_placement=tip.placement, path_indices=tip.path, tips=())
 
     def parent(self, i: int) -> int:
         return self.parents[i] if self.parents else i - 1
@@ -200,6 +221,12 @@ class RobotSpec:
     armature: tuple[tuple[str, float], ...] = ()  # (joint, reflected rotor inertia)
     free_branches: bool = False  # keep the joints off the chain free (after the chain's in q)
     floating_base: bool = False  # a free-flyer joint under the root body
+    extra_tips: tuple[tuple[str, tuple[float, ...]], ...] = ()  # (frame, tip offset) of the 2nd, 3rd, ... task frame
+
+    @property
+    def tips(self) -> tuple[tuple[str, tuple[float, ...]], ...]:
+        """Every task frame and its offset, in task order."""
+        return ((self.tip, self.tip_offset), *self.extra_tips)
 
 
 @dataclass(frozen=True)
@@ -216,6 +243,7 @@ class LoadedRobot:
     spec: RobotSpec
     urdf_name: str
     urdf_sha256: str
+    reference_frames: tuple[str, ...] = ()  # with several task frames, each one's name in ``reference``
     gravity_source: str = "default"  # "option", "file" (an MJCF <option gravity>) or "default"
     mujoco: object = None  # mjcf.CompiledMjcf for an MJCF file (its MuJoCo model, for verify), else None
 
@@ -253,18 +281,21 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
     model.gravity.linear = np.array(gravity, dtype=float)
 
-    tip_frame = _find_frame(model, spec.tip, spec.urdf)
-    tip_joint = model.frames[tip_frame].parentJoint
-    chain_ids = [j for j in model.supports[tip_joint].tolist() if j not in (0, base_id)]
-    if not chain_ids:
-        raise ModelError(f"tip frame '{spec.tip}' is attached to the root: no moving joint between them")
+    tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
+    supports = [[j for j in model.supports[model.frames[f].parentJoint].tolist() if j not in (0, base_id)]
+                for f in tip_frames]
+    for (name, _), support in zip(spec.tips, supports):
+        if not support:
+            raise ModelError(f"tip frame '{name}' is attached to the root: no moving joint between them")
+    chain_ids = sorted(set().union(*supports))  # Pinocchio's ids are depth-first: the URDF's order
 
     locks = _resolve_locks(model, spec.locks, base_id)
     locked_ids = [j for j in range(base_id + 1, model.njoints)
                   if j in locks or (j not in chain_ids and not spec.free_branches)]
     free_ids = [j for j in range(base_id + 1, model.njoints) if j not in locked_ids]
-    if not [j for j in chain_ids if j in free_ids]:
-        raise ModelError(f"every joint between the root and '{spec.tip}' is locked: nothing moves")
+    for (name, _), support in zip(spec.tips, supports):
+        if not [j for j in support if j in free_ids] and not floating:
+            raise ModelError(f"every joint between the root and '{name}' is locked: nothing moves")
     validate.check_axes(root, spec.urdf, {model.names[j] for j in chain_ids + free_ids}
                         | {model.names[j] for j, v in locks.items() if v != 0.0})
     for j in free_ids:
@@ -272,21 +303,25 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
 
     q_ref = _locked_configuration(model, locked_ids, locks)
     _rename_shadowed_frames(model)
-    tip = model.frames[tip_frame].name  # the user's name, or it with '#body' where a joint shares it
+    tips = [model.frames[f].name for f in tip_frames]  # the user's names, or with '#body' where a joint shares one
     reduced = _reduce(model, locked_ids, q_ref)
     reduced.gravity.linear = np.array(gravity, dtype=float)
     if compiled is not None:  # MuJoCo's armature of the joints that stay free; --armature may override it
         _set_armature(reduced, tuple((j, v) for j, v in compiled.armature if reduced.existJointName(j)))
     _set_armature(reduced, spec.armature)
-    reference_frame = _add_tip_offset(reduced, tip, spec.tip_offset)
+    reference_frames = tuple(_add_tip_offset(reduced, tip, offset, k) for k, (tip, (_, offset))
+                             in enumerate(zip(tips, spec.tips)))
     locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
-    chain = _chain_from_reduced(reduced, reference_frame, gravity, locked, spec.snap_tolerance, floating)
+    chain = _chain_from_reduced(reduced, reference_frames, gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
+    if chain.tips:
+        chain = replace(chain, tips=tuple(replace(t, name=name) for t, (name, _) in zip(chain.tips, spec.tips)))
     validate.check_bodies(chain, spec.urdf, root)
     return LoadedRobot(
         chain=chain,
         reference=reduced,
-        reference_frame=reference_frame,
+        reference_frame=reference_frames[0],
+        reference_frames=reference_frames if len(reference_frames) > 1 else (),
         spec=spec,
         urdf_name=spec.urdf.name,
         urdf_sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
@@ -536,9 +571,10 @@ def _set_armature(reduced, armature: tuple[tuple[str, float], ...]) -> None:
 TIP_FRAME = "osc_codegen_tip"
 
 
-def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...]) -> str:
+def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...], index: int = 0) -> str:
     """With ``offset`` (x y z roll pitch yaw, in the tip frame), add the task frame to the
-    reduced model and return its name; without, the tip's own name."""
+    reduced model and return its name (``index``: which task frame, of several); without,
+    the tip's own name."""
     if not offset:
         return tip
     import pinocchio as pin
@@ -547,9 +583,10 @@ def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...]) -> str:
         raise ModelError(f"--tip-offset needs six finite numbers (x y z roll pitch yaw), got {list(offset)}")
     frame = reduced.frames[frame_id(reduced, tip)]
     local = pin.SE3(pin.rpy.rpyToMatrix(*offset[3:]), np.array(offset[:3], dtype=float))
-    reduced.addFrame(pin.Frame(TIP_FRAME, frame.parentJoint, frame_id(reduced, tip), frame.placement * local,
+    name = TIP_FRAME if index == 0 else f"{TIP_FRAME}_{index}"
+    reduced.addFrame(pin.Frame(name, frame.parentJoint, frame_id(reduced, tip), frame.placement * local,
                                pin.FrameType.OP_FRAME))
-    return TIP_FRAME
+    return name
 
 
 def _locked_configuration(model, locked_ids: list[int], locks: dict[int, float]) -> np.ndarray:
@@ -609,17 +646,19 @@ def _rename_shadowed_frames(model) -> None:
 # From the reduced model to internal frames with the joint axis on +z
 
 
-def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolerance: float,
+def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked, snap_tolerance: float,
                         floating: bool = False) -> Chain:
-    """The reduced model in internal frames: the path to the tip first, then the free
-    branches in Pinocchio's (the URDF's depth-first) order, each body's frame turned
-    so that its joint axis is ``+z``."""
+    """The reduced model in internal frames: the links that carry the task frames ``tips``
+    first (the path to the one tip), then the free branches, each part in Pinocchio's (the
+    URDF's depth-first) order, each body's frame turned so that its joint axis is ``+z``."""
     import pinocchio as pin
 
     base_id = 1 if floating else 0
-    tip_frame = reduced.frames[frame_id(reduced, tip)]
-    path = [j for j in reduced.supports[tip_frame.parentJoint].tolist() if j not in (0, base_id)]
-    order = path + [j for j in range(base_id + 1, reduced.njoints) if j not in path]
+    tip_frames = [reduced.frames[frame_id(reduced, tip)] for tip in tips]
+    paths = [[j for j in reduced.supports[f.parentJoint].tolist() if j not in (0, base_id)] for f in tip_frames]
+    tip_frame, path = tip_frames[0], paths[0]
+    carrying = sorted(set().union(*paths))
+    order = carrying + [j for j in range(base_id + 1, reduced.njoints) if j not in carrying]
     index = {j: k for k, j in enumerate(order)}
     parents = [index.get(int(reduced.parents[j]), -1) for j in order]
     data = reduced.createData()
@@ -657,23 +696,31 @@ def _chain_from_reduced(reduced, tip: str, gravity: Vector3, locked, snap_tolera
             )
         )
         alignments.append(alignment)
-    tip_alignment = alignments[len(path) - 1]
+    tip_alignment = alignments[index[path[-1]]]
     tip_placement = _placement(
         tip_alignment.T @ tip_frame.placement.rotation,
         tip_alignment.T @ tip_frame.placement.translation,
         snap_tolerance,
     )
     serial = parents == list(range(-1, len(order) - 1)) and len(path) == len(order)
+    several = ()
+    if len(tips) > 1:
+        several = tuple(TipFrame(tip, _placement(alignments[index[f.parentJoint]].T @ f.placement.rotation,
+                                                 alignments[index[f.parentJoint]].T @ f.placement.translation,
+                                                 snap_tolerance), tuple(index[j] for j in p))
+                        for tip, f, p in zip(tips, tip_frames, paths))
     return Chain(
         name=reduced.name,
         links=tuple(links),
-        tip=tip,
+        tip=tips[0],
         tip_placement=tip_placement,
         gravity=tuple(float(g) for g in gravity),
         locked=tuple(locked),
         parents=() if serial else tuple(parents),
         path_length=0 if serial else len(path),
         base=_floating_base(reduced, snap_tolerance) if floating else None,
+        tips=several,
+        path_indices=several[0].path if several else (),
     )
 
 

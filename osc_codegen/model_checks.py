@@ -27,9 +27,7 @@ def check_dynamics(chain: Chain, options: GenerationOptions, samples: int = 8) -
     q = ca.SX.sym("q", chain.nq)
     kin = rec.link_transforms(chain, q)
     art = rec.articulated_inertias(chain, kin)
-    R_tip = rec.tip_pose(chain, kin)[1] if options.frame == "world" else None
-    rows = options.task_indices
-    omega = rec.task_compliance(rec.compliance_sweep(chain, kin, art), options.frame, R_tip)[rows, rows]
+    omega = _compliance(chain, kin, art, options)
     pivots = art.base.factor.pivots if art.base is not None else ca.SX(1.0)
     evaluate = ca.Function("check", [q], [ca.vertcat(*art.D), pivots, omega])
     reachable = False
@@ -51,12 +49,36 @@ def check_dynamics(chain: Chain, options: GenerationOptions, samples: int = 8) -
             )
         eigenvalues = np.linalg.eigvalsh(omega_value)
         reachable = reachable or eigenvalues.min() > 1e-12 * max(float(np.abs(eigenvalues).max()), 1e-300)
+    if not reachable and chain.tips:
+        tasks = "; ".join(f"{','.join(task)} at '{tip.name}'" for task, tip in zip(options.tasks, chain.tips))
+        raise ModelError(
+            f"the task frames together ({tasks}; {options.frame} frame) are singular at every pose tried: the "
+            f"joints cannot move them independently (two full frames on one body, or a frame too few joints "
+            f"above another), so Lambda does not exist; choose task subsets with --task after each --tip, fewer "
+            f"frames, or the damped functions (lambda_damped, osc_damped)"
+        )
     if not reachable:
         raise ModelError(
             f"the task {','.join(options.task)} at '{chain.tip}' ({options.frame} frame) is singular at every pose "
             f"tried: the joints cannot move the tip along some task axis, so Lambda does not exist; choose other "
             f"axes with --task"
         )
+
+
+def _compliance(chain: Chain, kin: rec.Kinematics, art: rec.ArticulatedBody, options: GenerationOptions) -> ca.SX:
+    """The task's Ω (the selected block, in the task frame); with several task frames the
+    stacked one."""
+    if not chain.tips:
+        R_tip = rec.tip_pose(chain, kin)[1] if options.frame == "world" else None
+        rows = options.task_indices
+        return rec.task_compliance(rec.compliance_sweep(chain, kin, art), options.frame, R_tip)[rows, rows]
+    tasks = []
+    for k, rows in enumerate(options.rows_per_tip):
+        view = chain.for_tip(k)
+        view_kin = rec.tip_kinematics(view, kin)
+        R_tip = rec.tip_pose(view, view_kin)[1] if options.frame == "world" else None
+        tasks.append((tuple(view.path), rec.task_map(view_kin, options.frame, rows, R_tip)))
+    return rec.stacked_compliance(chain, kin, art, tasks)
 
 
 def _samples(chain: Chain, count: int):

@@ -381,6 +381,89 @@ def count_operations(function: ca.Function) -> int:
     return sum(1 for k in range(function.n_instructions()) if function.instruction_id(k) not in skip)
 
 
+# --- several task frames: the stacked compliance (eqs. 57-61 on a tree) -------
+
+
+def task_map(kin: Kinematics, frame: str, rows: list[int], R_tip: ca.SX | None) -> ca.SX:
+    """``E_a``: the body's spatial motion ``[ω; v]`` in its coordinates → the task's rows
+    ``[linear; angular]`` in the task frame at the tip (``kin.X_tip``): the tip frame's own
+    axes (``local``), or the root's (``world``, ``R_tip`` root ← tip). Built column by column
+    from the unit motions; the constant zeros and ones fold away."""
+    columns = []
+    for i in range(6):
+        unit = ca.SX.zeros(6)
+        unit[i] = 1
+        v = transform_motion(kin.X_tip, vec6(unit))
+        lin, ang = (v.lin, v.ang) if frame == "local" else (ca.mtimes(R_tip, v.lin), ca.mtimes(R_tip, v.ang))
+        columns.append(ca.vertcat(lin, ang)[rows])
+    return ca.horzcat(*columns)
+
+
+def propagate_task_map(chi: ca.SX, X: AnyTransform, link: Link, g: Vec6) -> ca.SX:
+    """``χ_{λ(j)} = χ_j τ̄_j X_j``: a task map from body j's motions to its parent's, each row a
+    covector (a force): ``ρ τ̄`` replaces entry ``k`` by ``ρ_k g`` (tau_bar_row), then ``ρ X =
+    (Xᵀ ρᵀ)ᵀ`` moves it as a force to the parent."""
+    k, gv = subspace_index(link), g.stacked()
+    rows = []
+    for r in range(chi.shape[0]):
+        rho = chi[r, :].T
+        projected = ca.vertcat(*[(rho[i] if i != k else 0) + rho[k] * gv[i] for i in range(6)])
+        rows.append(transform_force_back(X, vec6(projected)).stacked().T)
+    return ca.vertcat(*rows)
+
+
+def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
+                       tasks: list[tuple[tuple[int, ...], ca.SX]]) -> ca.SX:
+    """Ω = J M⁻¹ Jᵀ of several task frames on a tree, block by block (Chang and Khatib's
+    form; docs/design.md, "Several task frames"): ``tasks`` are ``(path, E_a)``, the links
+    from the root to the task's body and its task_map.
+
+    Eq. 58 runs once over the union of the paths (``Ω_j`` at every body carrying a task,
+    root → leaves). Each task's map is carried up its path, ``χ_{a,λ(j)} = χ_{a,j} τ̄_j X_j``
+    (propagate_task_map), from ``χ_{a,b(a)} = E_a``. Then ``Ω_ab = χ_{a,c} Ω_c χ_{b,c}ᵀ``
+    with ``c`` the deepest body on both paths (``Ω_aa = E_a Ω_{b(a)} E_aᵀ``, the single-frame
+    eq. 60-61); a floating base is ``c`` where the paths share no joint (``Ω_0 = (I^A_0)⁻¹``),
+    and on a fixed base such a block is zero exactly. Linear in the bodies, quadratic in
+    the tasks."""
+    union = sorted(set().union(*[set(path) for path, _ in tasks]))
+    W: dict[int, Sym6] = {}
+    zero = ca.SX.zeros(3, 3)
+    root = art.base.compliance() if art.base is not None else Sym6(zero, zero, zero)
+    for j in union:
+        parent = chain.parent(j)
+        W[j] = project_compliance(compliance_congruence(kin.X[j], W[parent] if parent >= 0 else root),
+                                  art.g[j], art.D_inv[j], subspace_index(chain.links[j]))
+    BASE = -1
+    W[BASE] = root
+    maps: list[dict[int, ca.SX]] = []
+    for path, E in tasks:
+        chi = {path[-1]: E}
+        for index in reversed(range(len(path))):
+            j = path[index]
+            parent = path[index - 1] if index > 0 else BASE
+            if parent == BASE and art.base is None:
+                break
+            chi[parent] = propagate_task_map(chi[j], kin.X[j], chain.links[j], art.g[j])
+        maps.append(chi)
+    blocks: dict[tuple[int, int], ca.SX] = {}
+    for a, (path_a, E_a) in enumerate(tasks):
+        for b in range(a, len(tasks)):
+            path_b, E_b = tasks[b]
+            shared = 0
+            while shared < min(len(path_a), len(path_b)) and path_a[shared] == path_b[shared]:
+                shared += 1
+            c = path_a[shared - 1] if shared else BASE
+            if c == BASE and art.base is None:
+                blocks[a, b] = ca.SX.zeros(E_a.shape[0], E_b.shape[0])
+            else:
+                blocks[a, b] = ca.mtimes([maps[a][c], W[c].dense(), maps[b][c].T])
+            if a == b:  # symmetric exactly: the upper triangle mirrored
+                M = blocks[a, a]
+                blocks[a, a] = symmetric(lambda i, j: M[min(i, j), max(i, j)], M.shape[0])
+    return ca.vertcat(*[ca.horzcat(*[blocks[a, b] if a <= b else blocks[b, a].T for b in range(len(tasks))])
+                        for a in range(len(tasks))])
+
+
 # --- free tip acceleration, eqs. 62–68 and 69–72 ----------------------------
 
 
@@ -490,6 +573,11 @@ def frame_poses(chain: Chain, kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
             R = ca.mtimes(R, step.E.T)
         poses.append((p, R))
     return poses
+
+
+def tip_kinematics(chain: Chain, kin: Kinematics) -> Kinematics:
+    """``kin`` with the tip transform of ``chain``'s tip (one of several: Chain.for_tip)."""
+    return replace(kin, X_tip=_constant_transform(chain.tip_placement))
 
 
 def at_tip_point(kin: Kinematics) -> Kinematics:

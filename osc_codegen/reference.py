@@ -57,18 +57,25 @@ class ReferenceValues:
 class Reference:
     """Pinocchio evaluated on the reduced model of a :class:`~osc_codegen.model.LoadedRobot`."""
 
-    def __init__(self, model, tip: str, frame: str, task_rows: list[int] | None = None,
+    def __init__(self, model, tip: "str | tuple[str, ...]", frame: str, task_rows: list | None = None,
                  joint_order: tuple[str, ...] | None = None):
-        """``joint_order``: the names of the moving joints in osc-codegen's q (the chain's,
-        then free branches'; a floating base is always first); Pinocchio's order if None."""
+        """``tip``: the task frame, or several (a tuple, with ``task_rows`` one list each), stacked
+        in that order. ``joint_order``: the names of the moving joints in osc-codegen's q (the
+        chain's, then free branches'; a floating base is always first); Pinocchio's order if None."""
         import pinocchio as pin
 
         self._pin = pin
         self.model = model
         self.data = model.createData()
-        self.frame_id = frame_id(model, tip)
+        self.several = not isinstance(tip, str)
+        tips = tuple(tip) if self.several else (tip,)
+        self.frame_ids = [frame_id(model, name) for name in tips]
+        self.frame_id = self.frame_ids[0]
         self.rf = getattr(pin.ReferenceFrame, _FRAMES[frame])
-        self.rows = list(range(6)) if task_rows is None else list(task_rows)
+        rows = [list(range(6))] * len(tips) if task_rows is None else \
+            [list(r) for r in (task_rows if self.several else [task_rows])]
+        self.rows_per_frame = rows
+        self.rows = rows[0]
         self._tip_joint = model.frames[self.frame_id].parentJoint
         self._tip_placement = model.frames[self.frame_id].placement
         self.floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
@@ -93,6 +100,9 @@ class Reference:
     @staticmethod
     def of(robot, options) -> "Reference":
         """The reference for a :class:`~osc_codegen.model.LoadedRobot` generated with ``options``."""
+        if robot.reference_frames:
+            return Reference(robot.reference, robot.reference_frames, options.frame, options.rows_per_tip,
+                             robot.chain.joints)
         return Reference(robot.reference, robot.reference_frame, options.frame, options.task_indices,
                          robot.chain.joints)
 
@@ -118,8 +128,9 @@ class Reference:
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The task rows of the tip frame's Jacobian in the task frame (``[linear; angular]`` order)."""
-        J = self._pin.computeFrameJacobian(self.model, self.data, self.pinocchio_q(q), self.frame_id, self.rf)
-        return self._columns(J)[self.rows][:, self.perm]
+        q = self.pinocchio_q(q)
+        return np.vstack([self._columns(self._pin.computeFrameJacobian(self.model, self.data, q, f, self.rf))[rows]
+                          for f, rows in zip(self.frame_ids, self.rows_per_frame)])[:, self.perm]
 
     def _columns(self, J) -> np.ndarray:
         """A 6 × nv array (Pinocchio returns a 6 × 1 Jacobian as a vector)."""
@@ -154,12 +165,18 @@ class Reference:
         M = np.triu(M) + np.triu(M, 1).T
         M = M[np.ix_(perm, perm)]
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        dJ = self._columns(pin.getFrameJacobianTimeVariation(model, data, self.frame_id, self.rf))[self.rows][:, perm]
+        dJ = np.vstack([self._columns(pin.getFrameJacobianTimeVariation(model, data, f, self.rf))[rows]
+                        for f, rows in zip(self.frame_ids, self.rows_per_frame)])[:, perm]
         h = pin.nonLinearEffects(model, data, q, v)[perm]
         g = pin.computeGeneralizedGravity(model, data, q)[perm]
         pin.updateFramePlacements(model, data)
-        placement = data.oMf[self.frame_id]
-        return J, M, dJ @ qd, h, g, placement.translation.copy(), placement.rotation.copy()
+        if not self.several:
+            placement = data.oMf[self.frame_id]
+            return J, M, dJ @ qd, h, g, placement.translation.copy(), placement.rotation.copy()
+        # Several frames: positions (3, k) and rotations (3, 3, k), as the generated pose lays them out.
+        positions = np.stack([data.oMf[f].translation for f in self.frame_ids], axis=-1)
+        rotations = np.stack([data.oMf[f].rotation for f in self.frame_ids], axis=-1)
+        return J, M, dJ @ qd, h, g, positions, rotations
 
     @staticmethod
     def random_payload(rng: np.random.Generator) -> np.ndarray:

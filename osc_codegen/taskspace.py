@@ -18,7 +18,7 @@ from . import naive
 from . import recursions as rec
 from .catalog import TASK_AXES, GenerationOptions
 from .model import Chain
-from .spatial import Sym6, rotate_sym6, rotate_symmetric
+from .spatial import Sym6, rotate_sym6, rotate_symmetric, vec6, zero6
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,8 @@ def trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], o
     acceleration that ``τ₀`` alone produces (one articulated-body sweep at ``τ = τ₀``),
     ``Jᵀ (Λ a + μ + p) + (1 − Jᵀ J̄ᵀ) τ₀ = τ₀ + Jᵀ Λ (a − S β̇(τ₀))``: one solve with
     the factor of Ω and one force sweep, Λ never formed."""
+    if chain.tips:
+        return _stacked_trace(chain, options, symbols, one)
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
     kin = rec.link_transforms(chain, q, one if options.real == "float" else 1.0)
@@ -69,6 +71,15 @@ def trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], o
     else:
         parts = naive_parts(chain, kin, options, symbols, one, jacobian, bias, tau0)
         tau = parts.torques(symbols["f"])
+    kinematics = {"tau": tau, "pos": position, "rot": ca.reshape(R_tip, 9, 1),
+                  "J": ca.reshape(jacobian, m * chain.nv, 1), "a": bias}
+    return _results(chain, kin, parts, kinematics, symbols, one, tau0, m)
+
+
+def _results(chain: Chain, kin: rec.Kinematics, parts: "TaskParts", kinematics: dict[str, ca.SX],
+             symbols: dict[str, ca.SX], one, tau0: ca.SX | None, m: int) -> Trace:
+    """The outputs that combine the factor of Ω with the parts, undamped and damped, beside
+    the kinematic ones (``tau``, ``pos``, ``rot``, ``J``, ``a``) and ``g``."""
     basis = parts.basis
     damping = symbols["damping"]
     traced = {}
@@ -82,16 +93,12 @@ def trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], o
             "p": -basis.to_task(rec.solve(factor, parts.gravity)),
             "mu_beside_lambda": -basis.solve_beside_inverse(factor, parts.velocity),
             "p_beside_lambda": -basis.solve_beside_inverse(factor, parts.gravity),
-            "tau": tau,
             "osc_tau": (tau0 if tau0 is not None else 0)
             + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
-            "pos": position,
-            "rot": ca.reshape(R_tip, 9, 1),
-            "J": ca.reshape(jacobian, m * chain.nv, 1),
-            "a": bias,
             "g": rec.joint_gravity_torques(chain, kin, parts.inertias),
             "pivots": factor.pivots,
             "omega_diag": ca.diag(parts.omega),
+            **kinematics,
         }
     return Trace(traced, parts.columns)
 
@@ -247,3 +254,53 @@ def tip_basis(rows: list[int], R_tip: ca.SX) -> TipBasis | None:
     if any(not {b, b + 1, b + 2} <= selected for b in blocks):
         return None
     return TipBasis(R_tip, len(blocks))
+
+
+def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], one) -> Trace:
+    """Several task frames (``chain.tips``): the task vector is the tips' blocks in order.
+    Ω by recursions.stacked_compliance; per tip, its accelerations, Jacobian, pose and
+    J̇ q̇ by the single-frame recursions on that tip's path (Chain.for_tip; common
+    subexpressions are shared); ``Jᵀ f`` and the law's torques by one force sweep with each
+    tip's ``E_aᵀ f_a`` on its body. The factor works in the task coordinates (TaskBasis)."""
+    q, qd, frame = symbols["q"], symbols["qd"], options.frame
+    m = options.task_dim
+    kin = rec.link_transforms(chain, q, one if options.real == "float" else 1.0)
+    art = rec.articulated_inertias(chain, kin, one)
+    tau0 = symbols["tau0"] if m < chain.nv else None
+    views = [chain.for_tip(k) for k in range(len(chain.tips))]
+    pieces = []
+    for view, rows in zip(views, options.rows_per_tip):
+        view_kin = rec.tip_kinematics(view, kin)
+        position, R_tip = rec.tip_pose(view, view_kin)
+        R = R_tip if frame == "world" else None
+        motions = (rec.free_tip_acceleration(view, view_kin, art, qd, gravity=False),
+                   rec.free_tip_acceleration(view, view_kin, art, None, gravity=True),
+                   rec.free_tip_acceleration(view, view_kin, art, qd, gravity=True, tau=tau0))
+        pieces.append({
+            "path": tuple(view.path), "E": rec.task_map(view_kin, frame, rows, R),
+            "accelerations": [rec.task_acceleration(motion, frame, R)[rows] for motion in motions],
+            "J": rec.task_jacobian(view, view_kin, frame, rows), "pos": position, "rot": R_tip,
+            "a": rec.task_acceleration(rec.bias_tip_acceleration(view, view_kin, qd), frame, R)[rows],
+        })
+    offsets = [0]
+    for piece in pieces:
+        offsets.append(offsets[-1] + piece["E"].shape[0])
+
+    def torques(task_force: ca.SX) -> ca.SX:
+        forces = [zero6() for _ in range(chain.n)]
+        for piece, start, end in zip(pieces, offsets, offsets[1:]):
+            body = piece["path"][-1]
+            forces[body] = forces[body] + vec6(ca.mtimes(piece["E"].T, task_force[start:end]))
+        base = zero6() if kin.base is not None else None
+        return rec.torques_of_body_forces(chain, kin, forces, base)
+
+    omega = rec.stacked_compliance(chain, kin, art, [(piece["path"], piece["E"]) for piece in pieces])
+    velocity, gravity, posture = (ca.vertcat(*[piece["accelerations"][k] for piece in pieces]) for k in range(3))
+    parts = TaskParts(omega, velocity, gravity, posture, torques, list(art.I), TaskBasis())
+    jacobian = ca.vertcat(*[piece["J"] for piece in pieces])
+    kinematics = {"tau": torques(symbols["f"]),
+                  "pos": ca.vertcat(*[piece["pos"] for piece in pieces]),
+                  "rot": ca.vertcat(*[ca.reshape(piece["rot"], 9, 1) for piece in pieces]),
+                  "J": ca.reshape(jacobian, m * chain.nv, 1),
+                  "a": ca.vertcat(*[piece["a"] for piece in pieces])}
+    return _results(chain, kin, parts, kinematics, symbols, one, tau0, m)
