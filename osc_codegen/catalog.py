@@ -318,10 +318,14 @@ class GenerationOptions:
         return tuple(replace(spec, inputs=(spec.inputs[0], PAYLOAD, *spec.inputs[1:])) for spec in specs)
 
 
-def argument_shape(size: str, nq: int, nv: int, task_dim: int) -> list[int]:
-    """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``."""
-    shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3], "10": [10],
-              "task_dim^2": [task_dim, task_dim], "task_dim*nv": [task_dim, nv], "3x3": [3, 3], "scalar": []}
+def argument_shape(size: str, nq: int, nv: int, task_dim: int, tips: int = 1) -> list[int]:
+    """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``;
+    with several task frames a point (``3``) or rotation (``3x3``) is one per tip, ``[3, tips]``
+    and ``[3, 3, tips]`` (column-major: tip k's block after tip k−1's)."""
+    per_tip = [] if tips == 1 else [tips]
+    shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3, *per_tip], "10": [10],
+              "task_dim^2": [task_dim, task_dim], "task_dim*nv": [task_dim, nv], "3x3": [3, 3, *per_tip],
+              "scalar": []}
     return shapes[size]
 
 
@@ -332,11 +336,12 @@ def casadi_name(prefix: str, key: str) -> str:
     return "_".join(["osc", *words, key])
 
 
-def size_words(size: str, name: str) -> str:
+def size_words(size: str, name: str, tips: int = 1) -> str:
     """``task_dim^2`` → ``UR5_TASK_DIM * UR5_TASK_DIM``: an argument's size as the header says it."""
     NAME = name.upper()
+    per_tip = "" if tips == 1 else f" * {NAME}_TIPS"
     words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
-             "3": "3", "10": "10", "3x3": "3 * 3", "scalar": "by value"}
+             "3": "3" + per_tip, "10": "10", "3x3": "3 * 3" + per_tip, "scalar": "by value"}
     return words.get(size, f"{NAME}_{size.upper()}")
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import __version__
 from .catalog import ALGORITHMS, REALS, STAGE_OPERATIONS, TASK_FRAMES, GenerationOptions, parse_task
-from .cli_options import function_keys, model_options, robot_spec, task_text
+from .cli_options import TipOption, function_keys, model_options, robot_spec, task_texts
 from .errors import OscCodegenError, UsageError
 from .examples import EXAMPLES
 from .functions import build_functions
@@ -46,7 +46,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--real", choices=REALS, default="double",
                    help="the C type of every number: float for single-precision targets such as "
                    "microcontrollers (default double)")
-    p.add_argument("--task", default=None,
+    p.add_argument("--task", default=None, action=TipOption,
                    help="task axes: a comma-separated subset of x,y,z,rx,ry,rz (kept in that order), or "
                    "position, orientation, all (default all, or the example's)")
     p.add_argument("--payload", action="store_true",
@@ -129,8 +129,10 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if not args.tip and not args.example:
         raise UsageError("--tip FRAME is required (see --list-frames)")
+    tasks = task_texts(args)
     options = GenerationOptions(frame=args.frame, pivot_threshold=args.pivot_threshold, real=args.real,
-                                task=parse_task(task_text(args)), payload=args.payload,
+                                task=parse_task(tasks[0]), extra_tasks=tuple(parse_task(t) for t in tasks[1:]),
+                                payload=args.payload,
                                 algorithm=args.algorithm, functions=function_keys(args.functions),
                                 stage_operations=args.stage_operations)
     say = (lambda *a, **k: None) if args.quiet else print
@@ -156,7 +158,8 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     write_folder(out, package.files)
     elapsed = time.perf_counter() - start
-    say(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip {robot.chain.tip}, "
+    tips = ", ".join(tip for tip, _ in robot.spec.tips)
+    say(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip{'s' if robot.chain.tips else ''} {tips}, "
         f"frame {args.frame}, {elapsed:.1f} s)")
     for b in built:
         say(f"  {name}_{b.spec.key:<18} {b.ops:6d} operations")

@@ -15,7 +15,10 @@ from .model import ROUND_OFF, RobotSpec
 def model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
     """The options that shape the robot model; without ``defaults`` an option left out is
     None (``verify`` then takes it from the folder's manifest)."""
-    p.add_argument("--tip", help="the frame (link, joint or other frame) whose task space is computed")
+    p.add_argument("--tip", action=TipOption,
+                   help="the frame (link, joint or other frame) whose task space is computed; give it "
+                   "several times for several task frames at once (a --task or --tip-offset after a --tip "
+                   "applies to that tip)")
     p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
                    help="joints held rigid at 0 or at V (rad or m); joints off the chain are locked too, "
                    "unless --free-branches")
@@ -31,7 +34,7 @@ def model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
                        f"Without the option TOL is {ROUND_OFF:g}, the round-off of the URDF's own numbers "
                        "(pi/2 written to full precision is exact); 0 keeps every constant as Pinocchio "
                        "computes it" if defaults else "Default: the tolerance in the folder's manifest"))
-    p.add_argument("--tip-offset", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+    p.add_argument("--tip-offset", nargs=6, type=float, action=TipOption, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
                    help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
                    "in the tip frame (a tool centre point not in the URDF)")
     p.add_argument("--armature", nargs="+", action="extend", default=[], metavar="J=V|FILE.json",
@@ -55,16 +58,56 @@ def function_keys(text: str | None) -> tuple[str, ...]:
     return keys
 
 
-def task_text(args: argparse.Namespace) -> str:
-    if args.task is not None:
-        return args.task
-    return EXAMPLES[args.example].task if args.example else "all"
+class TipOption(argparse.Action):
+    """``--tip``, ``--task`` and ``--tip-offset`` in the order given: each ``--tip`` starts a
+    task frame, and a ``--task`` or ``--tip-offset`` belongs to the ``--tip`` before it (or,
+    given before any, to the first). The last value is also kept as usual (``args.tip``...)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        events = list(getattr(namespace, "tip_events", None) or [])
+        events.append((self.dest, values))
+        namespace.tip_events = events
+        setattr(namespace, self.dest, values)
+
+
+def tip_groups(args: argparse.Namespace) -> list[dict]:
+    """Each task frame's ``tip``, ``task`` and ``tip_offset`` as given (missing keys: defaults)."""
+    groups: list[dict] = []
+    before: dict = {}
+    for kind, value in getattr(args, "tip_events", None) or []:
+        if kind == "tip":
+            groups.append({"tip": value})
+            continue
+        target = groups[-1] if groups else before
+        if kind in target:
+            where = f"--tip {target['tip']}" if "tip" in target else "the first tip"
+            raise UsageError(f"--{kind.replace('_', '-')} given twice for {where}")
+        target[kind] = value
+    if not groups:
+        return [before]
+    for kind, value in before.items():
+        if kind in groups[0]:
+            raise UsageError(f"--{kind.replace('_', '-')} given twice for --tip {groups[0]['tip']}")
+        groups[0][kind] = value
+    return groups
+
+
+def task_texts(args: argparse.Namespace) -> list[str]:
+    """Each task frame's ``--task`` (default all, or the example's for its tip)."""
+    groups = tip_groups(args)
+    if args.example and len(groups) == 1 and "tip" not in groups[0]:  # the example's own task frames
+        tasks = EXAMPLES[args.example].tasks
+        return [groups[0].get("task", tasks[0]), *tasks[1:]]
+    return [group.get("task", "all") for group in groups]
 
 
 def robot_spec(args: argparse.Namespace) -> RobotSpec:
     locks = tuple(parse_lock(item) for item in args.lock)
     gravity = tuple(float(g) for g in args.gravity) if args.gravity is not None else None
-    offset = tuple(args.tip_offset) if args.tip_offset else ()
+    groups = tip_groups(args)
+    offset = tuple(groups[0].get("tip_offset") or ())
+    extra = tuple((g["tip"], tuple(g.get("tip_offset") or ())) for g in groups[1:])
+    tip = groups[0].get("tip")
     armature = parse_armature(args.armature)
     snap = float(args.snap_angles)
     if not 0.0 <= snap < 1e-3:
@@ -73,13 +116,13 @@ def robot_spec(args: argparse.Namespace) -> RobotSpec:
         if args.urdf is not None:
             raise UsageError("give either a URDF file or --example, not both")
         example = EXAMPLES[args.example].spec()
-        return RobotSpec(example.urdf, args.tip or example.tip, example.locks + locks, gravity, snap,
+        return RobotSpec(example.urdf, tip or example.tip, example.locks + locks, gravity, snap,
                          offset, armature, args.free_branches or example.free_branches,
-                         args.floating_base or example.floating_base)
+                         args.floating_base or example.floating_base, extra if tip else example.extra_tips)
     if args.urdf is None:
         raise UsageError("a URDF file (or --example NAME) is required")
-    return RobotSpec(args.urdf, args.tip or "", locks, gravity, snap, offset, armature, args.free_branches,
-                     args.floating_base)
+    return RobotSpec(args.urdf, tip or "", locks, gravity, snap, offset, armature, args.free_branches,
+                     args.floating_base, extra)
 
 
 def parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:

@@ -54,7 +54,8 @@ def verify(argv: list[str]) -> int:
     cond_max = args.cond_max if args.cond_max is not None else COND_MAX[real]
     if args.samples < 1:
         raise UsageError("--samples must be at least 1")
-    options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]))
+    options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]),
+                                extra_tasks=tuple(tuple(block["task"]) for block in manifest.get("tips", [])[1:]))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
     reference, against = _reference(robot, options, manifest)
     result = compare_with_pinocchio(library, reference, args.samples, args.seed, cond_max)
@@ -87,8 +88,11 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["locked"])
     armature = parse_armature(args.armature) if args.armature else \
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["armature"])
+    # Several task frames: the manifest's blocks (tip, axes, offset), in task order.
+    extra = tuple((block["tip"], tuple(block["tip_offset"])) for block in manifest.get("tips", [])[1:])
     return RobotSpec(
         urdf=urdf,
+        extra_tips=extra,
         tip=args.tip or manifest["tip"],
         locks=locks,
         gravity=tuple(args.gravity) if args.gravity is not None else tuple(manifest["gravity"]),

@@ -26,10 +26,17 @@ class Example:
     kind: str = ""  # what it exercises, for the README's table
     free_branches: bool = False
     floating_base: bool = False
+    more_tips: tuple[tuple[str, str], ...] = ()  # (tip, task) of the second, third, ... task frame
 
     def spec(self) -> RobotSpec:
         return RobotSpec(urdf=example_urdf(self.urdf), tip=self.tip, locks=tuple((j, None) for j in self.locks),
-                         free_branches=self.free_branches, floating_base=self.floating_base)
+                         free_branches=self.free_branches, floating_base=self.floating_base,
+                         extra_tips=tuple((tip, ()) for tip, _ in self.more_tips))
+
+    @property
+    def tasks(self) -> tuple[str, ...]:
+        """Each task frame's task, in order (see catalog.parse_task)."""
+        return (self.task, *(task for _, task in self.more_tips))
 
 
 #: The robots the tests cover; ``--example NAME`` generates any of them.
@@ -68,6 +75,22 @@ EXAMPLES: dict[str, Example] = {
                                    kind="tree, --free-branches: head, wheels, 36-joint hand free"),
     "b1_z1": Example("b1_description/urdf/b1-z1.urdf", "link06", ("jointGripper",), floating_base=True, golden=True,
                      kind="floating base: quadruped (legs locked) with a 6-DOF arm"),
+    "pr2_two_hands": Example("pr2_description/urdf/pr2.urdf", "l_gripper_palm_link",
+                             more_tips=(("r_gripper_palm_link", "all"),),
+                             kind="several frames: both hands, coupled through the prismatic torso"),
+    "baxter_two_hands": Example("baxter_description/urdf/baxter.urdf", "left_gripper",
+                                more_tips=(("right_gripper", "all"),), golden=True,
+                                kind="several frames: both grippers, no shared joint (Omega block-diagonal)"),
+    "talos_hands_feet": Example("talos_data/robots/talos_full_v2.urdf", "gripper_left_base_link",
+                                floating_base=True,
+                                more_tips=(("gripper_right_base_link", "all"), ("left_sole_link", "all"),
+                                           ("right_sole_link", "all")),
+                                kind="several frames, floating base: humanoid hands and feet (24 rows)"),
+    "b1_z1_feet_arm": Example("b1_description/urdf/b1-z1.urdf", "FL_foot", ("jointGripper",), task="position",
+                              floating_base=True, golden=True,
+                              more_tips=(("FR_foot", "position"), ("RL_foot", "position"), ("RR_foot", "position"),
+                                         ("link06", "all")),
+                              kind="several frames, floating base: quadruped feet and arm (18 rows)"),
     "anymal_kinova": Example("anymal_b_simple_description/robots/anymal-kinova.urdf", "j2s6s200_end_effector",
                              floating_base=True, kind="floating base: quadruped (legs locked) with a 6-DOF arm"),
 }

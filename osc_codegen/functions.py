@@ -73,8 +73,9 @@ def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
                 f"(choose fewer task axes with --task, e.g. --task position)"
             )
     if options.task_dim > chain.nv:
-        raise ModelError(f"the task frames have {options.task_dim} rows together, more than the {chain.nv} "
-                         "velocities that move them: choose task subsets with --task")
+        frames = ", ".join(f"'{view.tip}'" for view in views)
+        raise ModelError(f"the task frames {frames} have {options.task_dim} rows together, more than the "
+                         f"{chain.nv} velocities that move them: choose task subsets with --task after each --tip")
     if chain.tips and options.payload:
         raise ModelError("--payload with several task frames is not supported yet: give one --tip")
 

@@ -169,6 +169,11 @@ class Chain:
         """The links from the root to the tip body."""
         return self.path_indices or range(self.path_length or self.n)
 
+    @property
+    def carrying(self) -> frozenset[int]:
+        """The links that carry a task frame (the path, for one tip); the others are free branches."""
+        return frozenset().union(*[tip.path for tip in self.tips]) if self.tips else frozenset(self.path)
+
     def for_tip(self, k: int) -> "Chain":
         """The chain seen from task frame ``k`` of several: its tip and path."""
         tip = self.tips[k]

@@ -74,6 +74,8 @@ def render_package(
         "nv": chain.nv,
         "task_dim": options.task_dim,
         "task": " ".join(options.task),
+        "blocks": [(f"{b['rows'][0]}-{b['rows'][1] - 1}", c_comment(b["tip"]), " ".join(b["task"]))
+                   for b in (_tip_blocks(robot, options) if chain.tips else [])],
         "pivot_threshold": c_literal(options.pivot_threshold, options.real),
         "joints": [(_coordinate_label(chain, k), c_comment(link.joint), _kind_label(chain, k))
                    for k, link in enumerate(chain.links)],
@@ -107,7 +109,7 @@ def _coordinate_label(chain, k: int) -> str:
 
 
 def _kind_label(chain, k: int) -> str:
-    return chain.links[k].kind + ("" if k in chain.path else ", free branch")
+    return chain.links[k].kind + ("" if k in chain.carrying else ", free branch")
 
 
 def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, report: bool = False) -> Package:
@@ -190,7 +192,7 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "equations": spec.equations,
         "check": spec.check,
         "signature": c_signature(spec, name, real),
-        "docs": [(a.name, size_words(a.size, name), a.doc) for a in spec.inputs + spec.outputs],
+        "docs": [(a.name, size_words(a.size, name, max(1, len(chain.tips))), a.doc) for a in spec.inputs + spec.outputs],
         "arg_pointers": [f"&{a.name}" if a.size == "scalar" else a.name for a in spec.inputs]
         + ["&one"],
         "one": c_literal(1.0, real),
@@ -226,7 +228,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "task": list(options.task),
         "joints": list(chain.joints),
         "floating_base": chain.base.joint if chain.base is not None else None,
-        "free_branches": [link.joint for k, link in enumerate(chain.links) if k not in chain.path],
+        "free_branches": [link.joint for k, link in enumerate(chain.links) if k not in chain.carrying],
         "tip": chain.tip,
         "frame": options.frame,
         "gravity": list(chain.gravity),
@@ -243,6 +245,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "stage_operations": options.stage_operations,
         "staged": [b.spec.key for b in built if b.function.is_a("MXFunction")],
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
+        **({"tips": _tip_blocks(robot, options)} if chain.tips else {}),
         "functions": {
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
@@ -267,8 +270,17 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
     }
 
 
+def _tip_blocks(robot: LoadedRobot, options: GenerationOptions) -> list[dict]:
+    """Several task frames: each one's tip, axes, offset and rows of the stacked task vector."""
+    blocks, start = [], 0
+    for (tip, offset), task in zip(robot.spec.tips, options.tasks):
+        blocks.append({"tip": tip, "task": list(task), "tip_offset": list(offset), "rows": [start, start + len(task)]})
+        start += len(task)
+    return blocks
+
+
 def _shape(argument, chain, options: GenerationOptions) -> list[int]:
-    return argument_shape(argument.size, chain.nq, chain.nv, options.task_dim)
+    return argument_shape(argument.size, chain.nq, chain.nv, options.task_dim, max(1, len(chain.tips)))
 
 
 def c_literal(value: float, real: str) -> str:

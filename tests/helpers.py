@@ -42,8 +42,9 @@ class Generator:
     def package(self, robot: str) -> Package:
         """An example robot's package as ``osc-codegen --example ROBOT`` makes it: text only."""
         example = EXAMPLES[robot]
-        return self._generate(example.spec(), "world", parse_task(example.task), False, "recursive", "auto",
-                              STAGE_OPERATIONS)[2]
+        tasks = [parse_task(task) for task in example.tasks]
+        return self._generate(example.spec(), "world", tasks[0], False, "recursive", "auto",
+                              STAGE_OPERATIONS, tuple(tasks[1:]))[2]
 
     @functools.lru_cache(maxsize=None)
     def example(self, robot: str, frame: str = "world", optimisation: str = "-O2") -> Generated:
@@ -51,13 +52,17 @@ class Generator:
             return self.spec(EXAMPLES["panda"].spec(), frame, f"{robot}_{frame}", optimisation=optimisation,
                              stage_operations=1000)
         example = EXAMPLES[robot]
-        return self.spec(example.spec(), frame, f"{robot}_{frame}", parse_task(example.task), optimisation)
+        tasks = [parse_task(task) for task in example.tasks]
+        return self.spec(example.spec(), frame, f"{robot}_{frame}", tasks[0], optimisation,
+                         extra_tasks=tuple(tasks[1:]))
 
     @functools.lru_cache(maxsize=None)
     def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
              optimisation: str = "-O2", payload: bool = False, algorithm: str = "recursive",
-             frames: str = "auto", stage_operations: int = STAGE_OPERATIONS) -> Generated:
-        robot, options, package = self._generate(spec, frame, task, payload, algorithm, frames, stage_operations)
+             frames: str = "auto", stage_operations: int = STAGE_OPERATIONS,
+             extra_tasks: tuple[tuple[str, ...], ...] = ()) -> Generated:
+        robot, options, package = self._generate(spec, frame, task, payload, algorithm, frames, stage_operations,
+                                                 extra_tasks)
         folder = self.root / label
         write_folder(folder, package.files)
         library = GeneratedLibrary(compile_shared(folder, package.name, self.root / f"{label}_build" /
@@ -68,10 +73,11 @@ class Generator:
     @functools.lru_cache(maxsize=None)
     def _generate(self, spec: RobotSpec, frame: str, task: tuple[str, ...] = TASK_AXES, payload: bool = False,
                   algorithm: str = "recursive", frames: str = "auto",
-                  stage_operations: int = STAGE_OPERATIONS) -> tuple[LoadedRobot, GenerationOptions, Package]:
+                  stage_operations: int = STAGE_OPERATIONS, extra_tasks: tuple[tuple[str, ...], ...] = ()
+                  ) -> tuple[LoadedRobot, GenerationOptions, Package]:
         robot = load_robot(spec)
         options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, frames=frames,
-                                    stage_operations=stage_operations)
+                                    stage_operations=stage_operations, extra_tasks=extra_tasks)
         return robot, options, generate_package(robot, options, c_identifier(robot.chain.name))
 
 
