@@ -19,7 +19,8 @@ from osc_codegen.model import RobotSpec
 from urdfs import random_chain
 
 SAMPLES = 200
-OTHERS = [name for name in EXAMPLES if name not in ROBOTS]
+# The robots with several task frames run in test_several_frames.py.
+OTHERS = [name for name, example in EXAMPLES.items() if name not in ROBOTS and not example.more_tips]
 
 
 def _assert_matches(g, samples=SAMPLES, seed=0):
