@@ -95,3 +95,27 @@ def assert_matches_pinocchio(g: Generated, samples: int, seed: int = 0):
     assert not result.failed_calls, result.failed_calls
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error
     return result
+
+
+def assert_law_gives_commanded_acceleration(g: Generated, samples: int, seed: int) -> None:
+    """``NAME_osc``'s torque makes the plant's task acceleration the commanded one (every
+    frame's, for several), with and without a posture torque, at ``samples`` random states;
+    at least 80% of them well-conditioned."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    checked = 0
+    for _ in range(samples):
+        q = g.reference.random_configuration(rng)
+        qd = rng.uniform(-2.0, 2.0, g.library.nv)
+        ref = g.reference.values(q, qd)
+        if np.linalg.cond(ref.omega) > 1e6:
+            continue
+        a_des = rng.normal(size=g.library.task_dim) * 3.0
+        for tau0 in (np.zeros(g.library.nv), rng.normal(size=g.library.nv) * 20.0):
+            rc, (tau,) = g.library.call("osc", q, qd, a_des, tau0)
+            assert rc == 0
+            achieved = ref.task_acceleration(tau)
+            assert np.linalg.norm(achieved - a_des) <= 1e-8 * max(1.0, np.linalg.norm(a_des)), (q, achieved, a_des)
+        checked += 1
+    assert checked >= 0.8 * samples

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import FRAMES, ROBOTS
+from helpers import FRAMES, ROBOTS, assert_law_gives_commanded_acceleration
 
 SAMPLES = 200
 
@@ -15,23 +15,7 @@ SAMPLES = 200
 @pytest.mark.parametrize("frame", FRAMES)
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_osc_torque_produces_the_commanded_task_acceleration(generator, robot, frame):
-    g = generator.example(robot, frame)
-    rng = np.random.default_rng(21)
-    checked = 0
-    for _ in range(SAMPLES):
-        q = g.reference.random_configuration(rng)
-        qd = rng.uniform(-2.0, 2.0, g.library.nv)
-        ref = g.reference.values(q, qd)
-        if np.linalg.cond(ref.omega) > 1e6:
-            continue
-        a_des = rng.normal(size=g.library.task_dim) * 3.0
-        for tau0 in (np.zeros(g.library.nv), rng.normal(size=g.library.nv) * 20.0):
-            rc, (tau,) = g.library.call("osc", q, qd, a_des, tau0)
-            assert rc == 0
-            achieved = ref.task_acceleration(tau)
-            assert np.linalg.norm(achieved - a_des) <= 1e-8 * max(1.0, np.linalg.norm(a_des)), (q, achieved, a_des)
-        checked += 1
-    assert checked >= 0.8 * SAMPLES
+    assert_law_gives_commanded_acceleration(generator.example(robot, frame), SAMPLES, 21)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from helpers import TOLERANCE, assert_matches_pinocchio
+from helpers import TOLERANCE, assert_law_gives_commanded_acceleration, assert_matches_pinocchio
 from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
 from osc_codegen.errors import ModelError
@@ -156,22 +156,7 @@ def test_local_omega_is_pinocchios_delassus_matrix(generator):
 
 @pytest.mark.parametrize("robot", ["pr2_two_hands", "baxter_two_hands"])
 def test_the_law_gives_every_frame_its_commanded_acceleration(generator, robot):
-    g = generator.example(robot, "world", "-O1")
-    rng = np.random.default_rng(9)
-    checked = 0
-    for _ in range(100):
-        q, qd = g.reference.random_configuration(rng), rng.uniform(-1.0, 1.0, g.library.nv)
-        ref = g.reference.values(q, qd)
-        if np.linalg.cond(ref.omega) > 1e6:
-            continue
-        a_des = rng.normal(size=g.library.task_dim) * 3.0
-        for tau0 in (np.zeros(g.library.nv), rng.normal(size=g.library.nv) * 20.0):
-            rc, (tau,) = g.library.call("osc", q, qd, a_des, tau0)
-            assert rc == 0
-            achieved = ref.task_acceleration(tau)
-            assert np.linalg.norm(achieved - a_des) <= 1e-8 * max(1.0, np.linalg.norm(a_des))
-        checked += 1
-    assert checked >= 80
+    assert_law_gives_commanded_acceleration(generator.example(robot, "world", "-O1"), 100, 9)
 
 
 def test_arms_that_share_no_joint_have_exact_zero_blocks(generator):
