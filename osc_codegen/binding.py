@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .catalog import BY_KEY, FUNCTIONS, FunctionSpec
-from .errors import OscError
+from .errors import OscError, UsageError
 from .runtime import GeneratedLibrary, build_library, read_manifest
 
 
@@ -29,7 +29,13 @@ def _failure(key: str, functions: dict) -> str:
 class Robot:
     """The generated functions of one folder on numpy arrays. Vectors are 1-D arrays,
     matrices 2-D (``(TASK_DIM, TASK_DIM)``, ``(TASK_DIM, NV)``, ``(3, 3)``). A non-zero
-    return code raises :class:`OscError`."""
+    return code raises :class:`OscError`.
+
+    A folder generated with ``--batch`` also takes many robots in one call: ``q`` of shape
+    ``(count, NQ)`` calls the twin ``NAME_<key>_batch``, the other inputs are per robot
+    (``(count, *shape)``) or one for all (a number for ``damping``), and every output comes
+    back stacked (``(count, TASK_DIM, TASK_DIM)``, ...). A robot's failure raises
+    :class:`OscError` naming the robots; :meth:`batch` returns the codes instead."""
 
     def __init__(self, library: GeneratedLibrary):
         self._library = library
@@ -43,22 +49,58 @@ class Robot:
         self.frame: str = self.manifest["frame"]
         #: With ``--payload``: the tip payload every call passes (the manifest's
         #: ``payload`` layout, in the task frame); zero until :meth:`set_payload`.
-        self.payload: np.ndarray | None = np.zeros(10) if self.manifest.get("payload") else None
+        self.payload: np.ndarray | None = np.zeros(self._payload_shape()) if self.manifest.get("payload") else None
 
     def set_payload(self, payload) -> None:
-        """Mass, centre of mass (3) and inertia about it (Ixx Ixy Ixz Iyy Iyz Izz), tip frame."""
+        """Mass, centre of mass (3) and inertia about it (Ixx Ixy Ixz Iyy Iyz Izz), tip frame;
+        with several task frames, one column of ten per tip, ``(10, TIPS)``."""
         if self.payload is None:
             raise AttributeError(f"{self.name} was generated without --payload")
         array = np.asarray(payload, dtype=np.float64)
-        if array.shape != (10,) or not np.all(np.isfinite(array)):
-            raise ValueError(f"payload must be 10 finite numbers ({', '.join(self.manifest['payload'])})")
+        shape = self._payload_shape()
+        if array.shape != shape or not np.all(np.isfinite(array)):
+            per = " per tip" if len(shape) > 1 else ""
+            raise ValueError(f"payload must be 10 finite numbers{per} ({', '.join(self.manifest['payload'])}), "
+                             f"shape {shape}")
         self.payload = array.copy()
+
+    def _payload_shape(self) -> tuple[int, ...]:
+        """``(10,)``, or ``(10, TIPS)`` with several task frames (the manifest's shape)."""
+        entry = next(iter(self.manifest["functions"].values()))
+        return tuple(next(a["shape"] for a in entry["arguments"] if a["name"] == "payload"))
 
     def __repr__(self) -> str:
         return f"<osc_codegen.Robot {self.name}: {self.nv} joints, task {','.join(self.task)} ({self.frame})>"
 
     def call(self, key: str, *inputs) -> tuple[np.ndarray, ...]:
         """``NAME_<key>`` on ``inputs`` (shapes checked against the manifest); its outputs."""
+        entry, arguments, inputs = self._arguments(key, inputs)
+        if np.ndim(inputs[0]) == len(arguments[0]["shape"]) + 1:  # q of shape (count, NQ): many robots
+            codes, outputs = self._batch(key, entry, arguments, inputs)
+            failed = np.flatnonzero(codes)
+            if failed.size:
+                shown = ", ".join(str(k) for k in failed[:20])
+                shown += f" and {failed.size - 20} more" if failed.size > 20 else ""
+                raise OscError(f"{entry['batch_symbol']}: robot(s) {shown} of {codes.size} returned non-zero codes: "
+                               f"{_failure(key, self.manifest['functions'])}")
+            return outputs
+        checked = [self._checked(key, a, value) for a, value in zip(arguments, inputs)]
+        rc, outputs = self._library.call(key, *checked)
+        if rc != 0:
+            raise OscError(f"{entry['symbol']} returned {rc}: {_failure(key, self.manifest['functions'])}")
+        return tuple(outputs)
+
+    def batch(self, key: str, *inputs) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """``NAME_<key>_batch`` (a folder generated with ``--batch``) on ``count`` robots, without
+        raising on a robot's failure: ``q`` of shape ``(count, NQ)``, every other input either
+        per robot (``(count, *shape)``) or one for all (its own shape, a number for ``damping``),
+        and the object's payload for all. Returns each robot's return code (0: success; a
+        failed robot's outputs are NaN) and the outputs stacked, ``(count, *shape)`` each."""
+        return self._batch(key, *self._arguments(key, inputs))
+
+    def _arguments(self, key: str, inputs: tuple) -> tuple[dict, list[dict], tuple]:
+        """The manifest's entry for ``key``, its inputs, and ``inputs`` with the payload set on
+        this object where the caller left it out; a clear error for an unknown key or count."""
         entry = self.manifest["functions"].get(key)
         if entry is None:
             raise AttributeError(f"{self.name} has no function {key} (it has {', '.join(self.manifest['functions'])})")
@@ -68,11 +110,29 @@ class Robot:
         if len(inputs) != len(arguments):
             names = ", ".join(a["name"] for a in arguments)
             raise TypeError(f"{key}({names}) takes {len(arguments)} arguments, got {len(inputs)}")
-        checked = [self._checked(key, a, value) for a, value in zip(arguments, inputs)]
-        rc, outputs = self._library.call(key, *checked)
-        if rc != 0:
-            raise OscError(f"{entry['symbol']} returned {rc}: {_failure(key, self.manifest['functions'])}")
-        return tuple(outputs)
+        return entry, arguments, inputs
+
+    def _batch(self, key: str, entry: dict, arguments: list[dict], inputs) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """Every input as ``(count, *shape)`` (one for all broadcast), through ``NAME_<key>_batch``."""
+        if "batch_symbol" not in entry:
+            raise UsageError(f"{self.name}_{key}: q of shape {np.shape(inputs[0])} asks for many robots at once, "
+                             "and the folder was generated without --batch")
+        first = np.shape(inputs[0])
+        if len(first) != len(arguments[0]["shape"]) + 1:
+            raise ValueError(f"{key}: {arguments[0]['name']} must have shape (count, "
+                             f"{', '.join(map(str, arguments[0]['shape']))}) for many robots, got {first}")
+        count = first[0]
+        stacked = []
+        for a, value in zip(arguments, inputs):
+            shape = tuple(a["shape"])
+            array = np.asarray(value, dtype=np.float64)
+            if array.shape == shape:  # one value for every robot
+                array = np.broadcast_to(array, (count, *shape))
+            elif array.shape != (count, *shape):
+                raise ValueError(f"{key}: {a['name']} must have shape {shape} or {(count, *shape)}, got {array.shape}")
+            stacked.append(array)
+        codes, outputs = self._library.call_batch(key, count, *stacked)
+        return codes, tuple(outputs)
 
     def _zeros(self, key: str, name: str) -> np.ndarray:
         """Zeros of the shape the manifest gives argument ``name`` of ``key``."""
@@ -114,7 +174,8 @@ def _method(spec: FunctionSpec):
     method.__name__ = method.__qualname__ = spec.method
     method.__signature__ = signature
     outputs = ", ".join(a.name for a in spec.outputs)
-    method.__doc__ = f"{spec.summary} [{spec.equations}]. Returns {outputs}; raises OscError on a non-zero code."
+    method.__doc__ = f"{spec.summary} [{spec.equations}]. Returns {outputs}; raises OscError on a non-zero code. " \
+        "With q of shape (count, NQ) (a --batch folder): count robots at once, every output stacked."
     return method
 
 

@@ -64,6 +64,10 @@ def parser() -> argparse.ArgumentParser:
                    f"(default {STAGE_OPERATIONS}; 0: never): the compiler's time then grows linearly with "
                    "the robot instead of quadratically, at some 10%% of run time (only long chains and "
                    "trees reach it)")
+    p.add_argument("--batch", action="store_true",
+                   help="also generate NAME_F_batch(count, ..., status) for every function F: count robots "
+                   "per call, block k of every array robot k's, several robots per SIMD vector (GNU C "
+                   "vectors, or plain C99 with -DNAME_PORTABLE), each robot's numbers bitwise those of NAME_F")
     p.add_argument("--report", action="store_true",
                    help="also write REPORT.md: robot, options, conventions and each function's operations "
                    "(deterministic, so --check with the same options stays clean)")
@@ -134,7 +138,7 @@ def _run(args: argparse.Namespace) -> int:
                                 task=parse_task(tasks[0]), extra_tasks=tuple(parse_task(t) for t in tasks[1:]),
                                 payload=args.payload,
                                 algorithm=args.algorithm, functions=function_keys(args.functions),
-                                stage_operations=args.stage_operations)
+                                stage_operations=args.stage_operations, batch=args.batch)
     say = (lambda *a, **k: None) if args.quiet else print
     progress = Progress(enabled=not args.quiet and sys.stderr.isatty())
     start = time.perf_counter()

@@ -17,9 +17,11 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, c_signature,
-                      casadi_name, size_words)
+from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, batch_signature,
+                      c_signature, casadi_name, size_words)
+from .errors import UsageError
 from .functions import BuiltFunction, build_functions
+from .lanes import declarations, lane_kernel
 from .model import ROUND_OFF, LoadedRobot
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
@@ -62,6 +64,8 @@ def render_package(
     """The C header, the C source, the manifest and a CMakeLists.txt for one robot
     (and, with ``report``, a Markdown summary ``REPORT.md``)."""
     chain = robot.chain
+    if options.batch:
+        _check_batch(built, options)
     manifest = build_manifest(robot, built, options, name)
     context = {
         "name": name,
@@ -86,6 +90,10 @@ def render_package(
         "real": options.real,
         "real_max": "FLT_MAX" if options.real == "float" else "DBL_MAX",
         "zero": c_literal(0.0, options.real),
+        "batch": options.batch,
+        # The lane width by instruction set, in doubles (twice as many floats).
+        "lanes": [(macro, width * (2 if options.real == "float" else 1)) for macro, width in BATCH_LANES],
+        "libm": {op: f"{op}f" if options.real == "float" else op for op in ("sin", "cos", "fabs")},
         "casadi_version": ca.__version__,
         "version": __version__,
     }
@@ -99,6 +107,52 @@ def render_package(
     if report:
         files["REPORT.md"] = env.get_template("REPORT.md.jinja").render(_report_context(robot, built, manifest))
     return Package(name, files, manifest)
+
+
+#: The batch twins' lane width in doubles where each instruction-set macro is defined, widest
+#: first, and without any (SSE2, NEON: 16-byte vectors).
+BATCH_LANES = (("__AVX512F__", 8), ("__AVX__", 4), (None, 2))
+
+
+def _check_batch(built: tuple[BuiltFunction, ...], options: GenerationOptions) -> None:
+    """A twin replays one SX function's instructions; a function cut into stages is an MX
+    function of several, which the twins do not follow yet."""
+    staged = [b.spec.key for b in built if b.function.is_a("MXFunction")]
+    if staged:
+        raise UsageError(f"--batch: {', '.join(staged)} exceed --stage-operations {options.stage_operations} and are "
+                         "cut into stages, which batch twins do not support; give --stage-operations 0 (one "
+                         "block per function: longer to compile) or leave those functions out with --functions")
+
+
+def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
+    """What the template lays out for one twin: the lane kernel (lanes.py), the blocks each
+    argument holds per robot, and the per-robot check the scalar wrapper applies."""
+    kernel = lane_kernel(b.function)
+    spec = b.spec
+    sizes = {a.name: math.prod(_shape(a, chain, options)) or 1 for a in spec.inputs + spec.outputs}
+    kernel_sizes = dict(kernel.inputs + kernel.results)
+    for a in spec.inputs + spec.outputs:
+        if kernel_sizes.get(a.name) != sizes[a.name]:  # the catalogue and CasADi agree on every block
+            raise AssertionError(f"{spec.key}: {a.name} has {kernel_sizes.get(a.name)} entries in CasADi, "
+                                 f"{sizes[a.name]} in the catalogue")
+    real = options.real
+    return {
+        "signature": batch_signature(spec, name, real),
+        "kernel": f"{name}_{spec.key}_lanes",
+        "locals": declarations(kernel.locals),
+        "statements": kernel.statements,
+        "operations": kernel.operations,
+        "inputs": [(a.name, sizes[a.name]) for a in spec.inputs],
+        "outputs": [(a.name, sizes[a.name]) for a in spec.outputs],
+        "factors": [(n, options.task_dim) for n in FACTOR_OUTPUTS] if spec.factored else [],
+        "kernel_arguments": [f"in_{n}" for n, _ in kernel.inputs] + [f"out_{n}" for n, _ in kernel.results],
+        "kernel_parameters": [f"{name}_lanes *{n}" for n, _ in kernel.inputs + kernel.results],
+        "unused": kernel.unused,
+        # The scalar wrapper's refusal before any work, on this robot's damping.
+        "refuse_if": f"!(damping[osc_robot] > {c_literal(0.0, real)}) || "
+                     f"!(damping[osc_robot] <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
+        if spec.check == "damped" else None,
+    }
 
 
 def _coordinate_label(chain, k: int) -> str:
@@ -211,6 +265,7 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         # The sanitizer test would catch a write past these arrays.
         "n_iw": max(1, int(f.sz_iw())) if f.is_a("MXFunction") else 1,
         "n_w": max(1, int(f.sz_w())) if f.is_a("MXFunction") else 1,
+        "batch": _batch_context(b, chain, name, options) if options.batch else None,
     }
 
 
@@ -246,9 +301,11 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "staged": [b.spec.key for b in built if b.function.is_a("MXFunction")],
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
         **({"tips": _tip_blocks(robot, options)} if chain.tips else {}),
+        **({"batch": True} if options.batch else {}),
         "functions": {
             b.spec.key: {
                 "symbol": f"{name}_{b.spec.key}",
+                **({"batch_symbol": f"{name}_{b.spec.key}_batch"} if options.batch else {}),
                 "arguments": [
                     {"name": a.name, "direction": "in", "shape": _shape(a, chain, options)}
                     for a in b.spec.inputs

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CompileError, FolderError
+from .errors import CompileError, FolderError, UsageError
 
 #: The flags the generated C must be clean under, with either compiler.
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -118,11 +118,18 @@ class GeneratedLibrary:
         self._pointer = ctypes.POINTER(self._scalar)
         self._dtype = np.float32 if single else np.float64
         self._functions = {}
+        self._twins = {}
         for key, entry in manifest["functions"].items():
             f = getattr(self._lib, entry["symbol"])
             f.restype = ctypes.c_int
             f.argtypes = [self._scalar if a["shape"] == [] else self._pointer for a in entry["arguments"]]
             self._functions[key] = (f, entry["arguments"])
+            if "batch_symbol" in entry:  # --batch: long NAME_key_batch(long count, arrays..., int *status)
+                twin = getattr(self._lib, entry["batch_symbol"])
+                twin.restype = ctypes.c_long
+                twin.argtypes = [ctypes.c_long] + [self._pointer] * len(entry["arguments"]) \
+                    + [ctypes.POINTER(ctypes.c_int)]
+                self._twins[key] = twin
 
     def call(self, key: str, *inputs: np.ndarray) -> tuple[int, list[np.ndarray]]:
         """Call ``NAME_<key>``; returns the return code and the outputs, shaped as the manifest says."""
@@ -144,3 +151,46 @@ class GeneratedLibrary:
         rc = f(*[x if isinstance(x, float) else x.ctypes.data_as(self._pointer) for x in c_args + results])
         shaped = [r.astype(np.float64).reshape(a["shape"], order="F") for r, a in zip(results, outs)]
         return rc, shaped
+
+    def has_batch(self, key: str) -> bool:
+        """Whether the folder was generated with ``--batch`` (``NAME_<key>_batch`` exists)."""
+        return key in self._twins
+
+    def call_batch(self, key: str, count: int, *inputs: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Call ``NAME_<key>_batch`` on ``count`` robots: each input of shape ``(count, *shape)``
+        (``(count,)`` for a scalar argument). Returns the ``count`` return codes and the outputs,
+        each of shape ``(count, *shape)``."""
+        twin = self._twins.get(key)
+        if twin is None:
+            raise UsageError(f"{self.name}_{key}_batch: the folder was generated without --batch")
+        _, arguments = self._functions[key]
+        ins = [a for a in arguments if a["direction"] == "in"]
+        outs = [a for a in arguments if a["direction"] == "out"]
+        if len(inputs) != len(ins):
+            raise TypeError(f"{key} takes {len(ins)} arrays, got {len(inputs)}")
+        count = int(count)
+        c_args = [_blocks(value, a, count, self._dtype, key) for value, a in zip(inputs, ins)]
+        results = [np.full((count, int(np.prod(a["shape"], dtype=int))), -12345.0, dtype=self._dtype) for a in outs]
+        codes = np.full(count, -1, dtype=np.intc)
+        twin(count, *[x.ctypes.data_as(self._pointer) for x in c_args + results],
+             codes.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+        shaped = [_unblocked(r, a["shape"], count) for r, a in zip(results, outs)]
+        return codes, shaped
+
+
+def _blocks(value, argument: dict, count: int, dtype, key: str) -> np.ndarray:
+    """``value`` of shape ``(count, *shape)`` as ``count`` contiguous blocks, each column-major."""
+    shape = tuple(argument["shape"])
+    array = np.asarray(value, dtype=dtype)
+    if array.shape != (count, *shape):
+        raise ValueError(f"{key}: {argument['name']} must have shape {(count, *shape)}, got {array.shape}")
+    # Reversing a block's axes and reading it row-major reads it column-major.
+    return np.ascontiguousarray(array.transpose(0, *range(array.ndim - 1, 0, -1))).reshape(
+        count, int(np.prod(shape, dtype=int)))
+
+
+def _unblocked(blocks: np.ndarray, shape: list[int], count: int) -> np.ndarray:
+    """``count`` column-major blocks as an array of shape ``(count, *shape)`` (float64)."""
+    reversed_shape = tuple(reversed(shape))
+    array = blocks.astype(np.float64).reshape(count, *reversed_shape)
+    return np.ascontiguousarray(array.transpose(0, *range(array.ndim - 1, 0, -1)))

@@ -1,0 +1,237 @@
+"""Batch twins (``--batch``): ``NAME_F_batch`` against ``NAME_F``, bit for bit.
+
+Every twin of Panda and UR5 is compiled with gcc and clang under the strict flags (the
+builds: BUILDS) and called on 51 robots (not a multiple of any lane width, so the last
+group is partial), a singular pose and refused dampings among them. Each robot's return
+code and outputs must be the scalar function's, compared as bytes in the same library.
+The scalar functions are compared with Pinocchio by test_against_pinocchio.py and
+verify; bitwise equality with them carries that comparison over to every twin, so this
+file does not call Pinocchio.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from osc_codegen.binding import Robot
+from osc_codegen.catalog import BY_KEY, FUNCTIONS, GenerationOptions, parse_task
+from osc_codegen.errors import ModelError, OscError, UsageError
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.functions import BuiltFunction
+from osc_codegen.lanes import lane_kernel
+from osc_codegen.model import c_identifier, load_robot
+from osc_codegen.output import write_folder
+from osc_codegen.render import Package, _check_batch, generate_package
+from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
+from osc_codegen.split import split_function
+
+ROBOTS = ("panda", "ur5")
+COMPILERS = tuple(c for c in ("gcc", "clang") if shutil.which(c))
+#: default: GNU C vectors as wide as the flags enable (no -march: 16 bytes); wide: 8 lanes
+#: of GNU C vectors wider than the instruction set (-Wpsabi would flag any vector passed by
+#: value); portable: plain C99 loops over the lanes. Only Panda's default build is optimised
+#: (-O2, as a product is built); the others are at -O0, where their C and their arithmetic
+#: are what they check, since optimising all of them would double this file's time.
+BUILDS = ("default", "wide", "portable")
+WIDE = "panda"  # the one robot built wide
+OPTIMISED = "panda"  # the one robot whose default build is at -O2
+#: UR5 again in single precision (twice the lanes) with a runtime payload (one per robot),
+#: at -O0: gcc's default build and clang's portable one.
+FLOAT_PAYLOAD = "ur5_float_payload"
+JOBS = [(robot, compiler, build) for robot in ROBOTS for compiler in COMPILERS for build in BUILDS
+        if build != "wide" or robot == WIDE] + [(FLOAT_PAYLOAD, "gcc", "default"), (FLOAT_PAYLOAD, "clang", "portable")]
+COUNT = 51  # odd: a partial last group at every lane width
+SINGULAR = 5  # the robot at a singular pose (q = 0 straightens Panda's and UR5's wrists)
+BAD_DAMPING = {9: 0.0, 10: -1e-3, 11: float("nan"), 12: float("inf")}  # refused by the damped twins
+
+
+@dataclass(frozen=True)
+class Built:
+    package: Package
+    libraries: dict[tuple[str, str], GeneratedLibrary]  # (compiler, build) → library
+    paths: dict[tuple[str, str], Path]
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory) -> dict[str, Built]:
+    """Panda, UR5 and UR5 in float with a payload generated once with ``--batch``, compiled in
+    every (compiler, build) of JOBS, two at a time."""
+    root = tmp_path_factory.mktemp("batch")
+    packages = {}
+    for robot in (*ROBOTS, FLOAT_PAYLOAD):
+        example = EXAMPLES[robot.split("_")[0]]
+        loaded = load_robot(example.spec())
+        variant = {"real": "float", "payload": True} if robot == FLOAT_PAYLOAD else {}
+        options = GenerationOptions(task=parse_task(example.task), batch=True, **variant)
+        name = c_identifier(loaded.chain.name) + ("f" if variant else "")
+        packages[robot] = generate_package(loaded, options, name)
+        write_folder(root / robot, packages[robot].files)
+
+    def compile_one(job):
+        robot, compiler, build = job
+        name = packages[robot].name
+        flags = {"default": ("-O2" if robot == OPTIMISED else "-O0",), "wide": (f"-D{name.upper()}_LANES=8", "-O0"),
+                 "portable": (f"-D{name.upper()}_PORTABLE", "-O0")}[build]
+        return compile_shared(root / robot, name, root / f"{robot}_{compiler}_{build}" / f"lib{name}.so", compiler,
+                              (*STRICT_FLAGS, *flags))
+
+    slowest_first = sorted(JOBS, key=lambda job: job[0] != OPTIMISED or job[2] != "default")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        paths = dict(zip(slowest_first, pool.map(compile_one, slowest_first)))
+    return {robot: Built(packages[robot],
+                         {(c, b): GeneratedLibrary(paths[(r, c, b)], packages[robot].manifest)
+                          for r, c, b in JOBS if r == robot},
+                         {(c, b): paths[(r, c, b)] for r, c, b in JOBS if r == robot})
+            for robot in packages}
+
+
+def _inputs(entry: dict, count: int, seed: int) -> list[np.ndarray]:
+    """Random inputs for ``count`` robots, shaped ``(count, *shape)``; robot SINGULAR at q = 0
+    and the robots of BAD_DAMPING with a damping the damped functions refuse."""
+    rng = np.random.default_rng(seed)
+    values = []
+    for a in entry["arguments"]:
+        if a["direction"] != "in":
+            continue
+        if a["name"] == "payload":  # a mass, its centre and a diagonal inertia about it, per robot
+            value = np.zeros((count, 10))
+            value[:, 0] = rng.uniform(0.0, 3.0, count)
+            value[:, 1:4] = rng.uniform(-0.05, 0.05, (count, 3))
+            value[:, [4, 7, 9]] = rng.uniform(0.0, 0.01, (count, 3))
+        elif a["name"] == "damping":
+            value = rng.uniform(1e-5, 1e-2, count)
+            for k, d in BAD_DAMPING.items():
+                if k < count:
+                    value[k] = d
+        else:
+            value = rng.uniform(-np.pi, np.pi, (count, *a["shape"]))
+            if a["name"] == "q" and SINGULAR < count:
+                value[SINGULAR] = 0.0
+        values.append(value)
+    return values
+
+
+def test_both_compilers_are_available():
+    assert COMPILERS == ("gcc", "clang")
+
+
+@pytest.mark.parametrize("robot, compiler, build", JOBS)
+def test_every_twin_is_its_scalar_function_bit_for_bit(batch, robot, compiler, build):
+    built = batch[robot]
+    library = built.libraries[(compiler, build)]
+    manifest = built.package.manifest
+    assert set(manifest["functions"]) == {spec.key for spec in FUNCTIONS}
+    for seed, (key, entry) in enumerate(sorted(manifest["functions"].items())):
+        inputs = _inputs(entry, COUNT, seed)
+        codes, outputs = library.call_batch(key, COUNT, *inputs)
+        expected_codes = []
+        for k in range(COUNT):
+            rc, scalar = library.call(key, *[float(v[k]) if v.ndim == 1 else v[k] for v in inputs])
+            expected_codes.append(rc)
+            for name, got, want in zip([a["name"] for a in entry["arguments"] if a["direction"] == "out"],
+                                       outputs, scalar):
+                assert got[k].tobytes() == want.tobytes(), f"{key}: {name} of robot {k} differs"
+        assert codes.tolist() == expected_codes, key
+        check = BY_KEY[key].check
+        assert codes[SINGULAR] == (1 if check == "factor" else 0), key
+        if check == "damped":
+            assert all(codes[k] == 1 for k in BAD_DAMPING), key
+        assert np.count_nonzero(codes) <= COUNT // 5, key  # mostly successes: the outputs compared are numbers
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_a_twin_reads_and_writes_count_blocks_only_and_accepts_no_status(batch, robot):
+    """Through ctypes on padded buffers: nothing past ``count`` blocks changes, ``count <= 0``
+    returns 0 without touching anything, ``status`` may be NULL, and the return value counts
+    the failures."""
+    built = batch[robot]
+    lib = ctypes.CDLL(str(built.paths[("gcc", "default")]))
+    entry = built.package.manifest["functions"]["lambda_damped"]
+    twin = getattr(lib, entry["batch_symbol"])
+    twin.restype = ctypes.c_long
+    pointer = ctypes.POINTER(ctypes.c_double)
+    nq, m = built.package.manifest["nq"], built.package.manifest["task_dim"]
+    for count in (0, -3, 1, 3, COUNT):
+        used = max(count, 0)
+        q = np.full((used + 2, nq), np.nan)  # the two blocks past count would fail their robots if read
+        q[:used] = np.random.default_rng(used).uniform(-np.pi, np.pi, (used, nq))
+        damping = np.full(used + 2, 1e-3)
+        damping[1] = 0.0  # robot 1 (where count > 1) is refused
+        out = np.full((used + 2, m * m), 7.0)
+        rc = twin(ctypes.c_long(count), q.ctypes.data_as(pointer), damping.ctypes.data_as(pointer),
+                  out.ctypes.data_as(pointer), None)
+        assert rc == (1 if count > 1 else 0), count
+        assert np.all(out[used:] == 7.0), count  # nothing written past count
+        assert np.all(np.isfinite(out[:used][[k for k in range(used) if k != 1]]))
+        assert count < 2 or np.all(np.isnan(out[1]))
+
+
+def test_the_manifest_and_header_name_every_twin(batch):
+    for robot in ROBOTS:
+        package = batch[robot].package
+        header = package.files[f"{package.name}.h"]
+        assert package.manifest["batch"] is True
+        for key, entry in package.manifest["functions"].items():
+            assert entry["batch_symbol"] == f"{package.name}_{key}_batch"
+            assert f"long {entry['batch_symbol']}(long count, " in header
+            assert header.count(f"{entry['batch_symbol']}(") == 1
+
+
+def test_python_batch_call_equals_stacked_scalar_calls(batch):
+    built = batch["panda"]
+    robot = Robot(built.libraries[("gcc", "default")])
+    rng = np.random.default_rng(3)
+    count = 7
+    q, qd = rng.uniform(-1.0, 1.0, (count, robot.nq)), rng.uniform(-1.0, 1.0, (count, robot.nv))
+    lam, mu, p = robot.dynamics(q, qd)
+    m = robot.task_dim
+    assert lam.shape == (count, m, m) and mu.shape == (count, m) and p.shape == (count, m)
+    for k in range(count):
+        one = robot.dynamics(q[k], qd[k])
+        for stacked, single in zip((lam, mu, p), one):
+            assert stacked[k].tobytes() == single.tobytes()
+    damped = robot.lambda_damped(q, 1e-3)  # one damping for every robot
+    assert all(damped[k].tobytes() == robot.lambda_damped(q[k], 1e-3).tobytes() for k in range(count))
+    a_des = rng.normal(size=(count, m))
+    tau = robot.osc(q, qd, a_des)  # tau0 defaults to zeros for every robot
+    assert tau.shape == (count, robot.nv)
+    assert all(tau[k].tobytes() == robot.osc(q[k], qd[k], a_des[k]).tobytes() for k in range(count))
+    q[2] = q[4] = 0.0
+    with pytest.raises(OscError, match=r"robot\(s\) 2, 4 of 7"):
+        robot.lambda_(q)
+    codes, (lam_or_nan,) = robot.batch("lambda", q)
+    assert codes.tolist() == [0, 0, 1, 0, 1, 0, 0] and np.all(np.isnan(lam_or_nan[2]))
+    assert robot.lambda_(np.zeros((0, robot.nq))).shape == (0, m, m)
+    with pytest.raises(ValueError, match="qd must have shape"):
+        robot.dynamics(q, qd[:3])
+    with pytest.raises(ValueError, match="for many robots"):
+        robot.batch("lambda", q[0])
+
+
+def test_a_folder_without_batch_says_so(generator):
+    robot = Robot(generator.example("ur5").library)
+    with pytest.raises(UsageError, match="without --batch"):
+        robot.dynamics(np.zeros((2, robot.nq)), np.zeros((2, robot.nv)))
+
+
+def test_refusals():
+    with pytest.raises(UsageError, match="batch"):
+        GenerationOptions(batch="yes")
+    x = ca.SX.sym("x")
+    with pytest.raises(ModelError, match="OP_SQRT"):
+        lane_kernel(ca.Function("f", [x], [ca.sqrt(x)]))
+    y = x
+    for k in range(1200):  # long enough to be cut into stages of 1000
+        y = y * x + k
+    staged = split_function(ca.Function("g", [x], [y]), 1000)
+    assert staged.is_a("MXFunction")
+    with pytest.raises(UsageError, match="--stage-operations"):
+        _check_batch((BuiltFunction(BY_KEY["jtf"], staged, 2400),), GenerationOptions(batch=True))
