@@ -320,10 +320,10 @@ class GenerationOptions:
 
 def argument_shape(size: str, nq: int, nv: int, task_dim: int, tips: int = 1) -> list[int]:
     """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``;
-    with several task frames a point (``3``) or rotation (``3x3``) is one per tip, ``[3, tips]``
-    and ``[3, 3, tips]`` (column-major: tip k's block after tip k−1's)."""
+    with several task frames a point (``3``), rotation (``3x3``) or payload (``10``) is one per
+    tip, ``[3, tips]``, ``[3, 3, tips]``, ``[10, tips]`` (column-major: tip k's after tip k−1's)."""
     per_tip = [] if tips == 1 else [tips]
-    shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3, *per_tip], "10": [10],
+    shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3, *per_tip], "10": [10, *per_tip],
               "task_dim^2": [task_dim, task_dim], "task_dim*nv": [task_dim, nv], "3x3": [3, 3, *per_tip],
               "scalar": []}
     return shapes[size]
@@ -341,7 +341,7 @@ def size_words(size: str, name: str, tips: int = 1) -> str:
     NAME = name.upper()
     per_tip = "" if tips == 1 else f" * {NAME}_TIPS"
     words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
-             "3": "3" + per_tip, "10": "10", "3x3": "3 * 3" + per_tip, "scalar": "by value"}
+             "3": "3" + per_tip, "10": "10" + per_tip, "3x3": "3 * 3" + per_tip, "scalar": "by value"}
     return words.get(size, f"{NAME}_{size.upper()}")
 
 

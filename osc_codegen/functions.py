@@ -44,7 +44,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     check_dynamics(chain, options)
     symbols = {"q": ca.SX.sym("q", chain.nq), "qd": ca.SX.sym("qd", chain.nv), "f": ca.SX.sym("f", m),
                "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", chain.nv),
-               "payload": ca.SX.sym("payload", 10),
+               "payload": ca.SX.sym("payload", 10 * max(1, len(chain.tips))),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
     framings = {"urdf": chain, "dh": reframe(chain)}
     if chain.tips:  # several task frames: the URDF's (frames.reframe places one tip)
@@ -76,8 +76,6 @@ def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
         frames = ", ".join(f"'{view.tip}'" for view in views)
         raise ModelError(f"the task frames {frames} have {options.task_dim} rows together, more than the "
                          f"{chain.nv} velocities that move them: choose task subsets with --task after each --tip")
-    if chain.tips and options.payload:
-        raise ModelError("--payload with several task frames is not supported yet: give one --tip")
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],

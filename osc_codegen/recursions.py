@@ -208,14 +208,18 @@ class FloatingBody:
 
 def body_inertias(chain: Chain, kin: Kinematics, payload: ca.SX | None = None) -> list[Sym6]:
     """Each body's spatial inertia ``I_i`` at its origin; with ``payload`` (see
-    catalog.PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``."""
+    catalog.PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``;
+    with several task frames, ten numbers per tip, each on its own body and tip frame."""
     inertias = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
-    tip_body = chain.path[-1]
-    if payload is not None:
-        m, c, I = payload[0], payload[1:4], payload[4:10]
+    if payload is None:
+        return inertias
+    tips = [(tip.path[-1], _constant_transform(tip.placement)) for tip in chain.tips] if chain.tips \
+        else [(chain.path[-1], kin.X_tip)]
+    for k, (body, X_tip) in enumerate(tips):
+        m, c, I = payload[10 * k], payload[10 * k + 1:10 * k + 4], payload[10 * k + 4:10 * k + 10]
         inertia_com = ca.vertcat(ca.horzcat(I[0], I[1], I[2]), ca.horzcat(I[1], I[3], I[4]),
                                  ca.horzcat(I[2], I[4], I[5]))
-        inertias[tip_body] = inertias[tip_body] + inertia_congruence(kin.X_tip, rigid_body_inertia(m, c, inertia_com))
+        inertias[body] = inertias[body] + inertia_congruence(X_tip, rigid_body_inertia(m, c, inertia_com))
     return inertias
 
 

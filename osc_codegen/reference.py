@@ -141,14 +141,21 @@ class Reference:
         layout, in the tip frame) added to the body that carries the tip for this call."""
         if payload is None:
             return self._values(q, qd)
-        base = self.model.inertias[self._tip_joint].copy()
-        m, c, I = payload[0], np.asarray(payload[1:4]), payload[4:10]
-        inertia = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
-        self.model.inertias[self._tip_joint] = base + self._tip_placement.act(self._pin.Inertia(m, c, inertia))
+        saved = {}
+        payload = np.asarray(payload, dtype=float).reshape(-1, order="F")
+        for k, f in enumerate(self.frame_ids):  # ten numbers per frame, each on its frame's body
+            frame = self.model.frames[f]
+            joint = frame.parentJoint
+            saved.setdefault(joint, self.model.inertias[joint].copy())
+            m, c, I = payload[10 * k], payload[10 * k + 1:10 * k + 4], payload[10 * k + 4:10 * k + 10]
+            inertia = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
+            self.model.inertias[joint] = self.model.inertias[joint] + frame.placement.act(
+                self._pin.Inertia(m, np.asarray(c), inertia))
         try:
             return self._values(q, qd)
         finally:
-            self.model.inertias[self._tip_joint] = base
+            for joint, inertia in saved.items():
+                self.model.inertias[joint] = inertia
 
     def _values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
         return assemble(*self.joint_space(q, qd))
@@ -178,8 +185,13 @@ class Reference:
         rotations = np.stack([data.oMf[f].rotation for f in self.frame_ids], axis=-1)
         return J, M, dJ @ qd, h, g, positions, rotations
 
+    def random_payload(self, rng: np.random.Generator) -> np.ndarray:
+        """A physical payload per task frame (ten numbers each, frame after frame): see
+        random_box."""
+        return np.concatenate([self.random_box(rng) for _ in self.frame_ids])
+
     @staticmethod
-    def random_payload(rng: np.random.Generator) -> np.ndarray:
+    def random_box(rng: np.random.Generator) -> np.ndarray:
         """A physical payload: a box of 0.5–3 kg and 2–15 cm sides, turned at random, its
         centre within 10 cm of the tip."""
         mass = rng.uniform(0.5, 3.0)

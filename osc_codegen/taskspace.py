@@ -265,7 +265,7 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     m = options.task_dim
     kin = rec.link_transforms(chain, q, one if options.real == "float" else 1.0)
-    art = rec.articulated_inertias(chain, kin, one)
+    art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     tau0 = symbols["tau0"] if m < chain.nv else None
     views = [chain.for_tip(k) for k in range(len(chain.tips))]
     pieces = []

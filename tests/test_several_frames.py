@@ -10,8 +10,6 @@ CasADi writes as C) and ``-m full`` compiles it too.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import casadi as ca
 import numpy as np
 import pytest
@@ -208,7 +206,19 @@ def test_the_frames_joints_come_first_in_depth_first_order(generator):
     assert g.package.manifest["free_branches"] == []
 
 
-def test_a_payload_with_several_frames_is_refused(tmp_path):
-    spec = replace(EXAMPLES["pr2_two_hands"].spec())
-    with pytest.raises(ModelError, match="--payload with several task frames"):
-        build_functions(load_robot(spec).chain, GenerationOptions(extra_tasks=(ALL,), payload=True), "x")
+def test_a_payload_on_each_frame_matches_pinocchio(generator):
+    # Ten numbers per tip, each on its own body (PR2's two hands): against Pinocchio with both
+    # boxes added, and through the binding, which holds one column per tip.
+    import osc_codegen
+
+    g = generator.spec(EXAMPLES["pr2_two_hands"].spec(), "world", "pr2_two_hands_payload", ALL, "-O1",
+                       payload=True, extra_tasks=(ALL,))
+    assert g.package.manifest["functions"]["lambda"]["arguments"][1]["shape"] == [10, 2]
+    assert_matches_pinocchio(g, 100)
+    robot = osc_codegen.load(g.folder)
+    q = g.reference.random_configuration(np.random.default_rng(10))
+    empty = robot.lambda_(q)
+    robot.set_payload(np.column_stack([np.r_[1.5, np.zeros(9)], np.zeros(10)]))
+    assert not np.allclose(robot.lambda_(q), empty)
+    with pytest.raises(ValueError, match="10 finite numbers per tip"):
+        robot.set_payload(np.zeros(10))
