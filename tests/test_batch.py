@@ -1,6 +1,6 @@
 """Batch twins (``--batch``): ``NAME_F_batch`` against ``NAME_F``, bit for bit.
 
-Every twin of Panda and UR5 is compiled with gcc and clang under the strict flags (the
+Every twin of Panda and UR5 (and of Baxter's two grippers, several task frames) is compiled with gcc and clang under the strict flags (the
 builds: BUILDS) and called on 51 robots (not a multiple of any lane width, so the last
 group is partial), a singular pose and refused dampings among them. Each robot's return
 code and outputs must be the scalar function's, compared as bytes in the same library.
@@ -46,8 +46,11 @@ OPTIMISED = "panda"  # the one robot whose default build is at -O2
 #: UR5 again in single precision (twice the lanes) with a runtime payload (one per robot),
 #: at -O0: gcc's default build and clang's portable one.
 FLOAT_PAYLOAD = "ur5_float_payload"
+#: Baxter's two grippers (several task frames: a 12-row stack), at -O0 with gcc's default build.
+SEVERAL = "baxter_two_hands"
 JOBS = [(robot, compiler, build) for robot in ROBOTS for compiler in COMPILERS for build in BUILDS
-        if build != "wide" or robot == WIDE] + [(FLOAT_PAYLOAD, "gcc", "default"), (FLOAT_PAYLOAD, "clang", "portable")]
+        if build != "wide" or robot == WIDE] + [(FLOAT_PAYLOAD, "gcc", "default"), (FLOAT_PAYLOAD, "clang", "portable"),
+                                                (SEVERAL, "gcc", "default")]
 COUNT = 51  # odd: a partial last group at every lane width
 SINGULAR = 5  # the robot at a singular pose (q = 0 straightens Panda's and UR5's wrists)
 BAD_DAMPING = {9: 0.0, 10: -1e-3, 11: float("nan"), 12: float("inf")}  # refused by the damped twins
@@ -66,11 +69,14 @@ def batch(tmp_path_factory) -> dict[str, Built]:
     every (compiler, build) of JOBS, two at a time."""
     root = tmp_path_factory.mktemp("batch")
     packages = {}
-    for robot in (*ROBOTS, FLOAT_PAYLOAD):
-        example = EXAMPLES[robot.split("_")[0]]
+    for robot in (*ROBOTS, FLOAT_PAYLOAD, SEVERAL):
+        example = EXAMPLES[robot] if robot in EXAMPLES else EXAMPLES[robot.split("_")[0]]
         loaded = load_robot(example.spec())
         variant = {"real": "float", "payload": True} if robot == FLOAT_PAYLOAD else {}
-        options = GenerationOptions(task=parse_task(example.task), batch=True, **variant)
+        if robot == SEVERAL:  # its longest functions pass 10,000 operations: twins need one block each
+            variant = {"stage_operations": 0}
+        tasks = [parse_task(task) for task in example.tasks]
+        options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), batch=True, **variant)
         name = c_identifier(loaded.chain.name) + ("f" if variant else "")
         packages[robot] = generate_package(loaded, options, name)
         write_folder(root / robot, packages[robot].files)
@@ -141,7 +147,8 @@ def test_every_twin_is_its_scalar_function_bit_for_bit(batch, robot, compiler, b
                 assert got[k].tobytes() == want.tobytes(), f"{key}: {name} of robot {k} differs"
         assert codes.tolist() == expected_codes, key
         check = BY_KEY[key].check
-        assert codes[SINGULAR] == (1 if check == "factor" else 0), key
+        if robot != SEVERAL:  # q = 0 is singular for Panda's and UR5's wrists
+            assert codes[SINGULAR] == (1 if check == "factor" else 0), key
         if check == "damped":
             assert all(codes[k] == 1 for k in BAD_DAMPING), key
         assert np.count_nonzero(codes) <= COUNT // 5, key  # mostly successes: the outputs compared are numbers

@@ -14,7 +14,7 @@ import pytest
 
 from helpers import ROBOTS
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.catalog import GenerationOptions
+from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
@@ -30,8 +30,10 @@ FLOAT_MATH = {"sinf", "cosf", "sqrtf", "sincosf"}
 def _float_build(robot: str, root: str):
     from pathlib import Path
 
-    loaded = load_robot(EXAMPLES[robot].spec())
-    options = GenerationOptions(real="float")  # its pivot threshold defaults to 1e-6
+    example = EXAMPLES[robot]
+    loaded = load_robot(example.spec())
+    tasks = [parse_task(task) for task in example.tasks]
+    options = GenerationOptions(real="float", task=tasks[0], extra_tasks=tuple(tasks[1:]))  # pivot threshold 1e-6
     package = generate_package(loaded, options, robot)
     folder = Path(root) / f"{robot}_float"
     write_folder(folder, package.files)
@@ -59,7 +61,7 @@ def test_float_build_is_warning_clean_and_calls_only_float_math(float_root, robo
     assert f"int {robot}_lambda(const float *q, float *lambda);" in header and "double" not in header
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", [*ROBOTS, "pr2_two_hands"])  # and several task frames
 def test_float_error_grows_as_cond_times_float_epsilon(float_root, robot):
     _, lib, reference = _float_build(robot, float_root)
     rng = np.random.default_rng(17)

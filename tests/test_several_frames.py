@@ -86,9 +86,11 @@ def test_random_trees_with_several_frames_compiled_match_pinocchio(generator, tm
     assert_matches_pinocchio(g, 200, seed)
 
 
-def test_b1_z1_feet_and_arm_match_pinocchio():
-    example = EXAMPLES["b1_z1_feet_arm"]
-    worst = _casadi_comparison(example.spec(), [parse_task(t) for t in example.tasks], "world", 200)
+@pytest.mark.parametrize("robot,frame", [("b1_z1_feet_arm", "world"), ("b1_z1_feet_arm", "local"),
+                                         ("baxter_two_hands", "local")])
+def test_several_frames_casadi_functions_match_pinocchio(robot, frame):
+    example = EXAMPLES[robot]
+    worst = _casadi_comparison(example.spec(), [parse_task(t) for t in example.tasks], frame, 200)
     assert len(worst) == 14 and max(worst.values()) <= TOLERANCE, worst
 
 
@@ -117,9 +119,10 @@ def _casadi_comparison(spec: RobotSpec, tasks: list[tuple[str, ...]], frame: str
     return worst
 
 
-def test_talos_hands_and_feet_match_pinocchio():
+@pytest.mark.parametrize("frame", ["world", pytest.param("local", marks=pytest.mark.full)])
+def test_talos_hands_and_feet_match_pinocchio(frame):
     example = EXAMPLES["talos_hands_feet"]
-    worst = _casadi_comparison(example.spec(), [parse_task(t) for t in example.tasks], "world", 200)
+    worst = _casadi_comparison(example.spec(), [parse_task(t) for t in example.tasks], frame, 200)
     assert len(worst) == 14 and max(worst.values()) <= TOLERANCE, worst
 
 
