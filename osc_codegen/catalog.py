@@ -372,6 +372,12 @@ def api_reference() -> str:
         "`const double *payload` (10 numbers) right after `q`. Arrays are column-major;",
         "`NAME_NQ`, `NAME_NV` and `NAME_TASK_DIM` are defined in `NAME.h`. Conventions: [conventions.md](conventions.md).",
         "",
+        "With several task frames (`--tip` given k times) the task vector stacks the frames' rows,",
+        "`NAME_TIPS` is k, and a position, rotation or payload is one per tip (`3 * NAME_TIPS`,",
+        "`3 * 3 * NAME_TIPS`, `10 * NAME_TIPS`). With `--batch`, each function also has a twin",
+        "`long NAME_F_batch(long count, <its arguments, each an array of count blocks>, int *status)`",
+        "([generated-c.md](generated-c.md), \"Many robots per call\").",
+        "",
         "| function | computes | paper |",
         "|---|---|---|",
     ]
