@@ -35,7 +35,7 @@ SUPPORTED = frozenset((*BINARY, *UNARY, *MOVES))
 #: The name of every opcode, for the refusal (``OP_SQRT`` for 10).
 OPCODE_NAMES = {getattr(ca, n): n for n in dir(ca) if n.startswith("OP_") and isinstance(getattr(ca, n), int)}
 
-#: The input CasADi's functions take as the numerator of every reciprocal (functions._build):
+#: The input CasADi's functions take as the numerator of every reciprocal (functions.build_functions):
 #: the scalar wrapper passes 1, so the twin sets it to 1 in every lane.
 ONE = "one"
 

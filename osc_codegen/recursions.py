@@ -234,7 +234,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
     root (``λ(i)`` the parent; the floating base, where there is one, collects the rest).
 
     ``one`` is the numerator of the reciprocals: 1, or the generated code's input ``one``
-    (see ``functions._build``); ``payload`` a runtime inertia on the tip (see body_inertias)."""
+    (see ``functions.build_functions``); ``payload`` a runtime inertia on the tip (see body_inertias)."""
     n = chain.n
     I = body_inertias(chain, kin, payload)
     IA: list[Sym6] = list(I)

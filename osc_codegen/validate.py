@@ -294,8 +294,8 @@ _MJCF_NUMERIC = {
 
 def _check_mjcf(root: Node, path: Path) -> None:
     """The numbers of bodies, joints and inertias are finite; a hinge or slide axis is not
-    zero; the joint count is within :data:`MAX_JOINTS`. (Pinocchio's MJCF parser reads
-    the rest; ``<include>`` files are read by it, not checked here.)"""
+    zero; the joint count is within :data:`MAX_JOINTS`. (MuJoCo's compiler reads the rest,
+    mjcf.py; ``<include>`` files are read by it, not checked here.)"""
     joints = [node for node in root.iter() if node.tag in ("joint", "freejoint") and node.parent is not None
               and node.parent.tag == "body"]
     if len(joints) > MAX_JOINTS:
