@@ -34,7 +34,9 @@ class Generated:
 
 class Generator:
     """Generates a robot once per run (:meth:`package`, for the tests that read text) and
-    writes and compiles it with gcc under the strict flags once (:meth:`example`, :meth:`spec`)."""
+    writes and compiles it with gcc under the strict flags once (:meth:`example`, :meth:`spec`):
+    the example robots at -O2, as a product is built; variants at -O1, where the numbers are
+    what is checked and gcc takes about half the time."""
 
     def __init__(self, root: Path):
         self.root = root
@@ -58,7 +60,7 @@ class Generator:
 
     @functools.lru_cache(maxsize=None)
     def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
-             optimisation: str = "-O2", payload: bool = False, algorithm: str = "recursive",
+             optimisation: str = "-O1", payload: bool = False, algorithm: str = "recursive",
              frames: str = "auto", stage_operations: int = STAGE_OPERATIONS,
              extra_tasks: tuple[tuple[str, ...], ...] = ()) -> Generated:
         robot, options, package = self._generate(spec, frame, task, payload, algorithm, frames, stage_operations,

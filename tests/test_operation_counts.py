@@ -157,12 +157,12 @@ def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joint
 
 
 def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(chains):
-    recursive = {n: _ops(c) for n, c in chains.items()}
+    recursive = {n: _ops(c, functions=("dynamics", "jtf")) for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
     # The issue's bound, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
     # 4.24 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
     assert full[48] / full[12] <= 4.5
-    naive = {n: _ops(c, algorithm="naive", frames="urdf") for n, c in chains.items()}
+    naive = {n: _ops(c, algorithm="naive", frames="urdf", functions=("lambda",)) for n, c in chains.items()}
     assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
 
 
