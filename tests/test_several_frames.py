@@ -17,7 +17,6 @@ import pytest
 from helpers import TOLERANCE, assert_law_gives_commanded_acceleration, assert_matches_pinocchio
 from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
-from osc_codegen.errors import ModelError
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
