@@ -149,9 +149,7 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
         "kernel_parameters": [f"{name}_lanes *{n}" for n, _ in kernel.inputs + kernel.results],
         "unused": kernel.unused,
         # The scalar wrapper's refusal before any work, on this robot's damping.
-        "refuse_if": f"!(damping[osc_robot] > {c_literal(0.0, real)}) || "
-                     f"!(damping[osc_robot] <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
-        if spec.check == "damped" else None,
+        "refuse_if": _damping_refused("damping[osc_robot]", real) if spec.check == "damped" else None,
     }
 
 
@@ -253,8 +251,7 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "res_pointers": results,
         "outputs": [(a.name, math.prod(_shape(a, chain, options))) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
-        "refuse_if": f"!(damping > {c_literal(0.0, real)}) || !(damping <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
-        if spec.check == "damped" else None,
+        "refuse_if": _damping_refused("damping", real) if spec.check == "damped" else None,
         # The relative pivot threshold the wrapper applies after the call.
         "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check == "factor" else c_literal(0.0, real),
         "n_arg": max(1, int(f.sz_arg())),
@@ -325,6 +322,12 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "urdf": {"file": robot.urdf_name, "sha256": robot.urdf_sha256},
         "versions": {"osc-codegen": __version__, "casadi": ca.__version__, "pinocchio": pin.__version__},
     }
+
+
+def _damping_refused(damping: str, real: str) -> str:
+    """The C condition under which a damped function refuses its damping before any work:
+    not finite and > 0 (NaN fails both comparisons)."""
+    return f"!({damping} > {c_literal(0.0, real)}) || !({damping} <= {'FLT_MAX' if real == 'float' else 'DBL_MAX'})"
 
 
 def _tip_blocks(robot: LoadedRobot, options: GenerationOptions) -> list[dict]:
