@@ -16,7 +16,7 @@ import numpy as np
 
 from .catalog import BY_KEY, FUNCTIONS, FunctionSpec
 from .errors import OscError, UsageError
-from .runtime import GeneratedLibrary, build_library, read_manifest
+from .runtime import BUILD_FLAGS, NATIVE_FLAGS, GeneratedLibrary, build_library, read_manifest
 
 
 def _failure(key: str, functions: dict) -> str:
@@ -184,8 +184,13 @@ for _spec in FUNCTIONS:
 del _spec
 
 
-def load(folder: str | os.PathLike, compiler: str | None = None) -> Robot:
-    """Compile (or reuse the cached build of) a generated folder and return its functions."""
+def load(folder: str | os.PathLike, compiler: str | None = None, native: bool = False) -> Robot:
+    """Compile (or reuse the cached build of) a generated folder and return its functions.
+
+    ``native=True`` builds with ``-O3 -march=native``: for this processor only, and what
+    makes a ``--batch`` folder's twins as wide as its vectors (the default build targets any
+    machine of the architecture: 16-byte vectors on x86-64)."""
     folder = Path(folder).resolve()
     manifest = read_manifest(folder)
-    return Robot(GeneratedLibrary(build_library(folder, manifest, compiler), manifest))
+    flags = NATIVE_FLAGS if native else BUILD_FLAGS
+    return Robot(GeneratedLibrary(build_library(folder, manifest, compiler, flags), manifest))

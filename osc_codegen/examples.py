@@ -97,6 +97,8 @@ EXAMPLES: dict[str, Example] = {
 
 #: The robots whose generated code is checked into generated/ (golden files).
 GOLDEN = tuple(name for name, example in EXAMPLES.items() if example.golden)
+#: Golden folders of an example with more command-line options: folder -> (example, options).
+GOLDEN_VARIANTS: dict[str, tuple[str, tuple[str, ...]]] = {"panda_batch": ("panda", ("--batch",))}
 
 
 def example_urdf(relative: str) -> Path:

@@ -28,6 +28,12 @@ class BuiltFunction:
     ops: int
     frames: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
     compliance_columns: int | None = None  # bodies eq. 58 carried as columns (None: naive, or no Ω)
+    traced: ca.Function | None = None  # the SX function that split.py cut into stages (None: not cut)
+
+    @property
+    def whole(self) -> ca.Function:
+        """The function as one SX function of CasADi instructions, before any cut."""
+        return self.traced if self.traced is not None else self.function
 
 
 def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tuple[BuiltFunction, ...]:
@@ -56,7 +62,8 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     # and one choice for the whole package left UR5's snapped `lambda` 20 operations dearer.
     cheapest = [min(versions, key=lambda built: built.ops) for versions in zip(*candidates)]
     # Counted as traced; the long ones are then cut into stages for the compiler (split.py).
-    return tuple(replace(b, function=split_function(b.function, options.stage_operations)) for b in cheapest)
+    staged = [(b, split_function(b.function, options.stage_operations)) for b in cheapest]
+    return tuple(b if cut is b.function else replace(b, function=cut, traced=b.function) for b, cut in staged)
 
 
 def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:

@@ -10,9 +10,14 @@ the strict flags). Each statement is a macro of the generated C (``NAME_MUL(a3, 
 a2);``), defined there once as GNU C vector arithmetic or, in the portable build, as a
 plain loop over the lanes; the macros never pass a vector by value (``-Wpsabi``).
 
+A function that split.py cuts into stages for the compiler is replayed from the whole SX
+function it was cut from, cut at the same instructions: one kernel function per stage,
+the work slots an array the stages share (in memory, as the MX function's work vector
+is), so the compiler's time stays linear here too. A function left whole keeps its
+slots in local variables.
+
 Only the operations today's functions use are supported; any other opcode is refused
-here, at generation time, by name. Functions cut into stages (an MX function of SX
-stages, split.py) are refused by the caller (render.py).
+here, at generation time, by name.
 """
 
 from __future__ import annotations
@@ -42,22 +47,38 @@ ONE = "one"
 
 @dataclass(frozen=True)
 class LaneKernel:
-    """The body of one function's lane kernel: its local vectors and its statements.
+    """The body of one function's lane kernel: its work slots and its statements, stage by stage.
 
     ``inputs`` and ``results`` are the kernel's pointer parameters in CasADi's order
     (each an array of lane vectors, one per entry): the inputs without ``one``, and
-    the outputs followed by the factor outputs where the function factors Ω."""
+    the outputs followed by the factor outputs where the function factors Omega.
+    With one stage the slots are local variables ``a0, a1, ...``; with several they are
+    ``w[0], w[1], ...`` of one array of ``slots`` vectors that every stage reads and writes."""
 
     inputs: tuple[tuple[str, int], ...]  # (name, entries)
     results: tuple[tuple[str, int], ...]  # (name, entries)
-    locals: tuple[str, ...]  # the work slots a0, a1, ... (CasADi's own slot reuse)
-    statements: tuple[str, ...]  # one macro call per instruction, without the NAME_ prefix
+    slots: int  # the work slots (CasADi's own slot reuse)
+    stages: tuple[tuple[str, ...], ...]  # per stage, one macro call per instruction, without the NAME_ prefix
     operations: int  # instructions that compute (not INPUT, OUTPUT or CONST)
-    unused: tuple[str, ...] = ()  # inputs no instruction reads (e.g. tau0 where TASK_DIM = NV)
+    unused: tuple[tuple[str, ...], ...] = ()  # per stage, the parameters it does not use (e.g. tau0 where TASK_DIM = NV)
+
+    def __post_init__(self) -> None:
+        if not self.stages or any(not stage for stage in self.stages):
+            raise ValueError("a lane kernel has at least one stage and no empty one")
+
+    @property
+    def staged(self) -> bool:
+        return len(self.stages) > 1
+
+    @property
+    def locals(self) -> tuple[str, ...]:
+        """The local variables of a kernel in one stage (none where the slots are an array)."""
+        return () if self.staged else tuple(f"a{s}" for s in range(self.slots))
 
 
-def lane_kernel(function: ca.Function) -> LaneKernel:
-    """The lane kernel of an SX function, or :class:`ModelError` naming an opcode it cannot replay."""
+def lane_kernel(function: ca.Function, starts: tuple[int, ...] = (0,)) -> LaneKernel:
+    """The lane kernel of an SX function, cut into stages at the instructions ``starts``
+    (split.stage_starts), or :class:`ModelError` naming an opcode it cannot replay."""
     if not function.is_a("SXFunction"):
         raise ModelError(f"{function.name()}: a batch twin replays an SX function's instructions; "
                          f"this one is {function.class_name()}")
@@ -72,37 +93,43 @@ def lane_kernel(function: ca.Function) -> LaneKernel:
         names = ", ".join(OPCODE_NAMES.get(op, str(op)) for op in unknown)
         raise ModelError(f"{function.name()}: --batch cannot replay the operation(s) {names}; it supports "
                          f"{', '.join(OPCODE_NAMES[op] for op in sorted(SUPPORTED))}")
+    slot = "w[{}]".format if len(starts) > 1 else "a{}".format
     slots = 0
-    statements = []
+    statements, uses = [], []  # uses: the parameter each instruction reads or writes, if any
     written = {i: set() for i in range(function.n_out())}
-    read = set()
     for k, op in enumerate(ops):
         if op == ca.OP_OUTPUT:
-            (slot,) = function.instruction_input(k)
+            (source,) = function.instruction_input(k)
             i, nz = function.instruction_output(k)
             written[i].add(nz)
-            statements.append(f"OUT({function.name_out(i)}[{nz}], a{slot})")
+            uses.append(function.name_out(i))
+            statements.append(f"OUT({function.name_out(i)}[{nz}], {slot(source)})")
             continue
-        (out,) = function.instruction_output(k)[:1]
-        slots = max(slots, out + 1)
+        out = slot(function.instruction_output(k)[0])
+        slots = max(slots, function.instruction_output(k)[0] + 1)
         if op == ca.OP_INPUT:
             i, nz = function.instruction_input(k)
             name = function.name_in(i)
-            read.add(name)
-            statements.append(f"SET(a{out}, 1.0)" if name == ONE else f"IN(a{out}, {name}[{nz}])")
+            uses.append(None if name == ONE else name)
+            statements.append(f"SET({out}, 1.0)" if name == ONE else f"IN({out}, {name}[{nz}])")
         elif op == ca.OP_CONST:
-            statements.append(f"SET(a{out}, {_literal(function, function.instruction_constant(k))})")
+            uses.append(None)
+            statements.append(f"SET({out}, {_literal(function, function.instruction_constant(k))})")
         else:
-            args = ", ".join(f"a{s}" for s in function.instruction_input(k))
-            statements.append(f"{BINARY.get(op) or UNARY[op]}(a{out}, {args})")
+            args = ", ".join(slot(s) for s in function.instruction_input(k))
+            uses.append(None)
+            statements.append(f"{BINARY.get(op) or UNARY[op]}({out}, {args})")
     for i in range(function.n_out()):
         if len(written[i]) != function.nnz_out(i):
             raise ModelError(f"{function.name()}: output {function.name_out(i)} is not written entry by entry")
     inputs = tuple((function.name_in(i), int(function.nnz_in(i))) for i in range(function.n_in())
                    if function.name_in(i) != ONE)
     results = tuple((function.name_out(i), int(function.nnz_out(i))) for i in range(function.n_out()))
-    return LaneKernel(inputs, results, tuple(f"a{s}" for s in range(slots)), tuple(statements),
-                      sum(op not in MOVES for op in ops), tuple(name for name, _ in inputs if name not in read))
+    bounds = (*starts, n)
+    stages = tuple(tuple(statements[a:b]) for a, b in zip(bounds, bounds[1:]))
+    parameters = [name for name, _ in inputs + results]
+    unused = tuple(tuple(p for p in parameters if p not in set(uses[a:b])) for a, b in zip(bounds, bounds[1:]))
+    return LaneKernel(inputs, results, slots, stages, sum(op not in MOVES for op in ops), unused)
 
 
 def _dense(function: ca.Function, name: str, nnz: int, numel: int) -> None:

@@ -22,6 +22,7 @@ from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions
 from .errors import UsageError
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel
+from .split import stage_starts
 from .model import ROUND_OFF, LoadedRobot
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
@@ -64,8 +65,6 @@ def render_package(
     """The C header, the C source, the manifest and a CMakeLists.txt for one robot
     (and, with ``report``, a Markdown summary ``REPORT.md``)."""
     chain = robot.chain
-    if options.batch:
-        _check_batch(built, options)
     manifest = build_manifest(robot, built, options, name)
     context = {
         "name": name,
@@ -94,6 +93,7 @@ def render_package(
         # The lane width by instruction set, in doubles (twice as many floats).
         "lanes": [(macro, width * (2 if options.real == "float" else 1)) for macro, width in BATCH_LANES],
         "libm": {op: f"{op}f" if options.real == "float" else op for op in ("sin", "cos", "fabs")},
+        "vector_math": _vector_math(options.real),
         "casadi_version": ca.__version__,
         "version": __version__,
     }
@@ -113,41 +113,58 @@ def render_package(
 #: first, and without any (SSE2, NEON: 16-byte vectors).
 BATCH_LANES = (("__AVX512F__", 8), ("__AVX__", 4), (None, 2))
 
+#: glibc's vector sin and cos (libmvec, glibc 2.22 on, x86-64): for each lane width in doubles,
+#: the instruction-set macro each variant needs and the prefix of its name in the vector ABI
+#: (``_ZGVdN4v_sin``: AVX2, 4 lanes), preferred first. A float build has twice the lanes and
+#: names ending in ``f``.
+VECTOR_MATH = ((8, "__AVX512F__", "e"), (4, "__AVX2__", "d"), (4, "__AVX__", "c"), (2, "__SSE2__", "b"))
 
-def _check_batch(built: tuple[BuiltFunction, ...], options: GenerationOptions) -> None:
-    """A twin replays one SX function's instructions; a function cut into stages is an MX
-    function of several, which the twins do not follow yet."""
-    staged = [b.spec.key for b in built if b.function.is_a("MXFunction")]
-    if staged:
-        raise UsageError(f"--batch: {', '.join(staged)} exceed --stage-operations {options.stage_operations} and are "
-                         "cut into stages, which batch twins do not support; give --stage-operations 0 (one "
-                         "block per function: longer to compile) or leave those functions out with --functions")
+
+def _vector_math(real: str) -> list[dict]:
+    """The libmvec variants the template may select, for this real type."""
+    wide = 2 if real == "float" else 1
+    suffix = "f" if real == "float" else ""
+    return [{"lanes": lanes * wide, "macro": macro,
+             "sin": f"_ZGV{isa}N{lanes * wide}v_sin{suffix}", "cos": f"_ZGV{isa}N{lanes * wide}v_cos{suffix}"}
+            for lanes, macro, isa in VECTOR_MATH]
 
 
 def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
-    """What the template lays out for one twin: the lane kernel (lanes.py), the blocks each
-    argument holds per robot, and the per-robot check the scalar wrapper applies."""
-    kernel = lane_kernel(b.function)
-    spec = b.spec
+    """What the template lays out for one twin: the lane kernel (lanes.py), cut where the
+    scalar function is cut into stages, the blocks each argument holds per robot, the
+    per-robot check the scalar wrapper applies, and the scalar calls of the portable path."""
+    kernel = lane_kernel(b.whole, stage_starts(b.whole, options.stage_operations))
+    spec, real = b.spec, options.real
     sizes = {a.name: math.prod(_shape(a, chain, options)) or 1 for a in spec.inputs + spec.outputs}
     kernel_sizes = dict(kernel.inputs + kernel.results)
     for a in spec.inputs + spec.outputs:
         if kernel_sizes.get(a.name) != sizes[a.name]:  # the catalogue and CasADi agree on every block
             raise AssertionError(f"{spec.key}: {a.name} has {kernel_sizes.get(a.name)} entries in CasADi, "
                                  f"{sizes[a.name]} in the catalogue")
-    real = options.real
+    kernel_name = f"{name}_{spec.key}_lanes"
+    lanes = f"[{name.upper()}_LANES]"  # a kernel's arrays: entries of LANES numbers, robot-minor
+    # Not const for the inputs: C99 does not convert real (*)[L] to const real (*)[L].
+    parameters = [f"{real} (*{n}){lanes}" for n, _ in kernel.inputs + kernel.results]
     return {
         "signature": batch_signature(spec, name, real),
-        "kernel": f"{name}_{spec.key}_lanes",
+        "kernel": kernel_name,
         "locals": declarations(kernel.locals),
-        "statements": kernel.statements,
+        "slots": kernel.slots,
+        "stages": [{"name": f"{kernel_name}{k}" if kernel.staged else kernel_name, "statements": statements,
+                    "unused": unused} for k, (statements, unused) in enumerate(zip(kernel.stages, kernel.unused))],
+        "staged": kernel.staged,
         "operations": kernel.operations,
         "inputs": [(a.name, sizes[a.name]) for a in spec.inputs],
         "outputs": [(a.name, sizes[a.name]) for a in spec.outputs],
         "factors": [(n, options.task_dim) for n in FACTOR_OUTPUTS] if spec.factored else [],
         "kernel_arguments": [f"in_{n}" for n, _ in kernel.inputs] + [f"out_{n}" for n, _ in kernel.results],
-        "kernel_parameters": [f"{name}_lanes *{n}" for n, _ in kernel.inputs + kernel.results],
-        "unused": kernel.unused,
+        "kernel_parameters": parameters,
+        "stage_parameters": (["w"] if kernel.staged else []) + [n for n, _ in kernel.inputs + kernel.results],
+        "stage_declaration": ([f"{name}_lanes *w"] if kernel.staged else []) + parameters,
+        # The portable path: robot k's scalar call on its blocks (a scalar argument by value).
+        "scalar_call": f"{name}_{spec.key}(" + ", ".join(
+            [f"{a.name}[osc_robot]" if a.scalar else f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.inputs]
+            + [f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.outputs]) + ")",
         # The scalar wrapper's refusal before any work, on this robot's damping.
         "refuse_if": _damping_refused("damping[osc_robot]", real) if spec.check == "damped" else None,
     }

@@ -6,8 +6,8 @@ compiled once with the system C compiler (``$CC``, else ``cc``) into a shared
 library kept in the user's cache directory (``$OSC_CODEGEN_CACHE``, else
 ``$XDG_CACHE_HOME/osc-codegen``, else ``~/.cache/osc-codegen``), never inside the
 folder. The library's name is a hash of the C source, the header, the compiler and
-its flags, so an edited or regenerated folder is rebuilt and an unchanged one is
-reused.
+its flags (and, for a ``-march=native`` build, the processor), so an edited or
+regenerated folder is rebuilt and an unchanged one is reused.
 """
 
 from __future__ import annotations
@@ -29,6 +29,9 @@ from .errors import CompileError, FolderError, UsageError
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 #: The flags of the cached build: the strict set, optimised.
 BUILD_FLAGS = (*STRICT_FLAGS, "-O2")
+#: The flags of ``load(..., native=True)``: for this machine's instruction set (the batch
+#: twins' vector width follows it), optimised further.
+NATIVE_FLAGS = (*STRICT_FLAGS, "-O3", "-march=native")
 
 
 def cache_directory() -> Path:
@@ -91,6 +94,8 @@ def build_library(folder: Path, manifest: dict, compiler: str | None = None,
         key.update((Path(folder) / part).read_bytes())
     key.update(_compiler_identity(compiler).encode())
     key.update(" ".join(flags).encode())
+    if any(flag.startswith(("-march=native", "-mcpu=native", "-mtune=native")) for flag in flags):
+        key.update(_host_identity().encode())  # a cache shared between machines keeps one build per CPU
     library = cache_directory() / f"lib{name}-{key.hexdigest()[:16]}.so"
     if library.is_file():
         return library
@@ -103,6 +108,23 @@ def _compiler_identity(compiler: str) -> str:
         raise CompileError(f"no C compiler '{compiler}' on PATH (set $CC)")
     done = subprocess.run([path, "--version"], capture_output=True, text=True)
     return path + "\n" + done.stdout
+
+
+def _host_identity() -> str:
+    """This machine's processor, as far as -march=native can see it: its model and feature flags."""
+    import platform
+
+    lines = []
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith(("model name", "flags", "Features", "CPU part")):
+                    lines.append(line.strip())
+                if not line.strip() and lines:
+                    break  # the first processor describes them all
+    except OSError:
+        pass
+    return "\n".join([platform.machine(), platform.processor(), *lines])
 
 
 class GeneratedLibrary:

@@ -42,11 +42,28 @@ def split_function(function: ca.Function, limit: int = STAGE_OPERATIONS) -> ca.F
     total = sum(op not in _NOT_OPERATIONS for op in ops)
     if total <= limit:
         return function
-    count = -(-total // limit)
     sources = _sources(function, ops)
-    stage_of, stages = _cut(ops, -(-total // count))
+    stage_of, stages = _cut(ops, _per_stage(total, limit))
     _link(ops, sources, stage_of, stages)
     return _compose(function, ops, sources, stages)
+
+
+def stage_starts(function: ca.Function, limit: int = STAGE_OPERATIONS) -> tuple[int, ...]:
+    """The instruction at which each stage of :func:`split_function` begins: ``(0,)`` for a
+    function it leaves whole. The batch twins (lanes.py) cut their kernels here too."""
+    if limit <= 0 or not function.is_a("SXFunction"):
+        return (0,)
+    ops = [function.instruction_id(k) for k in range(function.n_instructions())]
+    total = sum(op not in _NOT_OPERATIONS for op in ops)
+    if total <= limit:
+        return (0,)
+    stage_of, _ = _cut(ops, _per_stage(total, limit))
+    return tuple(k for k in range(len(ops)) if k == 0 or stage_of[k] != stage_of[k - 1])
+
+
+def _per_stage(total: int, limit: int) -> int:
+    """Operations per stage: as few equal stages of at most ``limit`` as hold ``total``."""
+    return -(-total // -(-total // limit))
 
 
 def _sources(function: ca.Function, ops: list[int]) -> list[list[int]]:

@@ -1,12 +1,15 @@
-"""Batch twins (``--batch``): ``NAME_F_batch`` against ``NAME_F``, bit for bit.
+"""Batch twins (``--batch``): ``NAME_F_batch`` against ``NAME_F``.
 
-Every twin of Panda and UR5 (and of Baxter's two grippers, several task frames) is compiled with gcc and clang under the strict flags (the
-builds: BUILDS) and called on 51 robots (not a multiple of any lane width, so the last
-group is partial), a singular pose and refused dampings among them. Each robot's return
-code and outputs must be the scalar function's, compared as bytes in the same library.
-The scalar functions are compared with Pinocchio by test_against_pinocchio.py and
-verify; bitwise equality with them carries that comparison over to every twin, so this
-file does not call Pinocchio.
+Every twin of Panda and UR5 (and of Panda cut into stages, UR5 in float with a payload,
+and Baxter's two grippers, several task frames) is compiled with gcc and clang under the
+strict flags in the builds of BUILDS and called on 51 robots (not a multiple of any lane
+width, so the last group is partial), a singular pose and refused dampings among them.
+Each robot's return code must be the scalar function's in the same library; its outputs
+must be the scalar function's bit for bit where sin and cos are libm's per lane (the
+builds EXACT), and within the bound of vector trigonometry elsewhere
+(:func:`_vector_trig_bound`). The scalar functions are compared with Pinocchio by
+test_against_pinocchio.py and verify; agreement with them carries that comparison over
+to every twin, so this file does not call Pinocchio.
 """
 
 from __future__ import annotations
@@ -25,32 +28,37 @@ from osc_codegen.binding import Robot
 from osc_codegen.catalog import BY_KEY, FUNCTIONS, GenerationOptions, parse_task
 from osc_codegen.errors import ModelError, OscError, UsageError
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.functions import BuiltFunction
 from osc_codegen.lanes import lane_kernel
 from osc_codegen.model import c_identifier, load_robot
 from osc_codegen.output import write_folder
-from osc_codegen.render import Package, _check_batch, generate_package
+from osc_codegen.render import Package, generate_package
 from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
-from osc_codegen.split import split_function
+from osc_codegen.split import split_function, stage_starts
 
 ROBOTS = ("panda", "ur5")
 COMPILERS = tuple(c for c in ("gcc", "clang") if shutil.which(c))
-#: default: GNU C vectors as wide as the flags enable (no -march: 16 bytes); wide: 8 lanes
-#: of GNU C vectors wider than the instruction set (-Wpsabi would flag any vector passed by
-#: value); portable: plain C99 loops over the lanes. Only Panda's default build is optimised
-#: (-O2, as a product is built); the others are at -O0, where their C and their arithmetic
-#: are what they check, since optimising all of them would double this file's time.
-BUILDS = ("default", "wide", "portable")
-WIDE = "panda"  # the one robot built wide
-OPTIMISED = "panda"  # the one robot whose default build is at -O2
-#: UR5 again in single precision (twice the lanes) with a runtime payload (one per robot),
-#: at -O0: gcc's default build and clang's portable one.
+#: The builds, by their flags beyond the strict set (NAME is the robot's prefix):
+#: native and avx2 (GNU C vectors, glibc's vector sin and cos for that instruction set),
+#: sse2 (no -m flag: 16-byte vectors, glibc's SSE variants), exact (sse2 with libm's sin and
+#: cos per lane: bit for bit), portable (scalar calls, plain C99) and wide (lanes wider than
+#: the instruction set: the portable path). All at -O0, where their C and their arithmetic
+#: are what they check, but Panda's exact clang build at -O2, as a product is built. gcc is
+#: the slower compiler of the two at -O0, so the larger packages go to clang.
+BUILDS = {"native": ("-march=native",), "avx2": ("-mavx2", "-mfma"), "sse2": (), "exact": ("-DNAME_SCALAR_TRIG",),
+          "portable": ("-DNAME_PORTABLE",), "wide": ("-DNAME_LANES=64",)}
+EXACT = ("exact", "portable", "wide")  # libm's sin and cos: each robot's numbers bit for bit
+OPTIMISED = ("panda", "clang", "exact")
+#: Panda cut into stages of 1,000 operations: the twins are cut where the scalar functions are.
+STAGED = "panda_staged"
+#: UR5 again in single precision (twice the lanes) with a runtime payload (one per robot).
 FLOAT_PAYLOAD = "ur5_float_payload"
-#: Baxter's two grippers (several task frames: a 12-row stack), at -O0 with gcc's default build.
+#: Baxter's two grippers (several task frames: a 12-row stack, its long functions in stages).
 SEVERAL = "baxter_two_hands"
-JOBS = [(robot, compiler, build) for robot in ROBOTS for compiler in COMPILERS for build in BUILDS
-        if build != "wide" or robot == WIDE] + [(FLOAT_PAYLOAD, "gcc", "default"), (FLOAT_PAYLOAD, "clang", "portable"),
-                                                (SEVERAL, "gcc", "default")]
+JOBS = ([(robot, compiler, build) for robot in ROBOTS for compiler in COMPILERS for build in ("native", "avx2", "portable")]
+        + [("panda", "gcc", "sse2"), ("panda", "clang", "exact"), ("panda", "clang", "wide"),
+           ("ur5", "clang", "exact"), (STAGED, "clang", "exact"), (STAGED, "clang", "avx2"),
+           (FLOAT_PAYLOAD, "gcc", "avx2"), (FLOAT_PAYLOAD, "clang", "exact"), (SEVERAL, "clang", "native")])
+VARIANTS = {STAGED: {"stage_operations": 1000}, FLOAT_PAYLOAD: {"real": "float", "payload": True}}
 COUNT = 51  # odd: a partial last group at every lane width
 SINGULAR = 5  # the robot at a singular pose (q = 0 straightens Panda's and UR5's wrists)
 BAD_DAMPING = {9: 0.0, 10: -1e-3, 11: float("nan"), 12: float("inf")}  # refused by the damped twins
@@ -65,31 +73,29 @@ class Built:
 
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory) -> dict[str, Built]:
-    """Panda, UR5 and UR5 in float with a payload generated once with ``--batch``, compiled in
-    every (compiler, build) of JOBS, two at a time."""
+    """The packages generated once with ``--batch``, compiled in every (compiler, build) of
+    JOBS, two at a time."""
     root = tmp_path_factory.mktemp("batch")
     packages = {}
-    for robot in (*ROBOTS, FLOAT_PAYLOAD, SEVERAL):
+    for robot in (*ROBOTS, STAGED, FLOAT_PAYLOAD, SEVERAL):
         example = EXAMPLES[robot] if robot in EXAMPLES else EXAMPLES[robot.split("_")[0]]
         loaded = load_robot(example.spec())
-        variant = {"real": "float", "payload": True} if robot == FLOAT_PAYLOAD else {}
-        if robot == SEVERAL:  # its longest functions pass 10,000 operations: twins need one block each
-            variant = {"stage_operations": 0}
+        variant = VARIANTS.get(robot, {})
         tasks = [parse_task(task) for task in example.tasks]
         options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), batch=True, **variant)
-        name = c_identifier(loaded.chain.name) + ("f" if variant else "")
+        name = c_identifier(loaded.chain.name) + ("f" if variant.get("real") else "")
         packages[robot] = generate_package(loaded, options, name)
         write_folder(root / robot, packages[robot].files)
 
     def compile_one(job):
         robot, compiler, build = job
         name = packages[robot].name
-        flags = {"default": ("-O2" if robot == OPTIMISED else "-O0",), "wide": (f"-D{name.upper()}_LANES=8", "-O0"),
-                 "portable": (f"-D{name.upper()}_PORTABLE", "-O0")}[build]
+        flags = tuple(flag.replace("NAME", name.upper()) for flag in BUILDS[build])
+        flags += ("-O2",) if job == OPTIMISED else ("-O0",)
         return compile_shared(root / robot, name, root / f"{robot}_{compiler}_{build}" / f"lib{name}.so", compiler,
                               (*STRICT_FLAGS, *flags))
 
-    slowest_first = sorted(JOBS, key=lambda job: job[0] != OPTIMISED or job[2] != "default")
+    slowest_first = sorted(JOBS, key=lambda job: job != OPTIMISED)
     with ThreadPoolExecutor(max_workers=2) as pool:
         paths = dict(zip(slowest_first, pool.map(compile_one, slowest_first)))
     return {robot: Built(packages[robot],
@@ -129,8 +135,29 @@ def test_both_compilers_are_available():
     assert COMPILERS == ("gcc", "clang")
 
 
+#: glibc's bound on its vector sin and cos (libmvec), in ulps; measured here: at most 3.5
+#: (double, |x| up to 1e5) and 1.9 (float), against libm's 0.52.
+VECTOR_TRIG_ULPS = 4
+
+
+def _vector_trig_bound(library: GeneratedLibrary, key: str, inputs: list[np.ndarray], k: int,
+                       scalar: list[np.ndarray]) -> float:
+    """How far robot ``k``'s outputs may lie from the scalar function's with sin and cos of
+    VECTOR_TRIG_ULPS ulps: 10 u cond(Omega) eps of the outputs' size (float: cond(Omega) 1e-6),
+    cond(Omega) = 1 for a function that does not invert Omega."""
+    single = library.manifest.get("real") == "float"
+    kappa = 1.0
+    if BY_KEY[key].uses_compliance or key in ("coriolis", "gravity", "osc", "osc_damped"):
+        q = inputs[0][k]
+        payload = [inputs[1][k]] if library.manifest.get("payload") else []
+        _, (omega,) = library.call("omega", q, *payload)
+        kappa = float(np.linalg.cond(omega.astype(np.float64)))
+    size = max([1.0] + [float(np.max(np.abs(out))) for out in scalar])
+    return (kappa * 1e-6 if single else 10 * VECTOR_TRIG_ULPS * kappa * np.finfo(np.float64).eps) * size
+
+
 @pytest.mark.parametrize("robot, compiler, build", JOBS)
-def test_every_twin_is_its_scalar_function_bit_for_bit(batch, robot, compiler, build):
+def test_every_twin_agrees_with_its_scalar_function(batch, robot, compiler, build):
     built = batch[robot]
     library = built.libraries[(compiler, build)]
     manifest = built.package.manifest
@@ -142,9 +169,15 @@ def test_every_twin_is_its_scalar_function_bit_for_bit(batch, robot, compiler, b
         for k in range(COUNT):
             rc, scalar = library.call(key, *[float(v[k]) if v.ndim == 1 else v[k] for v in inputs])
             expected_codes.append(rc)
-            for name, got, want in zip([a["name"] for a in entry["arguments"] if a["direction"] == "out"],
-                                       outputs, scalar):
-                assert got[k].tobytes() == want.tobytes(), f"{key}: {name} of robot {k} differs"
+            names = [a["name"] for a in entry["arguments"] if a["direction"] == "out"]
+            if build in EXACT or rc != 0:
+                for name, got, want in zip(names, outputs, scalar):
+                    assert got[k].tobytes() == want.tobytes(), f"{key}: {name} of robot {k} differs"
+                continue
+            bound = _vector_trig_bound(library, key, inputs, k, scalar)
+            for name, got, want in zip(names, outputs, scalar):
+                error = float(np.max(np.abs(got[k].astype(np.float64) - want)))
+                assert error <= bound, f"{key}: {name} of robot {k} is {error:.3g} off, more than {bound:.3g}"
         assert codes.tolist() == expected_codes, key
         check = BY_KEY[key].check
         if robot != SEVERAL:  # q = 0 is singular for Panda's and UR5's wrists
@@ -154,13 +187,38 @@ def test_every_twin_is_its_scalar_function_bit_for_bit(batch, robot, compiler, b
         assert np.count_nonzero(codes) <= COUNT // 5, key  # mostly successes: the outputs compared are numbers
 
 
+def test_vector_trigonometry_is_on_by_default_and_off_where_asked(batch):
+    """The default and -march builds differ from the scalar functions somewhere (glibc's vector
+    sin and cos at work); the exact builds never do (checked above)."""
+    library = batch["panda"].libraries[("gcc", "avx2")]
+    entry = batch["panda"].package.manifest["functions"]["pose"]
+    inputs = _inputs(entry, COUNT, 0)
+    _, (pos, rot) = library.call_batch("pose", COUNT, *inputs)
+    scalar = [library.call("pose", inputs[0][k])[1] for k in range(COUNT)]
+    assert any(pos[k].tobytes() != scalar[k][0].tobytes() or rot[k].tobytes() != scalar[k][1].tobytes()
+               for k in range(COUNT))
+    source = batch["panda"].package.files["panda.c"]
+    assert "_ZGVdN4v_sin" in source and "_ZGVeN8v_cos" in source and "PANDA_SCALAR_TRIG" in source
+
+
+def test_a_staged_twin_is_cut_where_its_scalar_function_is(batch):
+    package = batch[STAGED].package
+    staged = package.manifest["staged"]
+    assert "dynamics" in staged
+    source = package.files[f"{package.name}.c"]
+    for key in staged:
+        kernel = f"{package.name}_{key}_lanes"
+        assert f"static void {kernel}(" in source and f"PANDA_STAGE {kernel}1(" in source
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
-def test_a_twin_reads_and_writes_count_blocks_only_and_accepts_no_status(batch, robot):
-    """Through ctypes on padded buffers: nothing past ``count`` blocks changes, ``count <= 0``
-    returns 0 without touching anything, ``status`` may be NULL, and the return value counts
-    the failures."""
+@pytest.mark.parametrize("build", ("native", "portable"))
+def test_a_twin_reads_and_writes_count_blocks_only_and_accepts_no_status(batch, robot, build):
+    """Through ctypes on padded buffers, in the vector and the portable twin: nothing past
+    ``count`` blocks changes, ``count <= 0`` returns 0 without touching anything, ``status``
+    may be NULL, and the return value counts the failures."""
     built = batch[robot]
-    lib = ctypes.CDLL(str(built.paths[("gcc", "default")]))
+    lib = ctypes.CDLL(str(built.paths[("gcc", build)]))  # gcc builds both for both robots
     entry = built.package.manifest["functions"]["lambda_damped"]
     twin = getattr(lib, entry["batch_symbol"])
     twin.restype = ctypes.c_long
@@ -194,7 +252,7 @@ def test_the_manifest_and_header_name_every_twin(batch):
 
 def test_python_batch_call_equals_stacked_scalar_calls(batch):
     built = batch["panda"]
-    robot = Robot(built.libraries[("gcc", "default")])
+    robot = Robot(built.libraries[("clang", "exact")])
     rng = np.random.default_rng(3)
     count = 7
     q, qd = rng.uniform(-1.0, 1.0, (count, robot.nq)), rng.uniform(-1.0, 1.0, (count, robot.nv))
@@ -238,7 +296,10 @@ def test_refusals():
     y = x
     for k in range(1200):  # long enough to be cut into stages of 1000
         y = y * x + k
-    staged = split_function(ca.Function("g", [x], [y]), 1000)
+    whole = ca.Function("g", [x], [y])
+    staged = split_function(whole, 1000)
     assert staged.is_a("MXFunction")
-    with pytest.raises(UsageError, match="--stage-operations"):
-        _check_batch((BuiltFunction(BY_KEY["jtf"], staged, 2400),), GenerationOptions(batch=True))
+    with pytest.raises(ModelError, match="replays an SX function"):
+        lane_kernel(staged)
+    kernel = lane_kernel(whole, stage_starts(whole, 1000))
+    assert len(kernel.stages) == 3 and kernel.locals == ()  # 2,400 operations in three stages of 800

@@ -35,6 +35,36 @@ def test_an_edited_folder_is_rebuilt(generator, binding_cache, tmp_path):
     assert len(list(binding_cache.glob("libur5-*.so"))) == count + 1
 
 
+def test_a_native_build_is_cached_apart_per_processor(generator, binding_cache, monkeypatch):
+    """``load(DIR, native=True)`` builds with NATIVE_FLAGS; its cache key holds the flags and,
+    for -march=native, the processor (a cache shared between machines). Nothing is compiled:
+    the compile routine is replaced by one that records its flags."""
+    from osc_codegen import binding, runtime
+
+    folder, manifest = generator.example("ur5").folder, generator.example("ur5").library.manifest
+    compiled = []
+
+    def record(folder, name, library, compiler="cc", flags=()):
+        compiled.append(flags)
+        library.parent.mkdir(parents=True, exist_ok=True)
+        library.write_bytes(b"")
+        return library
+
+    monkeypatch.setattr(runtime, "compile_shared", record)
+    default = runtime.build_library(folder, manifest, "gcc", runtime.BUILD_FLAGS)
+    native = runtime.build_library(folder, manifest, "gcc", runtime.NATIVE_FLAGS)
+    monkeypatch.setattr(runtime, "_host_identity", lambda: "another processor")
+    elsewhere = runtime.build_library(folder, manifest, "gcc", runtime.NATIVE_FLAGS)
+    assert len({default, native, elsewhere}) == 3 and compiled[1] == runtime.NATIVE_FLAGS
+    assert "-march=native" in runtime.NATIVE_FLAGS and "-O3" in runtime.NATIVE_FLAGS
+    seen = []
+    monkeypatch.setattr(binding, "build_library", lambda f, m, c, flags: seen.append(flags) or default)
+    monkeypatch.setattr(binding, "GeneratedLibrary", lambda library, m: generator.example("ur5").library)
+    osc_codegen.load(folder, native=True)
+    osc_codegen.load(folder)
+    assert seen == [runtime.NATIVE_FLAGS, runtime.BUILD_FLAGS]
+
+
 @pytest.mark.parametrize("robot", ["panda", "ur5"])
 def test_binding_methods_return_the_generated_numbers_in_their_shapes(generator, robot):
     g = generator.example(robot)

@@ -14,7 +14,8 @@ import sys
 import pytest
 
 from helpers import REPO
-from osc_codegen.examples import GOLDEN
+from osc_codegen.cli import main
+from osc_codegen.examples import GOLDEN, GOLDEN_VARIANTS
 
 UPDATE = "python tests/update_golden.py"
 
@@ -31,6 +32,19 @@ def test_generated_folder_is_up_to_date(generator, robot):
             diff = "".join(difflib.unified_diff(golden.splitlines(True), text.splitlines(True),
                                                 f"generated/{robot}/{name}", "regenerated", n=1))
             pytest.fail(f"generated/{robot}/{name} is stale; run {UPDATE}\n{diff[:4000]}")
+
+
+@pytest.mark.parametrize("folder", GOLDEN_VARIANTS)
+def test_generated_variant_folder_is_up_to_date(tmp_path, folder):
+    robot, options = GOLDEN_VARIANTS[folder]
+    assert main(["--example", robot, *options, "--out", str(tmp_path / folder), "--quiet"]) == 0
+    on_disk = REPO / "generated" / folder
+    files = sorted(p.name for p in (tmp_path / folder).iterdir())
+    assert on_disk.is_dir() and sorted(p.name for p in on_disk.iterdir()) == files, \
+        f"files differ in {on_disk}; run {UPDATE}"
+    for name in files:
+        assert (on_disk / name).read_bytes() == (tmp_path / folder / name).read_bytes(), \
+            f"generated/{folder}/{name} is stale; run {UPDATE}"
 
 
 def test_generation_is_identical_across_hash_seeds(tmp_path):
