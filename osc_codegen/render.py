@@ -19,7 +19,6 @@ import jinja2
 from . import __version__
 from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, batch_signature,
                       c_signature, casadi_name, size_words)
-from .errors import UsageError
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel
 from .split import stage_starts
