@@ -5,6 +5,7 @@
     python3 benchmarks/run.py --scaling       # operation counts of random chains, n = 6 ... 96
     python3 benchmarks/run.py --markdown BENCHMARKS.md   # also write the tables and the plot
     python3 benchmarks/run.py --tips          # several task frames: ops against k, Talos hands and feet timed
+    python3 benchmarks/run.py --batch         # batch twins against scalar calls and Pinocchio (benchmarks/batch.py)
 
 For each robot it generates the recursive package (the product) and the naive one
 (``--algorithm naive``: M by CRBA, its Cholesky factor, J M⁻¹ Jᵀ), writes Pinocchio's
@@ -183,8 +184,9 @@ static void time_all(const char *robot, std::vector<Contender> &contenders, int 
 }
 """
 
-ROBOT_BLOCK = r"""
-static void bench_%(robot)s() {
+#: A robot's Pinocchio model, its inputs and Pinocchio's routes to Λ and to Λ, μ, p (the
+#: opening of every robot's timing function, here and in benchmarks/batch.py).
+PIN_ROUTES = r"""static void bench_%(robot)s() {
   pinocchio::Model model;
   pinocchio::FrameIndex tip;
   pinocchio::JointIndex tip_joint;
@@ -229,6 +231,9 @@ static void bench_%(robot)s() {
     L = omega.llt().solve(Matrix6::Identity());
   };
 
+"""
+
+ROBOT_BLOCK = PIN_ROUTES + r"""
   /* The generated numbers agree with Pinocchio's before anything is timed. */
   {
     Matrix6 L; Vector6 m, g;
@@ -907,13 +912,26 @@ def main() -> int:
     p.add_argument("--tips", action="store_true",
                    help="several task frames instead: operation counts against k = 1 ... 8 (Talos, random trees) "
                         "and Talos hands and feet timed against Pinocchio (-O2 unless --flags)")
+    p.add_argument("--batch", action="store_true",
+                   help="batch twins instead: one batch call against count scalar calls, count = 8 ... 4096, "
+                        "Panda, UR5, Kinova (and Panda, UR5 in float), native, AVX2-only and portable builds, "
+                        "and Pinocchio per robot (benchmarks/batch.py)")
     p.add_argument("--no-timing", action="store_true", help="skip the timed comparison")
     p.add_argument("--markdown", type=Path,
                    help="write the tables (and the scaling or several-frames plot in docs/ beside it)")
     p.add_argument("--results", type=Path, help="print the tables of an earlier run's results.json, time nothing")
     args = p.parse_args()
     sections = [f"Machine: {machine()}.\n"]
-    if args.tips:
+    if args.batch:
+        import batch  # benchmarks/batch.py
+
+        saved = json.loads(args.results.read_text()) if args.results else batch.batch(args.build / "batch")
+        sections.append(batch.tables(saved))
+        if args.markdown:
+            path = args.markdown.parent / "docs" / "batch.png"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            batch.plot(saved, path, machine())
+    elif args.tips:
         sections += tips(args)
     elif args.results:
         saved = json.loads(args.results.read_text())

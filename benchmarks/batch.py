@@ -1,0 +1,369 @@
+"""``python3 benchmarks/run.py --batch``: batch twins against scalar calls, and Pinocchio per robot.
+
+For Panda, UR5 and Kinova (double) and Panda and UR5 (``--real float``) it generates a
+``--batch`` package, and for each build (BUILDS: native, AVX2 only, portable) compiles
+them with gcc into one C program that times, for ``lambda`` and ``dynamics`` and each
+count of COUNTS, one batch call against ``count`` scalar calls on the same arrays,
+alternately, round after round (median of ROUNDS), in ns per robot. Each sample covers
+at least SAMPLE_ROBOTS robots (a count of 8 is called repeatedly). The same program
+times the layout's transposition alone: the twins' copy loops into lane-major buffers
+and back, with the lane width of the build, for each package's ``dynamics``.
+Pinocchio's C++ (``pin_lambda``, ``pin_dynamics`` of run.py, per robot) is timed in a
+second program with the native flags.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+import run as common
+
+from osc_codegen.catalog import GenerationOptions
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.model import load_robot
+from osc_codegen.output import write_folder
+from osc_codegen.reference import Reference
+from osc_codegen.render import generate_package
+
+#: (package name, example, real type)
+PACKAGES = (("panda", "panda", "double"), ("ur5", "ur5", "double"), ("kinova", "kinova", "double"),
+            ("pandaf", "panda", "float"), ("ur5f", "ur5", "float"))
+BUILDS = {"native": ("-O3", "-march=native"), "AVX2": ("-O3", "-mavx2", "-mfma"),
+          "portable": ("-O3", "-march=native", "-DPORTABLE")}
+COUNTS = (8, 64, 1024, 4096)
+KEYS = ("lambda", "dynamics")
+ROUNDS = 31
+SAMPLE_ROBOTS = 8192
+
+PROGRAM_HEAD = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+%(includes)s
+
+/* The build's lane width in doubles, as the generated twins choose it by default. */
+#if defined(__AVX512F__)
+#define WIDTH 8
+#elif defined(__AVX__)
+#define WIDTH 4
+#else
+#define WIDTH 2
+#endif
+
+static double now(void)
+{
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int compare(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static double median(double *x, int n)
+{
+  qsort(x, (size_t)n, sizeof *x, compare);
+  return x[n / 2];
+}
+
+static void *block(long count, long size, size_t bytes)
+{
+  return calloc((size_t)(count * size), bytes);
+}
+
+static void fill(double *x, long n, double scale)
+{
+  long k;
+  for (k = 0; k < n; ++k) x[k] = scale * (2.0 * rand() / RAND_MAX - 1.0);
+}
+
+static void fillf(float *x, long n, double scale)
+{
+  long k;
+  for (k = 0; k < n; ++k) x[k] = (float)(scale * (2.0 * rand() / RAND_MAX - 1.0));
+}
+
+/* Opaque to the optimiser: keeps the copies below from being deleted. */
+void keep(void *p);
+void keep(void *p) { (void)p; }
+"""
+
+TIMING = r"""
+static void time_%(fn)s(long count)
+{
+  double scalar[%(rounds)d], batch[%(rounds)d];
+  long reps = count >= %(sample)d ? 1 : %(sample)d / count, i, r;
+  int round;
+  int *status = calloc((size_t)count, sizeof(int));
+%(declare)s
+  srand(7);
+%(fill)s
+  for (round = 0; round < %(rounds)d; ++round) {
+    double t0 = now(), t1, t2;
+    for (r = 0; r < reps; ++r)
+      for (i = 0; i < count; ++i) %(scalar_call)s;
+    t1 = now();
+    for (r = 0; r < reps; ++r) %(batch_call)s;
+    t2 = now();
+    scalar[round] = (t1 - t0) / (double)(reps * count);
+    batch[round] = (t2 - t1) / (double)(reps * count);
+  }
+  printf("{\"package\": \"%(package)s\", \"key\": \"%(key)s\", \"count\": %%ld, \"scalar\": %%.2f, \"batch\": %%.2f}\n",
+         count, 1e9 * median(scalar, %(rounds)d), 1e9 * median(batch, %(rounds)d));
+  free(status);
+%(free)s
+}
+"""
+
+#: The twins' copy loops alone (robot-major blocks to lane-major buffers and back), for one
+#: function's sizes: what the layout costs per robot.
+TRANSPOSE = r"""
+static void transpose_%(package)s(long count)
+{
+  enum { LANES = WIDTH * %(wide)d, IN = %(in_size)d, OUT = %(out_size)d };
+  static %(real)s in[IN][LANES], out[OUT][LANES];
+  %(real)s *x = block(count, IN, sizeof(%(real)s)), *y = block(count, OUT, sizeof(%(real)s));
+  double t[%(rounds)d];
+  long reps = count >= %(sample)d ? 1 : %(sample)d / count, first, robot, r;
+  int lane, used, k, round;
+  for (round = 0; round < %(rounds)d; ++round) {
+    double t0 = now();
+    for (r = 0; r < reps; ++r) {
+      for (first = 0; first < count; first += LANES) {
+        used = count - first < LANES ? (int)(count - first) : LANES;
+        for (lane = 0; lane < LANES; ++lane) {
+          robot = first + (lane < used ? lane : 0);
+          for (k = 0; k < IN; ++k) in[k][lane] = x[robot * IN + k];
+        }
+        keep(in);
+        keep(out);
+        for (lane = 0; lane < used; ++lane) {
+          robot = first + lane;
+          for (k = 0; k < OUT; ++k) y[robot * OUT + k] = out[k][lane];
+        }
+      }
+    }
+    t[round] = (now() - t0) / (double)(reps * count);
+  }
+  printf("{\"package\": \"%(package)s\", \"transpose\": %%.2f, \"count\": %%ld}\n", 1e9 * median(t, %(rounds)d), count);
+  free(x);
+  free(y);
+}
+"""
+
+
+def _generate(src: Path) -> dict[str, dict]:
+    """The packages of PACKAGES in src/, and 64 random states of each robot for Pinocchio."""
+    manifests = {}
+    for name, example, real in PACKAGES:
+        loaded = load_robot(EXAMPLES[example].spec())
+        package = generate_package(loaded, GenerationOptions(frame="world", real=real, batch=True), name)
+        write_folder(src / name, package.files)
+        manifests[name] = package.manifest
+    return manifests
+
+
+def _timing(name: str, key: str, entry: dict, real: str) -> str:
+    arguments = entry["arguments"]
+    sizes = {a["name"]: int(np.prod(a["shape"], dtype=int)) for a in arguments}
+    filler = "fillf" if real == "float" else "fill"
+    declare = "\n".join(f"  {real} *{a['name']} = block(count, {sizes[a['name']]}, sizeof({real}));" for a in arguments)
+    fill = "\n".join(f"  {filler}({a['name']}, count * {sizes[a['name']]}, 3.14159);" for a in arguments
+                     if a["direction"] == "in")
+    scalar = ", ".join(f"{a['name']} + i * {sizes[a['name']]}" for a in arguments)
+    batch = ", ".join(a["name"] for a in arguments)
+    return TIMING % {
+        "fn": f"{name}_{key}", "package": name, "key": key, "rounds": ROUNDS, "sample": SAMPLE_ROBOTS,
+        "declare": declare, "fill": fill, "scalar_call": f"{name}_{key}({scalar})",
+        "batch_call": f"{name}_{key}_batch(count, {batch}, status)",
+        "free": "\n".join(f"  free({a['name']});" for a in arguments),
+    }
+
+
+def _transpose(name: str, entry: dict, real: str) -> str:
+    sizes = [(a["direction"], int(np.prod(a["shape"], dtype=int))) for a in entry["arguments"]]
+    return TRANSPOSE % {"package": name, "real": real, "wide": 2 if real == "float" else 1, "rounds": ROUNDS,
+                        "sample": SAMPLE_ROBOTS, "in_size": sum(n for d, n in sizes if d == "in"),
+                        "out_size": sum(n for d, n in sizes if d == "out")}
+
+
+def _program(manifests: dict[str, dict]) -> str:
+    includes = "\n".join(f'#include "{name}.h"' for name in manifests)
+    bodies, calls = [], []
+    for name, _, real in PACKAGES:
+        functions = manifests[name]["functions"]
+        for key in KEYS:
+            bodies.append(_timing(name, key, functions[key], real))
+            calls += [f"  time_{name}_{key}({count});" for count in COUNTS]
+        bodies.append(_transpose(name, functions["dynamics"], real))
+        calls += [f"  transpose_{name}({count});" for count in COUNTS]
+    main = "int main(void)\n{\n" + "\n".join(calls) + "\n  return 0;\n}\n"
+    return PROGRAM_HEAD % {"includes": includes} + "".join(bodies) + main
+
+
+def _build_and_run(src: Path, out: Path, program: str, label: str, flags: tuple[str, ...]) -> list[dict]:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "batch.c").write_text(program)
+    names = [name for name, _, _ in PACKAGES]
+
+    def compile_one(name: str) -> str:
+        obj = out / f"{name}.o"
+        defines = [f"-D{name.upper()}_PORTABLE" if flag == "-DPORTABLE" else flag for flag in flags]
+        subprocess.run(["gcc", "-std=c99", *defines, "-c", str(src / name / f"{name}.c"), "-o", str(obj)], check=True)
+        return str(obj)
+
+    start = time.perf_counter()
+    print(f"[batch {label}] compiling {len(names)} packages ...", file=sys.stderr)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        objects = list(pool.map(compile_one, names))
+    plain = [flag for flag in flags if flag != "-DPORTABLE"]
+    subprocess.run(["gcc", "-std=c99", *plain, *[f"-I{src / name}" for name in names], str(out / "batch.c"),
+                    *objects, "-o", str(out / "batch"), "-lm"], check=True)
+    print(f"[batch {label}] built in {time.perf_counter() - start:.0f} s; timing ...", file=sys.stderr)
+    run = subprocess.run([str(out / "batch")], check=True, capture_output=True, text=True)
+    return [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
+
+
+PIN_BLOCK = common.PIN_ROUTES + r"""
+  std::vector<Contender> contenders = {
+    {"pin_lambda", [&](int i) { Matrix6 L; pin_lambda(i, L); return L(0, 0); }, {}},
+    {"pin_dynamics", [&](int i) { Matrix6 L; Vector6 m, g; pin_dynamics(i, L, m, g); return L(0, 0) + m(0) + g(0); }, {}},
+  };
+  time_all("%(robot)s", contenders, inputs);
+}
+"""
+
+
+def _pinocchio(out: Path) -> list[dict]:
+    """Pinocchio's routes per robot (run.py's), natively, on 64 random states of each robot."""
+    robots = sorted({example for _, example, _ in PACKAGES}, key=[p[1] for p in PACKAGES].index)
+    models, blocks = [], []
+    for robot in robots:
+        loaded = load_robot(EXAMPLES[robot].spec())
+        reference = Reference.of(loaded, GenerationOptions())
+        rng = np.random.default_rng(7)
+        q = [reference.random_configuration(rng) for _ in range(common.INPUTS)]
+        qd = [rng.uniform(-2, 2, loaded.chain.n) for _ in range(common.INPUTS)]
+        models.append(common.model_source(robot, loaded.reference, loaded.reference_frame))
+        blocks.append(PIN_BLOCK % {"robot": robot, "nv": loaded.chain.n, "inputs": common.INPUTS, "q": common._numbers(q),
+                                   "qpin": common._numbers(reference.pinocchio_q(x) for x in q),
+                                   "qd": common._numbers(qd)})
+    main = "int main() {\n" + "".join(f"  bench_{r}();\n" for r in robots) + "  return 0;\n}\n"
+    program = common.PROGRAM_HEAD % {"includes": ""} + "\n".join(models) + "\n".join(blocks) + main
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "pin.cpp").write_text(program)
+    prefix = common.cmeel_prefix()
+    print("[batch] compiling Pinocchio's program (a few minutes) ...", file=sys.stderr)
+    subprocess.run(["g++", "-std=c++17", *BUILDS["native"], "-DNDEBUG", "-Wno-deprecated-declarations",
+                    *[f"-D{d}" for d in common.PIN_DEFINES], f"-I{prefix / 'include'}",
+                    f"-I{prefix / 'include' / 'eigen3'}", str(out / "pin.cpp"), "-o", str(out / "pin")], check=True)
+    run = subprocess.run([str(out / "pin")], check=True, capture_output=True, text=True)
+    return [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
+
+
+def batch(build: Path, builds: list[str] | None = None, pinocchio: bool = True) -> dict:
+    """Generate, build and time everything; the results as saved in ``batch_results.json``."""
+    src = build / "src"
+    manifests = _generate(src)
+    program = _program(manifests)
+    results = {label: _build_and_run(src, build / label, program, label, BUILDS[label])
+               for label in (builds or BUILDS)}
+    ops = {name: {key: manifests[name]["functions"][key]["ops"] for key in KEYS} for name in manifests}
+    saved = {"results": results, "ops": ops, "pinocchio": _pinocchio(build / "pin") if pinocchio else []}
+    (build / "batch_results.json").write_text(json.dumps(saved, indent=1))
+    return saved
+
+
+def _label(name: str) -> str:
+    example = next(e for n, e, _ in PACKAGES if n == name)
+    real = next(r for n, _, r in PACKAGES if n == name)
+    return example + (" (float)" if real == "float" else "")
+
+
+def tables(saved: dict) -> str:
+    """Markdown: per build, batch ns per robot and its ratio to scalar calls, per count; then
+    float against double, the transposition, and Pinocchio per robot."""
+    lines = []
+    pin = {(r["robot"], r["contender"].removeprefix("pin_")): r["ns"] for r in saved.get("pinocchio", [])}
+    for label, rows in saved["results"].items():
+        timed = {(r["package"], r["key"], r["count"]): r for r in rows if "key" in r}
+        lines += [f"#### Build: {label} (`gcc {' '.join(BUILDS[label])}`)", "",
+                  "ns per robot, batch (its speed-up over scalar calls on the same arrays); scalar calls "
+                  "at 1024; Pinocchio's C++ per robot (native flags).", "",
+                  "| robot | function | " + " | ".join(f"count {c}" for c in COUNTS) + " | scalar | Pinocchio |",
+                  "|---" * (len(COUNTS) + 4) + "|"]
+        for name, example, _ in PACKAGES:
+            for key in KEYS:
+                cells = [f"{timed[(name, key, c)]['batch']:.0f} ({timed[(name, key, c)]['scalar'] / timed[(name, key, c)]['batch']:.2f}×)"
+                         for c in COUNTS]
+                p = pin.get((example, key))
+                lines.append(f"| {_label(name)} | `{key}` | " + " | ".join(cells)
+                             + f" | {timed[(name, key, 1024)]['scalar']:.0f} | " + (f"{p:.0f}" if p else "–") + " |")
+        lines.append("")
+        pairs = [(d, f) for d, e, r in PACKAGES if r == "double" for f, e2, r2 in PACKAGES if r2 == "float" and e2 == e]
+        if pairs:
+            lines += ["Float batch against double batch (ns per robot, double / float):", "",
+                      "| robot | function | " + " | ".join(f"count {c}" for c in COUNTS) + " |",
+                      "|---" * (len(COUNTS) + 2) + "|"]
+            for d, f in pairs:
+                for key in KEYS:
+                    lines.append(f"| {_label(d)} | `{key}` | " + " | ".join(
+                        f"{timed[(d, key, c)]['batch'] / timed[(f, key, c)]['batch']:.2f}×" for c in COUNTS) + " |")
+            lines.append("")
+        copies = {(r["package"], r["count"]): r["transpose"] for r in rows if "transpose" in r}
+        lines += ["The layout's transposition alone (the twins' copy loops for `dynamics`), ns per robot, and its "
+                  "share of the batch call:", "",
+                  "| robot | " + " | ".join(f"count {c}" for c in COUNTS) + " |", "|---" * (len(COUNTS) + 1) + "|"]
+        for name, _, _ in PACKAGES:
+            lines.append(f"| {_label(name)} | " + " | ".join(
+                f"{copies[(name, c)]:.1f} ({100 * copies[(name, c)] / timed[(name, 'dynamics', c)]['batch']:.0f}%)"
+                for c in COUNTS) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot(saved: dict, path: Path, machine: str) -> None:
+    """ns per robot against count, log-log: Panda and UR5, each build's batch, scalar calls, Pinocchio."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pin = {(r["robot"], r["contender"].removeprefix("pin_")): r["ns"] for r in saved.get("pinocchio", [])}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for ax, key in zip(axes, KEYS):
+        for name, colour in (("panda", "C0"), ("ur5", "C1")):
+            for (label, rows), style in zip(saved["results"].items(), ("-", "--", ":")):
+                timed = {r["count"]: r for r in rows if r.get("package") == name and r.get("key") == key}
+                ax.plot(COUNTS, [timed[c]["batch"] for c in COUNTS], style, color=colour, marker="o",
+                        label=f"{name} batch, {label}")
+            rows = saved["results"].get("native") or next(iter(saved["results"].values()))
+            timed = {r["count"]: r for r in rows if r.get("package") == name and r.get("key") == key}
+            ax.plot(COUNTS, [timed[c]["scalar"] for c in COUNTS], "-", color=colour, alpha=0.35, linewidth=4,
+                    label=f"{name} scalar calls")
+            if (name, key) in pin:
+                ax.axhline(pin[(name, key)], color=colour, linestyle="-.", linewidth=1, label=f"{name} Pinocchio C++")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("robots per call (count)")
+        ax.set_title(f"`{key}`")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("ns per robot")
+    axes[1].legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"Batch twins against scalar calls ({machine})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
