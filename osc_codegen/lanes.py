@@ -49,9 +49,11 @@ ONE = "one"
 class LaneKernel:
     """The body of one function's lane kernel: its work slots and its statements, stage by stage.
 
-    ``inputs`` and ``results`` are the kernel's pointer parameters in CasADi's order
-    (each an array of lane vectors, one per entry): the inputs without ``one``, and
-    the outputs followed by the factor outputs where the function factors Omega.
+    ``inputs`` and ``results`` are the kernel's pointer parameters in CasADi's order, each
+    LANES robots' blocks one after the other (the batch layout itself, so a full group is
+    read and written where it lies): the inputs without ``one``, and the outputs followed
+    by the factor outputs where the function factors Omega. ``IN(a, q, k, size)`` gathers
+    entry k of each lane's block of q, ``OUT(lambda, k, size, a)`` scatters a to them.
     With one stage the slots are local variables ``a0, a1, ...``; with several they are
     ``w[0], w[1], ...`` of one array of ``slots`` vectors that every stage reads and writes."""
 
@@ -103,7 +105,7 @@ def lane_kernel(function: ca.Function, starts: tuple[int, ...] = (0,)) -> LaneKe
             i, nz = function.instruction_output(k)
             written[i].add(nz)
             uses.append(function.name_out(i))
-            statements.append(f"OUT({function.name_out(i)}[{nz}], {slot(source)})")
+            statements.append(f"OUT({function.name_out(i)}, {nz}, {function.nnz_out(i)}, {slot(source)})")
             continue
         out = slot(function.instruction_output(k)[0])
         slots = max(slots, function.instruction_output(k)[0] + 1)
@@ -111,7 +113,7 @@ def lane_kernel(function: ca.Function, starts: tuple[int, ...] = (0,)) -> LaneKe
             i, nz = function.instruction_input(k)
             name = function.name_in(i)
             uses.append(None if name == ONE else name)
-            statements.append(f"SET({out}, 1.0)" if name == ONE else f"IN({out}, {name}[{nz}])")
+            statements.append(f"SET({out}, 1.0)" if name == ONE else f"IN({out}, {name}, {nz}, {function.nnz_in(i)})")
         elif op == ca.OP_CONST:
             uses.append(None)
             statements.append(f"SET({out}, {_literal(function, function.instruction_constant(k))})")

@@ -141,9 +141,7 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
             raise AssertionError(f"{spec.key}: {a.name} has {kernel_sizes.get(a.name)} entries in CasADi, "
                                  f"{sizes[a.name]} in the catalogue")
     kernel_name = f"{name}_{spec.key}_lanes"
-    lanes = f"[{name.upper()}_LANES]"  # a kernel's arrays: entries of LANES numbers, robot-minor
-    # Not const for the inputs: C99 does not convert real (*)[L] to const real (*)[L].
-    parameters = [f"{real} (*{n}){lanes}" for n, _ in kernel.inputs + kernel.results]
+    parameters = [f"const {real} *{n}" for n, _ in kernel.inputs] + [f"{real} *{n}" for n, _ in kernel.results]
     return {
         "signature": batch_signature(spec, name, real),
         "kernel": kernel_name,
@@ -156,7 +154,14 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
         "inputs": [(a.name, sizes[a.name]) for a in spec.inputs],
         "outputs": [(a.name, sizes[a.name]) for a in spec.outputs],
         "factors": [(n, options.task_dim) for n in FACTOR_OUTPUTS] if spec.factored else [],
-        "kernel_arguments": [f"in_{n}" for n, _ in kernel.inputs] + [f"out_{n}" for n, _ in kernel.results],
+        # A full group's blocks where they lie (outputs, then the factor's, robot-major in locals).
+        "full_arguments": [f"{n} + osc_first * {size}" for n, size in kernel.inputs]
+        + [f"{n} + osc_first * {size}" for n, size in kernel.results if n not in FACTOR_OUTPUTS]
+        + [f"osc_{n}" for n in FACTOR_OUTPUTS if spec.factored],
+        # A last, partial group's: copies, so that nothing past count is read or written.
+        "part_arguments": [f"part_{n}" for n, _ in kernel.inputs]
+        + [f"part_{n}" for n, _ in kernel.results if n not in FACTOR_OUTPUTS]
+        + [f"osc_{n}" for n in FACTOR_OUTPUTS if spec.factored],
         "kernel_parameters": parameters,
         "stage_parameters": (["w"] if kernel.staged else []) + [n for n, _ in kernel.inputs + kernel.results],
         "stage_declaration": ([f"{name}_lanes *w"] if kernel.staged else []) + parameters,
