@@ -6,8 +6,8 @@ them with gcc into one C program that times, for ``lambda`` and ``dynamics`` and
 count of COUNTS, one batch call against ``count`` scalar calls on the same arrays,
 alternately, round after round (median of ROUNDS), in ns per robot. Each sample covers
 at least SAMPLE_ROBOTS robots (a count of 8 is called repeatedly). The same program
-times the layout's transposition alone: the twins' copy loops into lane-major buffers
-and back, with the lane width of the build, for each package's ``dynamics``.
+times the layout's transposition alone: the kernels' gathers of the inputs into vectors
+and scatters of the outputs, with the lane width of the build, for each package's ``dynamics``.
 Pinocchio's C++ (``pin_lambda``, ``pin_dynamics`` of run.py, per robot) is timed in a
 second program with the native flags.
 """
@@ -128,32 +128,29 @@ static void time_%(fn)s(long count)
 }
 """
 
-#: The twins' copy loops alone (robot-major blocks to lane-major buffers and back), for one
-#: function's sizes: what the layout costs per robot.
+#: The layout's transposition alone: a kernel's gathers of its inputs (entry k of each lane's
+#: block) into vectors and its scatters of its outputs back, for one function's sizes, with
+#: the build's lane width: what the robot-major layout costs per robot.
 TRANSPOSE = r"""
+typedef %(real)s vector_%(package)s __attribute__((vector_size(WIDTH * %(wide)d * sizeof(%(real)s))));
+
 static void transpose_%(package)s(long count)
 {
   enum { LANES = WIDTH * %(wide)d, IN = %(in_size)d, OUT = %(out_size)d };
-  static %(real)s in[IN][LANES], out[OUT][LANES];
-  %(real)s *x = block(count, IN, sizeof(%(real)s)), *y = block(count, OUT, sizeof(%(real)s));
+  static vector_%(package)s v[IN > OUT ? IN : OUT];
+  %(real)s *x = block(count + LANES, IN, sizeof(%(real)s)), *y = block(count + LANES, OUT, sizeof(%(real)s));
   double t[%(rounds)d];
-  long reps = count >= %(sample)d ? 1 : %(sample)d / count, first, robot, r;
-  int lane, used, k, round;
+  long reps = count >= %(sample)d ? 1 : %(sample)d / count, first, r;
+  int lane, k, round;
   for (round = 0; round < %(rounds)d; ++round) {
     double t0 = now();
     for (r = 0; r < reps; ++r) {
       for (first = 0; first < count; first += LANES) {
-        used = count - first < LANES ? (int)(count - first) : LANES;
-        for (lane = 0; lane < LANES; ++lane) {
-          robot = first + (lane < used ? lane : 0);
-          for (k = 0; k < IN; ++k) in[k][lane] = x[robot * IN + k];
-        }
-        keep(in);
-        keep(out);
-        for (lane = 0; lane < used; ++lane) {
-          robot = first + lane;
-          for (k = 0; k < OUT; ++k) y[robot * OUT + k] = out[k][lane];
-        }
+        for (k = 0; k < IN; ++k)
+          for (lane = 0; lane < LANES; ++lane) v[k][lane] = x[(first + lane) * IN + k];
+        keep(v);
+        for (k = 0; k < OUT; ++k)
+          for (lane = 0; lane < LANES; ++lane) y[(first + lane) * OUT + k] = v[k %% IN][lane];
       }
     }
     t[round] = (now() - t0) / (double)(reps * count);
@@ -324,8 +321,8 @@ def tables(saved: dict) -> str:
                         f"{timed[(d, key, c)]['batch'] / timed[(f, key, c)]['batch']:.2f}×" for c in COUNTS) + " |")
             lines.append("")
         copies = {(r["package"], r["count"]): r["transpose"] for r in rows if "transpose" in r}
-        lines += ["The layout's transposition alone (the twins' copy loops for `dynamics`), ns per robot, and its "
-                  "share of the batch call:", "",
+        lines += ["The layout's transposition alone (the gathers and scatters of `dynamics`' inputs and outputs), "
+                  "ns per robot, and its share of the batch call:", "",
                   "| robot | " + " | ".join(f"count {c}" for c in COUNTS) + " |", "|---" * (len(COUNTS) + 1) + "|"]
         for name, _, _ in PACKAGES:
             lines.append(f"| {_label(name)} | " + " | ".join(

@@ -303,3 +303,48 @@ def test_refusals():
         lane_kernel(staged)
     kernel = lane_kernel(whole, stage_starts(whole, 1000))
     assert len(kernel.stages) == 3 and kernel.locals == ()  # 2,400 operations in three stages of 800
+
+
+def _twin_harness(manifest: dict, counts: tuple[int, ...]) -> str:
+    """C that calls every twin for each count on heap blocks of exactly count robots' sizes
+    (an overrun is a sanitizer error) and prints the number of failures."""
+    lines = ["#include <stdio.h>", "#include <stdlib.h>", f'#include "{manifest["name"]}.h"', "int main(void)", "{",
+             "  long count, i, failed = 0;", f"  static const long counts[] = {{{', '.join(map(str, counts))}}};",
+             "  int c;", f"  for (c = 0; c < {len(counts)}; ++c) {{", "    count = counts[c];"]
+    real = "float" if manifest.get("real") == "float" else "double"
+    for key, entry in sorted(manifest["functions"].items()):
+        names = []
+        lines.append("    {")
+        for a in entry["arguments"]:
+            size = int(np.prod(a["shape"], dtype=int)) or 1
+            name = f"x_{a['name']}"
+            names.append(name)
+            lines.append(f"      {real} *{name} = malloc(sizeof({real}) * {size} * (size_t)count);")
+            if a["direction"] == "in":
+                value = "1e-3" if a["name"] == "damping" else "0.1 * (double)(i % 17) - 0.8"
+                lines.append(f"      for (i = 0; i < {size} * count; ++i) {name}[i] = ({real})({value});")
+        lines.append("      int *status = malloc(sizeof(int) * (size_t)count);")
+        lines.append(f"      failed += {entry['batch_symbol']}(count, {', '.join(names)}, status);")
+        lines += [f"      free({name});" for name in names] + ["      free(status);", "    }"]
+    lines += ["  }", '  printf("%ld\\n", failed);', "  return 0;", "}"]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("build", ("avx2", "portable"))
+def test_twins_are_clean_under_address_and_undefined_behaviour_sanitizers(batch, build, tmp_path):
+    """UR5's twins on blocks of exactly count robots (partial groups included), in the vector
+    and the portable path, under gcc's address and undefined-behaviour sanitizers."""
+    import subprocess
+
+    package = batch["ur5"].package
+    folder = tmp_path / "ur5"
+    write_folder(folder, package.files)
+    (tmp_path / "harness.c").write_text(_twin_harness(package.manifest, (1, 3, 4, 5, 9)))
+    flags = tuple(flag.replace("NAME", "UR5") for flag in BUILDS[build])
+    subprocess.run(["gcc", "-std=c99", "-g", "-O0", *flags, "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                    "-I", str(folder), str(tmp_path / "harness.c"), str(folder / "ur5.c"), "-o", str(tmp_path / "h"),
+                    "-lm"], check=True, capture_output=True, text=True)
+    run = subprocess.run([str(tmp_path / "h")], capture_output=True, text=True,
+                         env={"ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"})
+    assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
+    assert int(run.stdout) >= 0
