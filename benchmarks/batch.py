@@ -321,6 +321,8 @@ def tables(saved: dict) -> str:
                         f"{timed[(d, key, c)]['batch'] / timed[(f, key, c)]['batch']:.2f}×" for c in COUNTS) + " |")
             lines.append("")
         copies = {(r["package"], r["count"]): r["transpose"] for r in rows if "transpose" in r}
+        if label == "portable":  # scalar calls on the blocks where they lie: nothing is transposed
+            continue
         lines += ["The layout's transposition alone (the gathers and scatters of `dynamics`' inputs and outputs), "
                   "ns per robot, and its share of the batch call:", "",
                   "| robot | " + " | ".join(f"count {c}" for c in COUNTS) + " |", "|---" * (len(COUNTS) + 1) + "|"]
