@@ -5,10 +5,12 @@ CasADi's C computes one robot per call, one operation per statement. A batch twi
 replays the SX function's own instruction list (CasADi's algorithm, in order, as
 split.py walks it) with every value a vector of LANES numbers, one lane per robot:
 the same operations in the same order in the same precision, so each lane's result
-is bitwise the scalar function's (libm's sin and cos per lane, no contraction under
-the strict flags). Each statement is a macro of the generated C (``NAME_MUL(a3, a1,
-a2);``), defined there once as GNU C vector arithmetic or, in the portable build, as a
-plain loop over the lanes; the macros never pass a vector by value (``-Wpsabi``).
+is bitwise the scalar function's where sin and cos are libm's per lane (no contraction
+under the strict flags), and within a few ulps of it with glibc's vector sin and cos.
+Each statement is a macro of the generated C (``NAME_MUL(a3, a1, a2);``), defined there
+once as GNU C vector arithmetic; the portable build compiles no kernel (its twins call
+the scalar function per robot, which no lane-parallel C99 beat). Only glibc's vector
+functions take vectors by value, where their instruction set is enabled (``-Wpsabi``).
 
 A function that split.py cuts into stages for the compiler is replayed from the whole SX
 function it was cut from, cut at the same instructions: one kernel function per stage,
