@@ -38,7 +38,7 @@ def verify(argv: list[str]) -> int:
     from .catalog import GenerationOptions
     from .model import load_robot
     from .runtime import GeneratedLibrary, build_library, read_manifest
-    from .verify import COND_MAX, TOLERANCE, compare_with_pinocchio
+    from .verify import COND_MAX, TOLERANCE, compare_with_reference
 
     manifest = read_manifest(args.folder)
     spec = _spec_from_manifest(args, manifest)
@@ -58,7 +58,7 @@ def verify(argv: list[str]) -> int:
                                 extra_tasks=tuple(tuple(block["task"]) for block in manifest.get("tips", [])[1:]))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
     reference, against = _reference(robot, options, manifest)
-    result = compare_with_pinocchio(library, reference, args.samples, args.seed, cond_max)
+    result = compare_with_reference(library, reference, args.samples, args.seed, cond_max)
     return _print_verification(args.folder, spec.urdf, manifest, result, tolerance, cond_max, against)
 
 

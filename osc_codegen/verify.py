@@ -50,10 +50,10 @@ def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
     return float(np.linalg.norm(value - reference)) / (scale if scale > 0.0 else 1.0)
 
 
-def compare_with_pinocchio(lib: GeneratedLibrary, reference: Reference, samples: int, seed: int = 0,
+def compare_with_reference(lib: GeneratedLibrary, reference: Reference, samples: int, seed: int = 0,
                            cond_max: float = 1e6, damping: float = 1e-4) -> Comparison:
-    """Every function of ``lib`` against Pinocchio at ``samples`` random configurations,
-    velocities and tip forces. The undamped factoring functions are compared where
+    """Every function of ``lib`` against the reference (Pinocchio; MuJoCo for an MJCF file)
+    at ``samples`` random configurations, velocities and tip forces. The undamped factoring functions are compared where
     cond(Ω) ≤ ``cond_max``, the damped ones where cond(Ω + damping·1) ≤ ``cond_max``,
     the others everywhere."""
     rng = np.random.default_rng(seed)

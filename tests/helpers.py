@@ -90,9 +90,9 @@ TOLERANCE = TOLERANCES["double"]
 def assert_matches_pinocchio(g: Generated, samples: int, seed: int = 0):
     """Every function of ``g`` against Pinocchio at ``samples`` random poses: no failed call,
     at least half the poses well-conditioned, every error within :data:`TOLERANCE`."""
-    from osc_codegen.verify import compare_with_pinocchio
+    from osc_codegen.verify import compare_with_reference
 
-    result = compare_with_pinocchio(g.library, g.reference, samples, seed=seed)
+    result = compare_with_reference(g.library, g.reference, samples, seed=seed)
     assert result.samples - result.ill_conditioned >= samples // 2, result
     assert not result.failed_calls, result.failed_calls
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error

@@ -14,7 +14,7 @@ import pytest
 
 from helpers import FRAMES, ROBOTS, TOLERANCE
 from osc_codegen.catalog import FUNCTIONS
-from osc_codegen.verify import compare_with_pinocchio, relative_error
+from osc_codegen.verify import compare_with_reference, relative_error
 
 SAMPLES = 500
 EPS = np.finfo(float).eps
@@ -23,7 +23,7 @@ EPS = np.finfo(float).eps
 @functools.lru_cache(maxsize=None)
 def _comparison(generator, robot, frame):
     g = generator.example(robot, frame)
-    return compare_with_pinocchio(g.library, g.reference, SAMPLES, seed=2)
+    return compare_with_reference(g.library, g.reference, SAMPLES, seed=2)
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -65,7 +65,7 @@ def test_unaligned_and_negative_axes_match_pinocchio(generator, tmp_path):
     urdf.write_text(random_chain(8, seed=11))
     for frame in FRAMES:
         g = generator.spec(RobotSpec(urdf, "tip"), frame, f"random8_{frame}")
-        result = compare_with_pinocchio(g.library, g.reference, 200, seed=4)
+        result = compare_with_reference(g.library, g.reference, 200, seed=4)
         assert result.samples - result.ill_conditioned >= 150
         assert not result.failed_calls
         assert max(result.max_error.values()) <= TOLERANCE, result.max_error
@@ -80,7 +80,7 @@ def test_joint_locked_on_the_chain_is_welded_at_its_value(generator):
     g = generator.spec(spec, "world", "panda_joint7_locked")
     assert g.library.nq == 6
     assert ("panda_joint7", 0.4) in g.robot.chain.locked
-    result = compare_with_pinocchio(g.library, g.reference, 200, seed=5)
+    result = compare_with_reference(g.library, g.reference, 200, seed=5)
     assert not result.failed_calls
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error
 
@@ -97,7 +97,7 @@ def test_branch_off_the_chain_is_locked_and_its_mass_carried(generator, tmp_path
     assert g.library.nq == 6 and ("side_joint", 0.0) in g.robot.chain.locked
     full = pin.buildModelFromUrdf(str(urdf))
     assert g.robot.chain.links[0].mass == pytest.approx(full.inertias[1].mass + 2.0)
-    result = compare_with_pinocchio(g.library, g.reference, 200, seed=6)
+    result = compare_with_reference(g.library, g.reference, 200, seed=6)
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error
 
 
@@ -107,7 +107,7 @@ def test_custom_gravity_matches_pinocchio(generator):
 
     base = EXAMPLES["ur5"].spec()
     g = generator.spec(RobotSpec(base.urdf, base.tip, base.locks, (1.0, -2.0, -9.0)), "local", "ur5_tilted")
-    result = compare_with_pinocchio(g.library, g.reference, 100, seed=7)
+    result = compare_with_reference(g.library, g.reference, 100, seed=7)
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error
 
 
@@ -144,6 +144,6 @@ def test_snapped_angles_save_operations_and_stay_within_tolerance(generator, rob
     # The reference is Pinocchio's unsnapped model: this measures what snapping changes, which
     # grows as cond(Ω) times the change (UR5's truncated pi moves entries by 4.9e-12: up to
     # 1e-9 relative at cond 1e6), hence the tighter conditioning bound here.
-    result = compare_with_pinocchio(snapped.library, snapped.reference, 200, seed=10, cond_max=1e5)
+    result = compare_with_reference(snapped.library, snapped.reference, 200, seed=10, cond_max=1e5)
     assert not result.failed_calls
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error

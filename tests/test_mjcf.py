@@ -103,10 +103,10 @@ FLOATING = DATA / "mjcf_floating.xml"  # a <freejoint> base, zero gravity, an ac
 
 def _against_mujoco(g, samples: int = 200, seed: int = 0):
     from osc_codegen.reference_mujoco import MujocoReference
-    from osc_codegen.verify import compare_with_pinocchio
+    from osc_codegen.verify import compare_with_reference
 
     options = GenerationOptions(frame=g.package.manifest["frame"], task=tuple(g.package.manifest["task"]))
-    result = compare_with_pinocchio(g.library, MujocoReference(g.robot, options), samples, seed=seed)
+    result = compare_with_reference(g.library, MujocoReference(g.robot, options), samples, seed=seed)
     assert result.samples - result.ill_conditioned >= samples // 2, result
     assert not result.failed_calls, result.failed_calls
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error

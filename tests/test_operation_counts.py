@@ -13,7 +13,7 @@ from osc_codegen.frames import reframe, same_kinematics
 from osc_codegen.catalog import GenerationOptions
 from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
-from osc_codegen.verify import compare_with_pinocchio
+from osc_codegen.verify import compare_with_reference
 from urdfs import random_chain
 
 
@@ -36,7 +36,7 @@ def chains(tmp_path_factory):
 def test_naive_route_matches_pinocchio(generator, robot):
     g = generator.spec(EXAMPLES[robot].spec(), "world", f"{robot}_naive", algorithm="naive")
     assert g.package.manifest["algorithm"] == "naive"
-    result = compare_with_pinocchio(g.library, g.reference, 100, seed=51)
+    result = compare_with_reference(g.library, g.reference, 100, seed=51)
     assert not result.failed_calls
     assert max(result.max_error.values()) <= 1e-9, result.max_error
 
@@ -176,7 +176,7 @@ def test_dh_frames_keep_the_kinematics_and_the_numbers(generator, tmp_path, seed
     assert framed != chain and same_kinematics(chain, framed)
     g = generator.spec(spec, "world", f"dh_chain_{seed}", frames="dh")
     assert g.package.manifest["frames"] == "dh"
-    result = compare_with_pinocchio(g.library, g.reference, 60, seed=seed)
+    result = compare_with_reference(g.library, g.reference, 60, seed=seed)
     assert not result.failed_calls
     assert max(result.max_error.values()) <= 1e-9, result.max_error
 

@@ -7,7 +7,7 @@ import pytest
 
 from helpers import FRAMES, ROBOTS, TOLERANCE
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.verify import compare_with_pinocchio
+from osc_codegen.verify import compare_with_reference
 
 
 
@@ -19,7 +19,7 @@ def _with_payload(generator, robot, frame="world"):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_payload_functions_match_pinocchio_with_the_payload_on_the_tip_body(generator, robot, frame):
     g = _with_payload(generator, robot, frame)
-    result = compare_with_pinocchio(g.library, g.reference, 300, seed=41)
+    result = compare_with_reference(g.library, g.reference, 300, seed=41)
     assert result.samples - result.ill_conditioned >= 240
     assert not result.failed_calls
     assert set(result.max_error) == set(g.package.manifest["functions"])
