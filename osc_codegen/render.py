@@ -154,14 +154,11 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
         "inputs": [(a.name, sizes[a.name]) for a in spec.inputs],
         "outputs": [(a.name, sizes[a.name]) for a in spec.outputs],
         "factors": [(n, options.task_dim) for n in FACTOR_OUTPUTS] if spec.factored else [],
-        # A full group's blocks where they lie (outputs, then the factor's, robot-major in locals).
-        "full_arguments": [f"{n} + osc_first * {size}" for n, size in kernel.inputs]
-        + [f"{n} + osc_first * {size}" for n, size in kernel.results if n not in FACTOR_OUTPUTS]
-        + [f"osc_{n}" for n in FACTOR_OUTPUTS if spec.factored],
-        # A last, partial group's: copies, so that nothing past count is read or written.
-        "part_arguments": [f"part_{n}" for n, _ in kernel.inputs]
-        + [f"part_{n}" for n, _ in kernel.results if n not in FACTOR_OUTPUTS]
-        + [f"osc_{n}" for n in FACTOR_OUTPUTS if spec.factored],
+        # A full group's blocks where they lie; a last, partial group's copies, so that nothing
+        # past count is read or written. The factor's outputs are locals either way.
+        "full_arguments": [f"osc_{n}" if n in FACTOR_OUTPUTS else f"{n} + osc_first * {size}"
+                           for n, size in kernel.inputs + kernel.results],
+        "part_arguments": [f"osc_{n}" if n in FACTOR_OUTPUTS else f"part_{n}" for n, _ in kernel.inputs + kernel.results],
         "kernel_parameters": parameters,
         "stage_parameters": (["w"] if kernel.staged else []) + [n for n, _ in kernel.inputs + kernel.results],
         "stage_declaration": ([f"{name}_lanes *w"] if kernel.staged else []) + parameters,

@@ -35,15 +35,11 @@ class _Stage:
 def split_function(function: ca.Function, limit: int = STAGE_OPERATIONS) -> ca.Function:
     """``function`` as equal stages of at most ``limit`` operations each (itself if it has
     no more, if ``limit`` is 0, or if it is not an SX function)."""
-    if limit <= 0 or not function.is_a("SXFunction"):
+    plan = _plan(function, limit)
+    if plan is None:
         return function
-    n = function.n_instructions()
-    ops = [function.instruction_id(k) for k in range(n)]
-    total = sum(op not in _NOT_OPERATIONS for op in ops)
-    if total <= limit:
-        return function
+    ops, stage_of, stages = plan
     sources = _sources(function, ops)
-    stage_of, stages = _cut(ops, _per_stage(total, limit))
     _link(ops, sources, stage_of, stages)
     return _compose(function, ops, sources, stages)
 
@@ -51,14 +47,22 @@ def split_function(function: ca.Function, limit: int = STAGE_OPERATIONS) -> ca.F
 def stage_starts(function: ca.Function, limit: int = STAGE_OPERATIONS) -> tuple[int, ...]:
     """The instruction at which each stage of :func:`split_function` begins: ``(0,)`` for a
     function it leaves whole. The batch twins (lanes.py) cut their kernels here too."""
-    if limit <= 0 or not function.is_a("SXFunction"):
+    plan = _plan(function, limit)
+    if plan is None:
         return (0,)
+    _, stage_of, _ = plan
+    return tuple(k for k in range(len(stage_of)) if k == 0 or stage_of[k] != stage_of[k - 1])
+
+
+def _plan(function: ca.Function, limit: int) -> tuple[list[int], list[int], list[_Stage]] | None:
+    """The opcodes, each instruction's stage and the stages, or None where the function stays whole."""
+    if limit <= 0 or not function.is_a("SXFunction"):
+        return None
     ops = [function.instruction_id(k) for k in range(function.n_instructions())]
     total = sum(op not in _NOT_OPERATIONS for op in ops)
     if total <= limit:
-        return (0,)
-    stage_of, _ = _cut(ops, _per_stage(total, limit))
-    return tuple(k for k in range(len(ops)) if k == 0 or stage_of[k] != stage_of[k - 1])
+        return None
+    return (ops, *_cut(ops, _per_stage(total, limit)))
 
 
 def _per_stage(total: int, limit: int) -> int:
