@@ -416,30 +416,15 @@ def propagate_task_map(chi: ca.SX, X: AnyTransform, link: Link, g: Vec6) -> ca.S
     return ca.vertcat(*rows)
 
 
-def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
-                       tasks: list[tuple[tuple[int, ...], ca.SX]]) -> ca.SX:
-    """Ω = J M⁻¹ Jᵀ of several task frames on a tree, block by block (Chang and Khatib's
-    form; docs/design.md, "Several task frames"): ``tasks`` are ``(path, E_a)``, the links
-    from the root to the task's body and its task_map.
+#: The floating base as the common body of two paths, in the maps of task_maps.
+BASE = -1
 
-    Eq. 58 runs once over the union of the paths (``Ω_j`` at every body carrying a task,
-    root → leaves). Each task's map is carried up its path, ``χ_{a,λ(j)} = χ_{a,j} τ̄_j X_j``
-    (propagate_task_map), from ``χ_{a,b(a)} = E_a``. Then ``Ω_ab = χ_{a,c} Ω_c χ_{b,c}ᵀ``
-    with ``c`` the deepest body on both paths (``Ω_aa = E_a Ω_{b(a)} E_aᵀ``, the single-frame
-    eq. 60-61); a floating base is ``c`` where the paths share no joint (``Ω_0 = (I^A_0)⁻¹``),
-    and on a fixed base such a block is zero exactly. Linear in the bodies, quadratic in
-    the tasks."""
-    union = sorted(set().union(*[set(path) for path, _ in tasks]))
-    W: dict[int, Sym6] = {}
-    zero = ca.SX.zeros(3, 3)
-    root = art.base.compliance() if art.base is not None else Sym6(zero, zero, zero)
-    for j in union:
-        parent = chain.parent(j)
-        W[j] = project_compliance(compliance_congruence(kin.X[j], W[parent] if parent >= 0 else root),
-                                  art.g[j], art.D_inv[j], subspace_index(chain.links[j]))
-    BASE = -1
-    W[BASE] = root
-    maps: list[dict[int, ca.SX]] = []
+
+def task_maps(chain: Chain, kin: Kinematics, art: ArticulatedBody,
+              tasks: list[tuple[tuple[int, ...], ca.SX]]) -> list[dict[int, ca.SX]]:
+    """Each task's map ``χ_{a,j}`` at every body j of its path, carried up from ``χ_{a,b(a)} =
+    E_a`` by propagate_task_map; with a floating base also ``χ_{a,0}`` at BASE."""
+    maps = []
     for path, E in tasks:
         chi = {path[-1]: E}
         for index in reversed(range(len(path))):
@@ -449,21 +434,66 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
                 break
             chi[parent] = propagate_task_map(chi[j], kin.X[j], chain.links[j], art.g[j])
         maps.append(chi)
-    blocks: dict[tuple[int, int], ca.SX] = {}
-    for a, (path_a, E_a) in enumerate(tasks):
-        for b in range(a, len(tasks)):
-            path_b, E_b = tasks[b]
-            shared = 0
-            while shared < min(len(path_a), len(path_b)) and path_a[shared] == path_b[shared]:
-                shared += 1
-            c = path_a[shared - 1] if shared else BASE
-            if c == BASE and art.base is None:
-                blocks[a, b] = ca.SX.zeros(E_a.shape[0], E_b.shape[0])
-            else:
-                blocks[a, b] = ca.mtimes([maps[a][c], W[c].dense(), maps[b][c].T])
-            if a == b:  # symmetric exactly: the upper triangle mirrored
-                M = blocks[a, a]
-                blocks[a, a] = symmetric(lambda i, j: M[min(i, j), max(i, j)], M.shape[0])
+    return maps
+
+
+def joint_column(chi: ca.SX, link: Link) -> ca.SX:
+    """``χ_{a,j} S_j``: the task rows' response to a unit acceleration of joint j alone,
+    column ``k`` of the map (``S_j = e_k``)."""
+    return chi[:, subspace_index(link)]
+
+
+def shared_path(path_a: tuple[int, ...], path_b: tuple[int, ...]) -> tuple[int, ...]:
+    """The links both paths run through, from the root (a tree's paths part once)."""
+    shared = 0
+    while shared < min(len(path_a), len(path_b)) and path_a[shared] == path_b[shared]:
+        shared += 1
+    return path_a[:shared]
+
+
+def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
+                       tasks: list[tuple[tuple[int, ...], ca.SX]]) -> ca.SX:
+    """Ω = J M⁻¹ Jᵀ of several task frames on a tree, block by block (docs/design.md,
+    "Several task frames"): ``tasks`` are ``(path, E_a)``, the links from the root to the
+    task's body and its task_map.
+
+    Eq. 58 unrolled into its rank-one terms, as Columns does for one frame: the compliance
+    at a body is ``Ω_c = χ_0 Ω_0 χ_0ᵀ + Σ_{j ≤ c} y_j D_j⁻¹ y_jᵀ``, and each term seen
+    through two tasks' maps is ``χ_{a,j} S_j``. So ``Ω_ab = χ_{a,0} Ω_0 χ_{b,0}ᵀ +
+    Σ_{j ∈ shared path} (χ_{a,j} S_j) D_j⁻¹ (χ_{b,j} S_j)ᵀ``: one map step per body of
+    each path (task_maps), one product per shared joint and pair of rows, and the
+    base's ``Ω_0 = (I^A_0)⁻¹`` through its factor (``(L⁻¹ χ_{a,0}ᵀ)ᵀ D⁻¹ (L⁻¹
+    χ_{b,0}ᵀ)``). No 6×6 compliance is swept (the dense eq. 58 step at every body of the
+    union cost 8–34% more on every tree measured). On a fixed base, paths that share no
+    joint give an exact zero block."""
+    maps = task_maps(chain, kin, art, tasks)
+    root: list[ca.SX | None] = [None] * len(tasks)
+    if art.base is not None:
+        factor = art.base.factor
+        root = [ca.horzcat(*[forward_substitution(factor, chi[BASE][r, :].T) for r in range(chi[BASE].shape[0])])
+                for chi in maps]  # L⁻¹ χ_{a,0}ᵀ, 6 × r_a
+    scaled = {(a, j): joint_column(maps[a][j], chain.links[j]) * art.D_inv[j]
+              for a, (path, _) in enumerate(tasks) for j in path}
+
+    def block(a: int, b: int) -> ca.SX:
+        joints = shared_path(tasks[a][0], tasks[b][0])
+        rows, cols = tasks[a][1].shape[0], tasks[b][1].shape[0]
+        if not joints and art.base is None:
+            return ca.SX.zeros(rows, cols)
+
+        def entry(r: int, c: int):
+            total = ca.SX(0)
+            if art.base is not None:
+                total = sum((root[a][i, r] * art.base.factor.inv_diag[i] * root[b][i, c] for i in range(6)), total)
+            for j in joints:
+                total = total + scaled[a, j][r] * joint_column(maps[b][j], chain.links[j])[c]
+            return total
+
+        if a == b:  # symmetric exactly: the upper triangle mirrored
+            return symmetric(lambda r, c: entry(min(r, c), max(r, c)), rows)
+        return ca.vertcat(*[ca.horzcat(*[entry(r, c) for c in range(cols)]) for r in range(rows)])
+
+    blocks = {(a, b): block(a, b) for a in range(len(tasks)) for b in range(a, len(tasks))}
     return ca.vertcat(*[ca.horzcat(*[blocks[a, b] if a <= b else blocks[b, a].T for b in range(len(tasks))])
                         for a in range(len(tasks))])
 
