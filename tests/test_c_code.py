@@ -41,6 +41,19 @@ def test_compiles_cleanly_under_strict_flags(generator, robot, compiler, tmp_pat
     _object(generator, robot, compiler, tmp_path)  # -Werror: any warning fails
 
 
+@pytest.mark.parametrize("batch", [(), ("--batch",)], ids=["scalar", "batch"])
+def test_a_subset_without_a_factor_compiles_cleanly(batch, tmp_path):
+    """The factor check and the NaN filler are emitted only where a function calls them
+    (``-Wunused-function`` under ``-Werror`` otherwise)."""
+    from osc_codegen.cli import main
+
+    out = tmp_path / "ur5"
+    assert main(["--example", "ur5", "--out", str(out), "--functions", "omega,pose", "--quiet", *batch]) == 0
+    for compiler in COMPILERS:
+        subprocess.run([compiler, *STRICT_FLAGS, "-c", str(out / "ur5.c"), "-o", str(tmp_path / f"{compiler}.o")],
+                       check=True)
+
+
 @pytest.mark.parametrize("robot", C_ROBOTS)
 def test_only_the_api_functions_are_external(generator, robot, tmp_path):
     g, obj = _object(generator, robot, "gcc", tmp_path)
