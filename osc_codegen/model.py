@@ -151,10 +151,9 @@ class Chain:
     gravity: Vector3  # in the root frame
     locked: tuple[tuple[str, float], ...]  # (joint, value) for every rigid joint, URDF order
     parents: tuple[int, ...] = ()  # () for a serial chain
-    path_length: int = 0  # 0: every link is on the path (a serial chain)
     base: FloatingBase | None = None
     tips: tuple[TipFrame, ...] = ()  # several task frames, in task order; () for one
-    path_indices: tuple[int, ...] = ()  # the path where it is not links[:path_length] (one of several tips)
+    path_indices: tuple[int, ...] = ()  # the links from the root to the tip; () for a serial chain: all of them
 
     @property
     def n(self) -> int:
@@ -167,7 +166,7 @@ class Chain:
     @property
     def path(self) -> "range | tuple[int, ...]":
         """The links from the root to the tip body."""
-        return self.path_indices or range(self.path_length or self.n)
+        return self.path_indices or range(self.n)
 
     @property
     def carrying(self) -> frozenset[int]:
@@ -722,10 +721,9 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
         gravity=tuple(float(g) for g in gravity),
         locked=tuple(locked),
         parents=() if serial else tuple(parents),
-        path_length=0 if serial else len(path),
         base=_floating_base(reduced, snap_tolerance) if floating else None,
         tips=several,
-        path_indices=several[0].path if several else (),
+        path_indices=several[0].path if several else () if serial else tuple(range(len(path))),
     )
 
 

@@ -90,8 +90,8 @@ def render_package(
         "zero": c_literal(0.0, options.real),
         "batch": options.batch,
         # The helpers each build calls, so that a subset such as ``--functions omega`` has no unused one.
-        "checks_factor": any(b.spec.check != "none" for b in built),
-        "fills_nan": options.batch or any(b.spec.check != "none" for b in built),
+        "checks_factor": any(b.spec.factored for b in built),
+        "fills_nan": options.batch or any(b.spec.factored for b in built),
         # The lane width by instruction set, in doubles (twice as many floats).
         "lanes": [(macro, width * (2 if options.real == "float" else 1)) for macro, width in BATCH_LANES],
         "libm": {op: f"{op}f" if options.real == "float" else op for op in ("sin", "cos", "fabs")},

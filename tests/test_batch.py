@@ -147,7 +147,7 @@ def _vector_trig_bound(library: GeneratedLibrary, key: str, inputs: list[np.ndar
     cond(Omega) = 1 for a function that does not invert Omega."""
     single = library.manifest.get("real") == "float"
     kappa = 1.0
-    if BY_KEY[key].uses_compliance or key in ("coriolis", "gravity", "osc", "osc_damped"):
+    if BY_KEY[key].uses_compliance:
         q = inputs[0][k]
         payload = [inputs[1][k]] if library.manifest.get("payload") else []
         _, (omega,) = library.call("omega", q, *payload)
