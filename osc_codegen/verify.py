@@ -170,19 +170,22 @@ def parse_harness_output(manifest: dict, text: str, calls: int) -> list[dict[str
 
 
 def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "gcc",
-                optimisation: str = "-O2") -> dict[str, int]:
+                optimisation: str = "-O2", flags: tuple[str, ...] = ()) -> dict[str, int]:
     """Bytes of stack each public function needs, from ``-fstack-usage`` with inlining off:
     the wrapper plus CasADi's entry point plus the CasADi function it calls (the whole
-    static call chain). Raises if any frame is dynamic (a VLA or alloca)."""
+    static call chain); with ``--batch`` also each twin (``KEY_batch``): the twin, its lane
+    kernel and its deepest stage (``flags`` choose the lane width, e.g. ``-mavx2``). Raises
+    if any frame is dynamic (a VLA or alloca); "dynamic,bounded", gcc's word for a fixed
+    frame it realigns for wide vectors, counts as its size."""
     name = manifest["name"]
     build_dir.mkdir(parents=True, exist_ok=True)
     obj = build_dir / f"{name}_stack.o"
-    subprocess.run([compiler, "-std=c99", optimisation, "-fno-inline", "-fstack-usage", "-c",
+    subprocess.run([compiler, "-std=c99", optimisation, *flags, "-fno-inline", "-fstack-usage", "-c",
                     str(folder / f"{name}.c"), "-o", str(obj)], check=True, capture_output=True, text=True)
     frames: dict[str, int] = {}
     for line in obj.with_suffix(".su").read_text().splitlines():
         location, size, kind = line.split("\t")
-        if kind.strip() != "static":
+        if kind.strip() not in ("static", "dynamic,bounded"):
             raise RuntimeError(f"{location}: stack frame is {kind.strip()}")
         function = location.rsplit(":", 1)[-1].split(".")[0]
         frames[function] = max(frames.get(function, 0), int(size))
@@ -195,4 +198,11 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
         if missing:
             raise RuntimeError(f"no stack frame for {', '.join(missing)} in {obj.with_suffix('.su')}")
         usage[spec.key] = sum(frames.get(f, 0) for f in chain) + helpers
+        if manifest.get("batch"):
+            twin, kernel = f"{name}_{spec.key}_batch", f"{name}_{spec.key}_lanes"
+            if twin not in frames or kernel not in frames:
+                raise RuntimeError(f"no stack frame for {twin} and {kernel} in {obj.with_suffix('.su')}")
+            stages = [size for f, size in frames.items() if f[len(kernel):].isdigit() and f.startswith(kernel)
+                      and f != kernel]
+            usage[f"{spec.key}_batch"] = frames[twin] + frames[kernel] + max(stages, default=0) + helpers
     return usage

@@ -12,6 +12,12 @@ from helpers import Generator
 
 @pytest.fixture(scope="session")
 def generator(tmp_path_factory) -> Generator:
+    """One per run: under pytest-xdist every worker's generator works in one shared folder
+    beside the workers' own temporary folders (Generator locks what it makes there)."""
+    import os
+
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        return Generator(tmp_path_factory.getbasetemp().parent / "generated")
     return Generator(tmp_path_factory.mktemp("generated"))
 
 

@@ -4,7 +4,11 @@ robot once per run, and the comparison with Pinocchio at the suite's one toleran
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
+import hashlib
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,10 +40,22 @@ class Generator:
     """Generates a robot once per run (:meth:`package`, for the tests that read text) and
     writes and compiles it with gcc under the strict flags once (:meth:`example`, :meth:`spec`):
     the example robots at -O2, as a product is built; variants at -O1, where the numbers are
-    what is checked and gcc takes about half the time."""
+    what is checked and gcc takes about half the time.
+
+    "Once per run" holds across pytest-xdist's workers too: they share ``root``
+    (conftest.py), and the first worker to need a package or a library makes it while it
+    holds that item's lock; the others wait for it and read it from ``root``."""
 
     def __init__(self, root: Path):
         self.root = root
+        root.mkdir(parents=True, exist_ok=True)
+
+    @contextlib.contextmanager
+    def _holding(self, item: str):
+        """This process alone makes ``item`` while inside."""
+        with open(self.root / f"{item}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            yield
 
     def package(self, robot: str) -> Package:
         """An example robot's package as ``osc-codegen --example ROBOT`` makes it: text only."""
@@ -66,11 +82,15 @@ class Generator:
         robot, options, package = self._generate(spec, frame, task, payload, algorithm, frames, stage_operations,
                                                  extra_tasks)
         folder = self.root / label
-        write_folder(folder, package.files)
-        library = GeneratedLibrary(compile_shared(folder, package.name, self.root / f"{label}_build" /
-                                                  f"lib{package.name}.so", "gcc", (*STRICT_FLAGS, optimisation)),
-                                   package.manifest)
-        return Generated(robot, package, folder, library, Reference.of(robot, options))
+        library = self.root / f"{label}_build" / f"lib{package.name}.so"
+        with self._holding(label):
+            made = library.is_file() and all((folder / name).is_file() and (folder / name).read_text() == text
+                                             for name, text in package.files.items())
+            if not made:
+                write_folder(folder, package.files)
+                compile_shared(folder, package.name, library, "gcc", (*STRICT_FLAGS, optimisation))
+        return Generated(robot, package, folder, GeneratedLibrary(library, package.manifest),
+                         Reference.of(robot, options))
 
     @functools.lru_cache(maxsize=None)
     def _generate(self, spec: RobotSpec, frame: str, task: tuple[str, ...] = TASK_AXES, payload: bool = False,
@@ -80,7 +100,15 @@ class Generator:
         robot = load_robot(spec)
         options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, frames=frames,
                                     stage_operations=stage_operations, extra_tasks=extra_tasks)
-        return robot, options, generate_package(robot, options, c_identifier(robot.chain.name))
+        key = hashlib.sha256(repr((spec, options)).encode()).hexdigest()[:20]
+        stored = self.root / f"package_{key}.pickle"
+        with self._holding(stored.stem):
+            if stored.is_file():
+                package = pickle.loads(stored.read_bytes())
+            else:
+                package = generate_package(robot, options, c_identifier(robot.chain.name))
+                stored.write_bytes(pickle.dumps(package))
+        return robot, options, package
 
 
 #: Every function within this relative error of Pinocchio where cond(Ω) ≤ 1e6 (verify's own bound).

@@ -71,6 +71,11 @@ class Built:
     paths: dict[tuple[str, str], Path]
 
 
+#: Under pytest-xdist every test of this file runs on one worker, so that the module fixture
+#: below is built once.
+pytestmark = pytest.mark.xdist_group("test_batch")
+
+
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory) -> dict[str, Built]:
     """The packages generated once with ``--batch``, compiled in every (compiler, build) of
@@ -328,6 +333,24 @@ def _twin_harness(manifest: dict, counts: tuple[int, ...]) -> str:
         lines += [f"      free({name});" for name in names] + ["      free(status);", "    }"]
     lines += ["  }", '  printf("%ld\\n", failed);', "  return 0;", "}"]
     return "\n".join(lines) + "\n"
+
+
+#: The most stack a twin's call chain may take at 4 lanes (AVX2, gcc -O2), in bytes, with room
+#: for other compilers: docs/generated-c.md's table (UR5's largest 7.6 KB; Panda cut into stages
+#: of 1,000 operations, whose work slots are on the stack too, 13.9 KB).
+TWIN_STACK = {"ur5": 12 * 1024, STAGED: 24 * 1024}
+
+
+@pytest.mark.parametrize("robot", sorted(TWIN_STACK))
+def test_twins_stack_use_is_static_and_bounded(batch, robot, tmp_path):
+    from osc_codegen.verify import stack_usage
+
+    built = batch[robot]
+    folder = next(iter(built.paths.values())).parent.parent / robot
+    usage = stack_usage(folder, built.package.manifest, tmp_path, flags=BUILDS["avx2"])  # raises on a dynamic frame
+    twins = {key: size for key, size in usage.items() if key.endswith("_batch")}
+    assert set(twins) == {f"{spec.key}_batch" for spec in FUNCTIONS}
+    assert max(twins.values()) <= TWIN_STACK[robot], twins
 
 
 @pytest.mark.parametrize("build", ("avx2", "portable"))
