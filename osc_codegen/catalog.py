@@ -352,6 +352,11 @@ def c_signature(spec: FunctionSpec, name: str, real: str = "double") -> str:
     return f"int {name}_{spec.key}({', '.join(params)})"
 
 
+def lane_kernel_name(name: str, key: str) -> str:
+    """The static function that runs ``NAME_key`` on NAME_LANES robots (its stages add 0, 1, ...)."""
+    return f"{name}_{key}_lanes"
+
+
 def batch_signature(spec: FunctionSpec, name: str, real: str = "double") -> str:
     """``long NAME_key_batch(long count, const double *q, ..., double *out, int *status)``: the
     batch twin's prototype. Every argument is an array of ``count`` blocks, a scalar one too."""

@@ -472,8 +472,10 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
         factor = art.base.factor
         root = [ca.horzcat(*[forward_substitution(factor, chi[BASE][r, :].T) for r in range(chi[BASE].shape[0])])
                 for chi in maps]  # L⁻¹ χ_{a,0}ᵀ, 6 × r_a
-    scaled = {(a, j): joint_column(maps[a][j], chain.links[j]) * art.D_inv[j]
-              for a, (path, _) in enumerate(tasks) for j in path}
+    columns = {(a, j): joint_column(maps[a][j], chain.links[j]) for a, (path, _) in enumerate(tasks) for j in path}
+    scaled = {key: column * art.D_inv[key[1]] for key, column in columns.items()}  # c_{a,j} D_j⁻¹
+    root_scaled = [None if Y is None else ca.vertcat(*[Y[i, :] * art.base.factor.inv_diag[i] for i in range(6)])
+                   for Y in root]  # D⁻¹ L⁻¹ χ_{a,0}ᵀ
 
     def block(a: int, b: int) -> ca.SX:
         joints = shared_path(tasks[a][0], tasks[b][0])
@@ -484,9 +486,9 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
         def entry(r: int, c: int):
             total = ca.SX(0)
             if art.base is not None:
-                total = sum((root[a][i, r] * art.base.factor.inv_diag[i] * root[b][i, c] for i in range(6)), total)
+                total = sum((root_scaled[a][i, r] * root[b][i, c] for i in range(6)), total)
             for j in joints:
-                total = total + scaled[a, j][r] * joint_column(maps[b][j], chain.links[j])[c]
+                total = total + scaled[a, j][r] * columns[b, j][c]
             return total
 
         if a == b:  # symmetric exactly: the upper triangle mirrored

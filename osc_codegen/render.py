@@ -18,7 +18,7 @@ import jinja2
 
 from . import __version__
 from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, batch_signature,
-                      c_signature, casadi_name, size_words)
+                      c_signature, casadi_name, lane_kernel_name, size_words)
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel
 from .split import stage_starts
@@ -65,6 +65,7 @@ def render_package(
     (and, with ``report``, a Markdown summary ``REPORT.md``)."""
     chain = robot.chain
     manifest = build_manifest(robot, built, options, name)
+    factoring = any(b.spec.factored for b in built)
     context = {
         "name": name,
         "NAME": name.upper(),
@@ -90,8 +91,8 @@ def render_package(
         "zero": c_literal(0.0, options.real),
         "batch": options.batch,
         # The helpers each build calls, so that a subset such as ``--functions omega`` has no unused one.
-        "checks_factor": any(b.spec.factored for b in built),
-        "fills_nan": options.batch or any(b.spec.factored for b in built),
+        "checks_factor": factoring,
+        "fills_nan": options.batch or factoring,
         # The lane width by instruction set, in doubles (twice as many floats).
         "lanes": [(macro, width * (2 if options.real == "float" else 1)) for macro, width in BATCH_LANES],
         "libm": {op: f"{op}f" if options.real == "float" else op for op in ("sin", "cos", "fabs")},
@@ -143,7 +144,7 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
         if kernel_sizes.get(a.name) != sizes[a.name]:  # the catalogue and CasADi agree on every block
             raise AssertionError(f"{spec.key}: {a.name} has {kernel_sizes.get(a.name)} entries in CasADi, "
                                  f"{sizes[a.name]} in the catalogue")
-    kernel_name = f"{name}_{spec.key}_lanes"
+    kernel_name = lane_kernel_name(name, spec.key)
     parameters = [f"const {real} *{n}" for n, _ in kernel.inputs] + [f"{real} *{n}" for n, _ in kernel.results]
     return {
         "signature": batch_signature(spec, name, real),

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .catalog import BY_KEY, FUNCTIONS, casadi_name
+from .catalog import BY_KEY, FUNCTIONS, casadi_name, lane_kernel_name
 from .reference import Reference
 from .runtime import GeneratedLibrary
 
@@ -199,10 +199,9 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
             raise RuntimeError(f"no stack frame for {', '.join(missing)} in {obj.with_suffix('.su')}")
         usage[spec.key] = sum(frames.get(f, 0) for f in chain) + helpers
         if manifest.get("batch"):
-            twin, kernel = f"{name}_{spec.key}_batch", f"{name}_{spec.key}_lanes"
+            twin, kernel = manifest["functions"][spec.key]["batch_symbol"], lane_kernel_name(name, spec.key)
             if twin not in frames or kernel not in frames:
                 raise RuntimeError(f"no stack frame for {twin} and {kernel} in {obj.with_suffix('.su')}")
-            stages = [size for f, size in frames.items() if f[len(kernel):].isdigit() and f.startswith(kernel)
-                      and f != kernel]
+            stages = [size for f, size in frames.items() if f.startswith(kernel) and f[len(kernel):].isdigit()]
             usage[f"{spec.key}_batch"] = frames[twin] + frames[kernel] + max(stages, default=0) + helpers
     return usage

@@ -67,6 +67,7 @@ BAD_DAMPING = {9: 0.0, 10: -1e-3, 11: float("nan"), 12: float("inf")}  # refused
 @dataclass(frozen=True)
 class Built:
     package: Package
+    folder: Path
     libraries: dict[tuple[str, str], GeneratedLibrary]  # (compiler, build) → library
     paths: dict[tuple[str, str], Path]
 
@@ -103,7 +104,7 @@ def batch(tmp_path_factory) -> dict[str, Built]:
     slowest_first = sorted(JOBS, key=lambda job: job != OPTIMISED)
     with ThreadPoolExecutor(max_workers=2) as pool:
         paths = dict(zip(slowest_first, pool.map(compile_one, slowest_first)))
-    return {robot: Built(packages[robot],
+    return {robot: Built(packages[robot], root / robot,
                          {(c, b): GeneratedLibrary(paths[(r, c, b)], packages[robot].manifest)
                           for r, c, b in JOBS if r == robot},
                          {(c, b): paths[(r, c, b)] for r, c, b in JOBS if r == robot})
@@ -346,8 +347,7 @@ def test_twins_stack_use_is_static_and_bounded(batch, robot, tmp_path):
     from osc_codegen.verify import stack_usage
 
     built = batch[robot]
-    folder = next(iter(built.paths.values())).parent.parent / robot
-    usage = stack_usage(folder, built.package.manifest, tmp_path, flags=BUILDS["avx2"])  # raises on a dynamic frame
+    usage = stack_usage(built.folder, built.package.manifest, tmp_path, flags=BUILDS["avx2"])  # raises on a dynamic frame
     twins = {key: size for key, size in usage.items() if key.endswith("_batch")}
     assert set(twins) == {f"{spec.key}_batch" for spec in FUNCTIONS}
     assert max(twins.values()) <= TWIN_STACK[robot], twins
