@@ -5,9 +5,11 @@ For Panda, UR5 and Kinova (double) and Panda and UR5 (``--real float``) it gener
 them with gcc into one C program that times, for ``lambda`` and ``dynamics`` and each
 count of COUNTS, one batch call against ``count`` scalar calls on the same arrays,
 alternately, round after round (median of ROUNDS), in ns per robot. Each sample covers
-at least SAMPLE_ROBOTS robots (a count of 8 is called repeatedly). The same program
-times the layout's transposition alone: the kernels' gathers of the inputs into vectors
-and scatters of the outputs, with the lane width of the build, for each package's ``dynamics``.
+at least SAMPLE_ROBOTS robots (a count of 8 is called repeatedly). The same program times
+each double batch against its float twin alternately too (the float target is a ratio of
+two batch calls). A second program times the layout's transposition alone: the kernels'
+own load and store of a group's blocks (from a one-function package of the same robot,
+real type and lane width, whose helpers are the same C), for each package's ``dynamics``.
 Pinocchio's C++ (``pin_lambda``, ``pin_dynamics`` of run.py, per robot) is timed in a
 second program with the native flags.
 """
@@ -128,73 +130,128 @@ static void time_%(fn)s(long count)
 }
 """
 
-#: The layout's transposition alone: a kernel's gathers of its inputs (entry k of each lane's
-#: block) into vectors and its scatters of its outputs back, for one function's sizes, with
-#: the build's lane width: what the robot-major layout costs per robot.
+#: The layout's transposition alone: the kernels' own load of a group's input blocks into one
+#: vector per entry and store of its output blocks, for one function's sizes, with the build's
+#: lane width: what the robot-major layout costs per robot.
 TRANSPOSE = r"""
-typedef %(real)s vector_%(package)s __attribute__((vector_size(WIDTH * %(wide)d * sizeof(%(real)s))));
-
 static void transpose_%(package)s(long count)
 {
-  enum { LANES = WIDTH * %(wide)d, IN = %(in_size)d, OUT = %(out_size)d };
-  static vector_%(package)s v[IN > OUT ? IN : OUT];
-  %(real)s *x = block(count + LANES, IN, sizeof(%(real)s)), *y = block(count + LANES, OUT, sizeof(%(real)s));
+  enum { LANES = %(TINY)s_LANES };
+  static %(tiny)s_lanes v[%(largest)d];
+%(declare)s
   double t[%(rounds)d];
   long reps = count >= %(sample)d ? 1 : %(sample)d / count, first, r;
-  int lane, k, round;
+  int round;
   for (round = 0; round < %(rounds)d; ++round) {
     double t0 = now();
     for (r = 0; r < reps; ++r) {
       for (first = 0; first < count; first += LANES) {
-        for (k = 0; k < IN; ++k)
-          for (lane = 0; lane < LANES; ++lane) v[k][lane] = x[(first + lane) * IN + k];
+%(load)s
         keep(v);
-        for (k = 0; k < OUT; ++k)
-          for (lane = 0; lane < LANES; ++lane) y[(first + lane) * OUT + k] = v[k %% IN][lane];
+%(store)s
       }
     }
     t[round] = (now() - t0) / (double)(reps * count);
   }
   printf("{\"package\": \"%(package)s\", \"transpose\": %%.2f, \"count\": %%ld}\n", 1e9 * median(t, %(rounds)d), count);
-  free(x);
-  free(y);
+%(free)s
+}
+"""
+
+#: One double batch call against its float twin's on the same states, alternately.
+PAIR = r"""
+static void pair_%(double)s_%(key)s(long count)
+{
+  double ratio[%(rounds)d];
+  long reps = count >= %(sample)d ? 1 : %(sample)d / count, r;
+  int round;
+  int *status = calloc((size_t)count, sizeof(int));
+%(declare)s
+  srand(7);
+%(fill)s
+  for (round = 0; round < %(rounds)d; ++round) {
+    double t0 = now(), t1, t2;
+    for (r = 0; r < reps; ++r) %(double_call)s;
+    t1 = now();
+    for (r = 0; r < reps; ++r) %(float_call)s;
+    t2 = now();
+    ratio[round] = (t1 - t0) / (t2 - t1);
+  }
+  printf("{\"pair\": \"%(double)s/%(float)s\", \"key\": \"%(key)s\", \"count\": %%ld, \"ratio\": %%.3f}\n",
+         count, median(ratio, %(rounds)d));
+  free(status);
+%(free)s
 }
 """
 
 
 def _generate(src: Path) -> dict[str, dict]:
-    """The packages of PACKAGES in src/, and 64 random states of each robot for Pinocchio."""
+    """The packages of PACKAGES in src/, and beside each a one-function package of the same
+    robot and real type (``<name>t``) whose load and store the transposition program times."""
     manifests = {}
     for name, example, real in PACKAGES:
         loaded = load_robot(EXAMPLES[example].spec())
         package = generate_package(loaded, GenerationOptions(frame="world", real=real, batch=True), name)
         write_folder(src / name, package.files)
         manifests[name] = package.manifest
+        tiny = generate_package(loaded, GenerationOptions(frame="world", real=real, batch=True, functions=("jacobian",)),
+                                name + "t")
+        write_folder(src / (name + "t"), tiny.files)
     return manifests
 
 
-def _timing(name: str, key: str, entry: dict, real: str) -> str:
-    arguments = entry["arguments"]
-    sizes = {a["name"]: int(np.prod(a["shape"], dtype=int)) for a in arguments}
+def _sizes(entry: dict) -> dict[str, int]:
+    return {a["name"]: int(np.prod(a["shape"], dtype=int)) for a in entry["arguments"]}
+
+
+def _arrays(entry: dict, real: str, suffix: str = "") -> tuple[str, str, str]:
+    """Declarations, random inputs and frees of one function's arrays (``q`` + suffix) for count robots."""
+    sizes = _sizes(entry)
     filler = "fillf" if real == "float" else "fill"
-    declare = "\n".join(f"  {real} *{a['name']} = block(count, {sizes[a['name']]}, sizeof({real}));" for a in arguments)
-    fill = "\n".join(f"  {filler}({a['name']}, count * {sizes[a['name']]}, 3.14159);" for a in arguments
-                     if a["direction"] == "in")
-    scalar = ", ".join(f"{a['name']} + i * {sizes[a['name']]}" for a in arguments)
-    batch = ", ".join(a["name"] for a in arguments)
+    names = [(a["name"] + suffix, sizes[a["name"]], a["direction"]) for a in entry["arguments"]]
+    declare = "\n".join(f"  {real} *{n} = block(count, {size}, sizeof({real}));" for n, size, _ in names)
+    fill = "\n".join(f"  {filler}({n}, count * {size}, 3.14159);" for n, size, d in names if d == "in")
+    return declare, fill, "\n".join(f"  free({n});" for n, _, _ in names)
+
+
+def _timing(name: str, key: str, entry: dict, real: str) -> str:
+    sizes = _sizes(entry)
+    declare, fill, free = _arrays(entry, real)
+    scalar = ", ".join(f"{a['name']} + i * {sizes[a['name']]}" for a in entry["arguments"])
+    batch = ", ".join(a["name"] for a in entry["arguments"])
     return TIMING % {
         "fn": f"{name}_{key}", "package": name, "key": key, "rounds": ROUNDS, "sample": SAMPLE_ROBOTS,
         "declare": declare, "fill": fill, "scalar_call": f"{name}_{key}({scalar})",
-        "batch_call": f"{name}_{key}_batch(count, {batch}, status)",
-        "free": "\n".join(f"  free({a['name']});" for a in arguments),
+        "batch_call": f"{name}_{key}_batch(count, {batch}, status)", "free": free,
     }
 
 
+def _pair(double: str, single: str, key: str, entry_double: dict, entry_float: dict) -> str:
+    declare_d, fill_d, free_d = _arrays(entry_double, "double")
+    declare_f, fill_f, free_f = _arrays(entry_float, "float", "_f")
+    return PAIR % {
+        "double": double, "float": single, "key": key, "rounds": ROUNDS, "sample": SAMPLE_ROBOTS,
+        "declare": declare_d + "\n" + declare_f, "fill": fill_d + "\n" + fill_f, "free": free_d + "\n" + free_f,
+        "double_call": f"{double}_{key}_batch(count, {', '.join(a['name'] for a in entry_double['arguments'])}, status)",
+        "float_call": f"{single}_{key}_batch(count, {', '.join(a['name'] + '_f' for a in entry_float['arguments'])}, status)",
+    }
+
+
+def _pairs() -> list[tuple[str, str]]:
+    """(double package, float package) of the same robot."""
+    return [(d, f) for d, e, r in PACKAGES if r == "double" for f, e2, r2 in PACKAGES if r2 == "float" and e2 == e]
+
+
 def _transpose(name: str, entry: dict, real: str) -> str:
-    sizes = [(a["direction"], int(np.prod(a["shape"], dtype=int))) for a in entry["arguments"]]
-    return TRANSPOSE % {"package": name, "real": real, "wide": 2 if real == "float" else 1, "rounds": ROUNDS,
-                        "sample": SAMPLE_ROBOTS, "in_size": sum(n for d, n in sizes if d == "in"),
-                        "out_size": sum(n for d, n in sizes if d == "out")}
+    """The transposition of one group of ``dynamics``' blocks, by the one-function package's helpers."""
+    tiny = name + "t"
+    sizes = [(a["name"], a["direction"], int(np.prod(a["shape"], dtype=int))) for a in entry["arguments"]]
+    declare = "\n".join(f"  {real} *{n} = block(count + LANES, {size}, sizeof({real}));" for n, _, size in sizes)
+    load = "\n".join(f"        {tiny}_load(v, {n} + first * {size}, {size});" for n, d, size in sizes if d == "in")
+    store = "\n".join(f"        {tiny}_store({n} + first * {size}, v, {size});" for n, d, size in sizes if d == "out")
+    return TRANSPOSE % {"package": name, "tiny": tiny, "TINY": tiny.upper(), "rounds": ROUNDS, "sample": SAMPLE_ROBOTS,
+                        "largest": max(size for _, _, size in sizes), "declare": declare, "load": load,
+                        "store": store, "free": "\n".join(f"  free({n});" for n, _, _ in sizes)}
 
 
 def _program(manifests: dict[str, dict]) -> str:
@@ -205,14 +262,30 @@ def _program(manifests: dict[str, dict]) -> str:
         for key in KEYS:
             bodies.append(_timing(name, key, functions[key], real))
             calls += [f"  time_{name}_{key}({count});" for count in COUNTS]
-        bodies.append(_transpose(name, functions["dynamics"], real))
-        calls += [f"  transpose_{name}({count});" for count in COUNTS]
+    for double, single in _pairs():
+        for key in KEYS:
+            bodies.append(_pair(double, single, key, manifests[double]["functions"][key],
+                                manifests[single]["functions"][key]))
+            calls += [f"  pair_{double}_{key}({count});" for count in COUNTS]
     main = "int main(void)\n{\n" + "\n".join(calls) + "\n  return 0;\n}\n"
     return PROGRAM_HEAD % {"includes": includes} + "".join(bodies) + main
 
 
-def _build_and_run(src: Path, out: Path, program: str, label: str, flags: tuple[str, ...]) -> list[dict]:
+def _transposition_programs(manifests: dict[str, dict]) -> dict[str, str]:
+    """Per package, a translation unit holding its one-function package's C (the helpers are
+    static; CasADi's C is one package per translation unit)."""
+    programs = {}
+    for name, _, real in PACKAGES:
+        body = _transpose(name, manifests[name]["functions"]["dynamics"], real)
+        main = "int main(void)\n{\n" + "\n".join(f"  transpose_{name}({count});" for count in COUNTS) + "\n  return 0;\n}\n"
+        programs[name] = PROGRAM_HEAD % {"includes": f'#include "{name}t.c"'} + body + main
+    return programs
+
+
+def _build_and_run(src: Path, out: Path, programs: tuple[str, dict[str, str]], label: str,
+                   flags: tuple[str, ...]) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
+    program, transposition = programs
     (out / "batch.c").write_text(program)
     names = [name for name, _, _ in PACKAGES]
 
@@ -229,9 +302,19 @@ def _build_and_run(src: Path, out: Path, program: str, label: str, flags: tuple[
     plain = [flag for flag in flags if flag != "-DPORTABLE"]
     subprocess.run(["gcc", "-std=c99", *plain, *[f"-I{src / name}" for name in names], str(out / "batch.c"),
                     *objects, "-o", str(out / "batch"), "-lm"], check=True)
+    programs_run = [out / "batch"]
+    if "-DPORTABLE" not in flags:  # the portable twins transpose nothing: they call the scalar functions
+        for name, text in transposition.items():
+            (out / f"transpose_{name}.c").write_text(text)
+            subprocess.run(["gcc", "-std=c99", *plain, f"-I{src / (name + 't')}", str(out / f"transpose_{name}.c"),
+                            "-o", str(out / f"transpose_{name}"), "-lm"], check=True)
+            programs_run.append(out / f"transpose_{name}")
     print(f"[batch {label}] built in {time.perf_counter() - start:.0f} s; timing ...", file=sys.stderr)
-    run = subprocess.run([str(out / "batch")], check=True, capture_output=True, text=True)
-    return [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
+    results = []
+    for binary in programs_run:
+        run = subprocess.run([str(binary)], check=True, capture_output=True, text=True)
+        results += [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
+    return results
 
 
 PIN_BLOCK = common.PIN_ROUTES + r"""
@@ -275,8 +358,8 @@ def batch(build: Path, builds: list[str] | None = None, pinocchio: bool = True) 
     """Generate, build and time everything; the results as saved in ``batch_results.json``."""
     src = build / "src"
     manifests = _generate(src)
-    program = _program(manifests)
-    results = {label: _build_and_run(src, build / label, program, label, BUILDS[label])
+    programs = (_program(manifests), _transposition_programs(manifests))
+    results = {label: _build_and_run(src, build / label, programs, label, BUILDS[label])
                for label in (builds or BUILDS)}
     ops = {name: {key: manifests[name]["functions"][key]["ops"] for key in KEYS} for name in manifests}
     saved = {"results": results, "ops": ops, "pinocchio": _pinocchio(build / "pin") if pinocchio else []}
@@ -296,7 +379,7 @@ def tables(saved: dict) -> str:
     lines = []
     pin = {(r["robot"], r["contender"].removeprefix("pin_")): r["ns"] for r in saved.get("pinocchio", [])}
     for label, rows in saved["results"].items():
-        timed = {(r["package"], r["key"], r["count"]): r for r in rows if "key" in r}
+        timed = {(r["package"], r["key"], r["count"]): r for r in rows if "package" in r and "key" in r}
         lines += [f"#### Build: {label} (`gcc {' '.join(BUILDS[label])}`)", "",
                   "ns per robot, batch (its speed-up over scalar calls on the same arrays); scalar calls "
                   "at 1024; Pinocchio's C++ per robot (native flags).", "",
@@ -310,20 +393,22 @@ def tables(saved: dict) -> str:
                 lines.append(f"| {_label(name)} | `{key}` | " + " | ".join(cells)
                              + f" | {timed[(name, key, 1024)]['scalar']:.0f} | " + (f"{p:.0f}" if p else "–") + " |")
         lines.append("")
-        pairs = [(d, f) for d, e, r in PACKAGES if r == "double" for f, e2, r2 in PACKAGES if r2 == "float" and e2 == e]
-        if pairs:
-            lines += ["Float batch against double batch (ns per robot, double / float):", "",
+        paired = {(r["pair"], r["key"], r["count"]): r["ratio"] for r in rows if "pair" in r}
+        if paired:
+            lines += ["Float batch against double batch (time of the double batch call over its float twin's, "
+                      "the two alternated in each round, median):", "",
                       "| robot | function | " + " | ".join(f"count {c}" for c in COUNTS) + " |",
                       "|---" * (len(COUNTS) + 2) + "|"]
-            for d, f in pairs:
+            for d, f in _pairs():
                 for key in KEYS:
                     lines.append(f"| {_label(d)} | `{key}` | " + " | ".join(
-                        f"{timed[(d, key, c)]['batch'] / timed[(f, key, c)]['batch']:.2f}×" for c in COUNTS) + " |")
+                        f"{paired[(f'{d}/{f}', key, c)]:.2f}×" for c in COUNTS) + " |")
             lines.append("")
         copies = {(r["package"], r["count"]): r["transpose"] for r in rows if "transpose" in r}
         if label == "portable":  # scalar calls on the blocks where they lie: nothing is transposed
             continue
-        lines += ["The layout's transposition alone (the gathers and scatters of `dynamics`' inputs and outputs), "
+        lines += ["The layout's transposition alone (the kernels' load of `dynamics`' input blocks into vectors "
+                  "and store of its outputs, tile by tile), "
                   "ns per robot, and its share of the batch call:", "",
                   "| robot | " + " | ".join(f"count {c}" for c in COUNTS) + " |", "|---" * (len(COUNTS) + 1) + "|"]
         for name, _, _ in PACKAGES:

@@ -54,10 +54,14 @@ class LaneKernel:
     ``inputs`` and ``results`` are the kernel's pointer parameters in CasADi's order, each
     LANES robots' blocks one after the other (the batch layout itself, so a full group is
     read and written where it lies): the inputs without ``one``, and the outputs followed
-    by the factor outputs where the function factors Omega. ``IN(a, q, k, size)`` gathers
-    entry k of each lane's block of q, ``OUT(lambda, k, size, a)`` scatters a to them.
-    With one stage the slots are local variables ``a0, a1, ...``; with several they are
-    ``w[0], w[1], ...`` of one array of ``slots`` vectors that every stage reads and writes."""
+    by the factor outputs where the function factors Omega. The kernel first transposes each
+    input it reads into one vector per entry (``v_q``: entry k of every lane's block of q),
+    the statements read and write those vectors (``IN(a3, v_q, k)``, ``OUT(v_lambda, k, a7)``)
+    and the kernel last transposes the results' vectors back into the lanes' blocks: whole
+    tiles of LANES entries by LANES robots in registers (:func:`transpose_stages`), not one
+    number at a time. With one stage the slots are local variables ``a0, a1, ...``; with
+    several they are ``w[0], w[1], ...`` of one array of ``slots`` vectors that every stage
+    reads and writes."""
 
     inputs: tuple[tuple[str, int], ...]  # (name, entries)
     results: tuple[tuple[str, int], ...]  # (name, entries)
@@ -73,6 +77,11 @@ class LaneKernel:
     @property
     def staged(self) -> bool:
         return len(self.stages) > 1
+
+    @property
+    def read(self) -> tuple[tuple[str, int], ...]:
+        """The inputs some stage reads (only those are transposed into vectors)."""
+        return tuple((n, size) for n, size in self.inputs if not all(n in unused for unused in self.unused))
 
     @property
     def locals(self) -> tuple[str, ...]:
@@ -107,7 +116,7 @@ def lane_kernel(function: ca.Function, starts: tuple[int, ...] = (0,)) -> LaneKe
             i, nz = function.instruction_output(k)
             written[i].add(nz)
             uses.append(function.name_out(i))
-            statements.append(f"OUT({function.name_out(i)}, {nz}, {function.nnz_out(i)}, {slot(source)})")
+            statements.append(f"OUT({vectors(function.name_out(i))}, {nz}, {slot(source)})")
             continue
         out = slot(function.instruction_output(k)[0])
         slots = max(slots, function.instruction_output(k)[0] + 1)
@@ -115,7 +124,7 @@ def lane_kernel(function: ca.Function, starts: tuple[int, ...] = (0,)) -> LaneKe
             i, nz = function.instruction_input(k)
             name = function.name_in(i)
             uses.append(None if name == ONE else name)
-            statements.append(f"SET({out}, 1.0)" if name == ONE else f"IN({out}, {name}, {nz}, {function.nnz_in(i)})")
+            statements.append(f"SET({out}, 1.0)" if name == ONE else f"IN({out}, {vectors(name)}, {nz})")
         elif op == ca.OP_CONST:
             uses.append(None)
             statements.append(f"SET({out}, {_literal(function, function.instruction_constant(k))})")
@@ -134,6 +143,33 @@ def lane_kernel(function: ca.Function, starts: tuple[int, ...] = (0,)) -> LaneKe
     parameters = [name for name, _ in inputs + results]
     unused = tuple(tuple(p for p in parameters if p not in set(uses[a:b])) for a, b in zip(bounds, bounds[1:]))
     return LaneKernel(inputs, results, slots, stages, sum(op not in MOVES for op in ops), unused)
+
+
+def vectors(name: str) -> str:
+    """The kernel's array of one vector per entry of a parameter (``v_q`` for q)."""
+    return f"v_{name}"
+
+
+def transpose_stages(lanes: int) -> tuple[tuple[int, int, tuple[int, ...], tuple[int, ...]], ...]:
+    """The shuffles that transpose LANES vectors of LANES numbers in place: per step
+    ``(i, j, first, second)``, rows i and j become ``shuffle(r[i], r[j], first)`` and
+    ``shuffle(r[i], r[j], second)`` (indices past LANES pick from r[j]).
+
+    Step b swaps bit b of the row with bit b of the lane (row i keeps its lanes with that
+    bit clear and takes row j's there), so after log2(LANES) steps entry (row, lane) holds
+    (lane, row). Each shuffle is one or two instructions on x86 (vperm2f128, vshufps,
+    vunpcklpd, or a blend of a lane-duplicating permute): 32 for 8 × 8 floats, against
+    one load or store and one insert or extract per number for entry-by-entry gathers."""
+    if lanes < 2 or lanes & (lanes - 1):
+        raise ValueError(f"a transposition needs a power of two of at least 2 lanes, not {lanes}")
+    steps = []
+    bit = 1
+    while bit < lanes:
+        first = tuple(lane if not lane & bit else lanes + (lane ^ bit) for lane in range(lanes))
+        second = tuple(lane | bit if not lane & bit else lanes + lane for lane in range(lanes))
+        steps += [(i, i | bit, first, second) for i in range(lanes) if not i & bit]
+        bit <<= 1
+    return tuple(steps)
 
 
 def _dense(function: ca.Function, name: str, nnz: int, numel: int) -> None:
@@ -155,4 +191,4 @@ def declarations(names: tuple[str, ...], per_line: int = 12) -> list[str]:
     return [", ".join(names[k:k + per_line]) for k in range(0, len(names), per_line)]
 
 
-__all__ = ["LaneKernel", "SUPPORTED", "lane_kernel", "declarations"]
+__all__ = ["LaneKernel", "SUPPORTED", "lane_kernel", "declarations", "transpose_stages", "vectors"]

@@ -20,7 +20,7 @@ from . import __version__
 from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, batch_signature,
                       c_signature, casadi_name, lane_kernel_name, size_words)
 from .functions import BuiltFunction, build_functions
-from .lanes import declarations, lane_kernel
+from .lanes import declarations, lane_kernel, transpose_stages, vectors
 from .split import stage_starts
 from .model import ROUND_OFF, LoadedRobot
 
@@ -97,6 +97,7 @@ def render_package(
         "lanes": [(macro, width * (2 if options.real == "float" else 1)) for macro, width in BATCH_LANES],
         "libm": {op: f"{op}f" if options.real == "float" else op for op in ("sin", "cos", "fabs")},
         "vector_math": _vector_math(options.real),
+        "transposes": _transposes(options.real),
         "casadi_version": ca.__version__,
         "version": __version__,
     }
@@ -132,6 +133,17 @@ def _vector_math(real: str) -> list[dict]:
             for lanes, macro, isa in VECTOR_MATH]
 
 
+def _transposes(real: str) -> list[dict]:
+    """The in-register transposition for every lane width a build may select (the widest
+    vector, or a narrower power-of-two override), as shuffle index lists."""
+    widest = max(width for _, width in BATCH_LANES) * (2 if real == "float" else 1)
+    return [{"lanes": lanes, "steps": [(i, j, ", ".join(map(str, first)), ", ".join(map(str, second)))
+                                        for i, j, first, second in transpose_stages(lanes)],
+             "lane0": ", ".join(map(str, (lanes, *range(1, lanes)))),
+             "up": ", ".join(map(str, (0, *range(lanes - 1))))}
+            for lanes in (2 ** k for k in range(1, widest.bit_length()))]
+
+
 def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
     """What the template lays out for one twin: the lane kernel (lanes.py), cut where the
     scalar function is cut into stages, the blocks each argument holds per robot, the
@@ -146,13 +158,23 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
                                  f"{sizes[a.name]} in the catalogue")
     kernel_name = lane_kernel_name(name, spec.key)
     parameters = [f"const {real} *{n}" for n, _ in kernel.inputs] + [f"{real} *{n}" for n, _ in kernel.results]
+    read = [n for n, _ in kernel.read]
+    vectors_of = [vectors(n) for n in read] + [vectors(n) for n, _ in kernel.results]
     return {
         "signature": batch_signature(spec, name, real),
         "kernel": kernel_name,
         "locals": declarations(kernel.locals),
         "slots": kernel.slots,
-        "stages": [{"name": f"{kernel_name}{k}" if kernel.staged else kernel_name, "statements": statements,
-                    "unused": unused} for k, (statements, unused) in enumerate(zip(kernel.stages, kernel.unused))],
+        "stages": [{"name": f"{kernel_name}{k}", "statements": statements,
+                    "unused": [vectors(n) for n in unused if n in read or n in dict(kernel.results)]}
+                   for k, (statements, unused) in enumerate(zip(kernel.stages, kernel.unused))],
+        # The inputs some statement reads, transposed into one vector per entry first; the
+        # results transposed back last; an input nothing reads is only named.
+        "loads": [(vectors(n), n, size) for n, size in kernel.read],
+        "stores": [(n, vectors(n), size) for n, size in kernel.results],
+        "vector_arrays": declarations(tuple(f"{vectors(n)}[{size}]" for n, size in kernel.read + kernel.results),
+                                      per_line=6),
+        "ignored": [n for n, _ in kernel.inputs if n not in read],
         "staged": kernel.staged,
         "operations": kernel.operations,
         "inputs": [(a.name, sizes[a.name]) for a in spec.inputs],
@@ -164,8 +186,9 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
                            for n, size in kernel.inputs + kernel.results],
         "part_arguments": [f"osc_{n}" if n in FACTOR_OUTPUTS else f"part_{n}" for n, _ in kernel.inputs + kernel.results],
         "kernel_parameters": parameters,
-        "stage_parameters": (["w"] if kernel.staged else []) + [n for n, _ in kernel.inputs + kernel.results],
-        "stage_declaration": ([f"{name}_lanes *w"] if kernel.staged else []) + parameters,
+        "stage_parameters": ["w", *vectors_of],
+        "stage_declaration": [f"{name}_lanes *w", *[f"const {name}_lanes *{vectors(n)}" for n in read],
+                              *[f"{name}_lanes *{vectors(n)}" for n, _ in kernel.results]],
         # The portable path: robot k's scalar call on its blocks (a scalar argument by value).
         "scalar_call": f"{name}_{spec.key}(" + ", ".join(
             [f"{a.name}[osc_robot]" if a.scalar else f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.inputs]

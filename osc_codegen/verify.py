@@ -174,7 +174,8 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
     """Bytes of stack each public function needs, from ``-fstack-usage`` with inlining off:
     the wrapper plus CasADi's entry point plus the CasADi function it calls (the whole
     static call chain); with ``--batch`` also each twin (``KEY_batch``): the twin, its lane
-    kernel and its deepest stage (``flags`` choose the lane width, e.g. ``-mavx2``). Raises
+    kernel and the deeper of its stages and its layout's load and store (``flags`` choose
+    the lane width, e.g. ``-mavx2``). Raises
     if any frame is dynamic (a VLA or alloca); "dynamic,bounded", gcc's word for a fixed
     frame it realigns for wide vectors, counts as its size."""
     name = manifest["name"]
@@ -203,5 +204,7 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
             if twin not in frames or kernel not in frames:
                 raise RuntimeError(f"no stack frame for {twin} and {kernel} in {obj.with_suffix('.su')}")
             stages = [size for f, size in frames.items() if f.startswith(kernel) and f[len(kernel):].isdigit()]
-            usage[f"{spec.key}_batch"] = frames[twin] + frames[kernel] + max(stages, default=0) + helpers
+            # The kernel calls its stages, then (not inside them) the layout's load and store.
+            moves = max(frames.get(f"{name}_{f}", 0) for f in ("load", "store")) + frames.get(f"{name}_transpose", 0)
+            usage[f"{spec.key}_batch"] = frames[twin] + frames[kernel] + max([*stages, moves]) + helpers
     return usage

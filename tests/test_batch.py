@@ -28,7 +28,7 @@ from osc_codegen.binding import Robot
 from osc_codegen.catalog import BY_KEY, FUNCTIONS, GenerationOptions, parse_task
 from osc_codegen.errors import ModelError, OscError, UsageError
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.lanes import lane_kernel
+from osc_codegen.lanes import lane_kernel, transpose_stages
 from osc_codegen.model import c_identifier, load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.render import Package, generate_package
@@ -337,8 +337,8 @@ def _twin_harness(manifest: dict, counts: tuple[int, ...]) -> str:
 
 
 #: The most stack a twin's call chain may take at 4 lanes (AVX2, gcc -O2), in bytes, with room
-#: for other compilers: docs/generated-c.md's table (UR5's largest 7.6 KB; Panda cut into stages
-#: of 1,000 operations, whose work slots are on the stack too, 13.9 KB).
+#: for other compilers: docs/generated-c.md's table (UR5's largest 9.6 KB; Panda cut into stages
+#: of 1,000 operations, whose work slots are on the stack too, 16.4 KB).
 TWIN_STACK = {"ur5": 12 * 1024, STAGED: 24 * 1024}
 
 
@@ -371,3 +371,66 @@ def test_twins_are_clean_under_address_and_undefined_behaviour_sanitizers(batch,
                          env={"ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"})
     assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
     assert int(run.stdout) >= 0
+
+
+@pytest.mark.parametrize("lanes", (2, 4, 8, 16))
+def test_transpose_stages_transpose_lanes_vectors(lanes):
+    rows = [[(row, lane) for lane in range(lanes)] for row in range(lanes)]
+    for i, j, first, second in transpose_stages(lanes):
+        both = rows[i] + rows[j]
+        rows[i], rows[j] = [both[x] for x in first], [both[x] for x in second]
+    assert rows == [[(lane, row) for lane in range(lanes)] for row in range(lanes)]
+    with pytest.raises(ValueError):
+        transpose_stages(lanes + 1)
+
+
+#: The tile transposition's C on every block size from 1 to three tiles and one: whole
+#: tiles, an overlapping last tile, blocks shorter than a tile, entry by entry.
+TRANSPOSITION_HARNESS = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "%(name)s.c"
+int main(void)
+{
+  int size, k, e, bad = 0;
+  for (size = 1; size <= 3 * %(NAME)s_LANES + 1; ++size) {
+    int n = %(NAME)s_LANES * size;
+    %(real)s *p = malloc(sizeof *p * (size_t)n), *o = malloc(sizeof *o * (size_t)n);
+    %(name)s_lanes v[3 * %(NAME)s_LANES + 1];
+    for (k = 0; k < n; ++k) { p[k] = (%(real)s)(k + 1); o[k] = -1; }
+    %(name)s_load(v, p, size);
+    for (k = 0; k < size; ++k)
+      for (e = 0; e < %(NAME)s_LANES; ++e) bad += v[k][e] != p[e * size + k];
+    %(name)s_store(o, v, size);
+    for (k = 0; k < n; ++k) bad += o[k] != p[k];
+    free(p);
+    free(o);
+  }
+  printf("%%d\n", bad);
+  return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("real", ("double", "float"))
+def test_the_layout_transposition_moves_every_entry_and_nothing_past_the_blocks(real, tmp_path):
+    """The kernels' load and store of LANES robots' blocks, at every lane width AVX2 allows,
+    on heap blocks of exactly LANES robots under the address and undefined-behaviour
+    sanitizers: each entry lands where it belongs, whatever the block's size."""
+    import subprocess
+
+    loaded = load_robot(EXAMPLES["ur5"].spec())
+    name = "tiny" + real[0]
+    package = generate_package(loaded, GenerationOptions(batch=True, real=real, functions=("jacobian",)), name)
+    write_folder(tmp_path / name, package.files)
+    harness = tmp_path / "harness.c"
+    harness.write_text(TRANSPOSITION_HARNESS % {"name": name, "NAME": name.upper(), "real": real})
+    widest = 8 if real == "float" else 4
+    for lanes in (w for w in (1, 2, 4, 8) if w <= widest):
+        binary = tmp_path / f"h{lanes}"
+        subprocess.run(["gcc", "-std=c99", "-g", "-O1", "-mavx2", "-mfma", f"-D{name.upper()}_LANES={lanes}",
+                        "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-I", str(tmp_path / name),
+                        str(harness), "-o", str(binary), "-lm"], check=True, capture_output=True, text=True)
+        run = subprocess.run([str(binary)], capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1"})
+        assert run.returncode == 0 and "Sanitizer" not in run.stderr and "runtime error" not in run.stderr, run.stderr
+        assert run.stdout.strip() == "0", (lanes, run.stdout)

@@ -24412,9 +24412,153 @@ int panda_joint_gravity(const double *q, double *g)
 /* A kernel's values are vectors of PANDA_LANES numbers. */
 typedef double panda_lanes __attribute__((vector_size(PANDA_LANES * sizeof(double))));
 #define PANDA_EACH(r, value) do { int PANDA_e; for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) (r)[PANDA_e] = (value); } while (0)
-/* In and out: entry k of each lane's block of `size` numbers, robot-major as the caller lays them out. */
-#define PANDA_IN(r, p, k, size) PANDA_EACH(r, (p)[PANDA_e * (size) + (k)])
-#define PANDA_OUT(p, k, size, a) do { int PANDA_e; for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) (p)[PANDA_e * (size) + (k)] = (a)[PANDA_e]; } while (0)
+/* In and out: a kernel's statements read and write one vector per entry of an argument. */
+#define PANDA_IN(r, v, k) ((r) = (v)[k])
+#define PANDA_OUT(v, k, a) ((v)[k] = (a))
+/* LANES robot-major blocks of `size` numbers (as the caller lays them out) to one vector
+   per entry, and back. Where the compiler has __builtin_shufflevector (gcc 12, clang), a
+   tile of LANES numbers of each of the LANES robots is read or written as LANES vectors
+   and transposed in registers; the reads and writes stay inside the group's blocks (a
+   last tile overlaps the one before it; a block shorter than LANES is read from before
+   it). Blocks shorter than LANES / 2 go entry by entry. */
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+/* LANES consecutive numbers where they lie (as the compilers' own unaligned vector types are declared). */
+typedef double panda_unaligned __attribute__((vector_size(PANDA_LANES * sizeof(double)), aligned(sizeof(double)), may_alias));
+#if PANDA_LANES == 2
+#define PANDA_TILES 1
+/* Lane 0 of b and the other lanes of a; a with each lane moved one up. */
+#define PANDA_LANE0(a, b) __builtin_shufflevector(a, b, 2, 1)
+#define PANDA_UP(a) __builtin_shufflevector(a, a, 0, 0)
+static inline __attribute__((always_inline)) void panda_transpose(panda_lanes *r)
+{
+  panda_lanes t;
+  t = __builtin_shufflevector(r[0], r[1], 0, 2);
+  r[1] = __builtin_shufflevector(r[0], r[1], 1, 3);
+  r[0] = t;
+}
+#elif PANDA_LANES == 4
+#define PANDA_TILES 1
+/* Lane 0 of b and the other lanes of a; a with each lane moved one up. */
+#define PANDA_LANE0(a, b) __builtin_shufflevector(a, b, 4, 1, 2, 3)
+#define PANDA_UP(a) __builtin_shufflevector(a, a, 0, 0, 1, 2)
+static inline __attribute__((always_inline)) void panda_transpose(panda_lanes *r)
+{
+  panda_lanes t;
+  t = __builtin_shufflevector(r[0], r[1], 0, 4, 2, 6);
+  r[1] = __builtin_shufflevector(r[0], r[1], 1, 5, 3, 7);
+  r[0] = t;
+  t = __builtin_shufflevector(r[2], r[3], 0, 4, 2, 6);
+  r[3] = __builtin_shufflevector(r[2], r[3], 1, 5, 3, 7);
+  r[2] = t;
+  t = __builtin_shufflevector(r[0], r[2], 0, 1, 4, 5);
+  r[2] = __builtin_shufflevector(r[0], r[2], 2, 3, 6, 7);
+  r[0] = t;
+  t = __builtin_shufflevector(r[1], r[3], 0, 1, 4, 5);
+  r[3] = __builtin_shufflevector(r[1], r[3], 2, 3, 6, 7);
+  r[1] = t;
+}
+#elif PANDA_LANES == 8
+#define PANDA_TILES 1
+/* Lane 0 of b and the other lanes of a; a with each lane moved one up. */
+#define PANDA_LANE0(a, b) __builtin_shufflevector(a, b, 8, 1, 2, 3, 4, 5, 6, 7)
+#define PANDA_UP(a) __builtin_shufflevector(a, a, 0, 0, 1, 2, 3, 4, 5, 6)
+static inline __attribute__((always_inline)) void panda_transpose(panda_lanes *r)
+{
+  panda_lanes t;
+  t = __builtin_shufflevector(r[0], r[1], 0, 8, 2, 10, 4, 12, 6, 14);
+  r[1] = __builtin_shufflevector(r[0], r[1], 1, 9, 3, 11, 5, 13, 7, 15);
+  r[0] = t;
+  t = __builtin_shufflevector(r[2], r[3], 0, 8, 2, 10, 4, 12, 6, 14);
+  r[3] = __builtin_shufflevector(r[2], r[3], 1, 9, 3, 11, 5, 13, 7, 15);
+  r[2] = t;
+  t = __builtin_shufflevector(r[4], r[5], 0, 8, 2, 10, 4, 12, 6, 14);
+  r[5] = __builtin_shufflevector(r[4], r[5], 1, 9, 3, 11, 5, 13, 7, 15);
+  r[4] = t;
+  t = __builtin_shufflevector(r[6], r[7], 0, 8, 2, 10, 4, 12, 6, 14);
+  r[7] = __builtin_shufflevector(r[6], r[7], 1, 9, 3, 11, 5, 13, 7, 15);
+  r[6] = t;
+  t = __builtin_shufflevector(r[0], r[2], 0, 1, 8, 9, 4, 5, 12, 13);
+  r[2] = __builtin_shufflevector(r[0], r[2], 2, 3, 10, 11, 6, 7, 14, 15);
+  r[0] = t;
+  t = __builtin_shufflevector(r[1], r[3], 0, 1, 8, 9, 4, 5, 12, 13);
+  r[3] = __builtin_shufflevector(r[1], r[3], 2, 3, 10, 11, 6, 7, 14, 15);
+  r[1] = t;
+  t = __builtin_shufflevector(r[4], r[6], 0, 1, 8, 9, 4, 5, 12, 13);
+  r[6] = __builtin_shufflevector(r[4], r[6], 2, 3, 10, 11, 6, 7, 14, 15);
+  r[4] = t;
+  t = __builtin_shufflevector(r[5], r[7], 0, 1, 8, 9, 4, 5, 12, 13);
+  r[7] = __builtin_shufflevector(r[5], r[7], 2, 3, 10, 11, 6, 7, 14, 15);
+  r[5] = t;
+  t = __builtin_shufflevector(r[0], r[4], 0, 1, 2, 3, 8, 9, 10, 11);
+  r[4] = __builtin_shufflevector(r[0], r[4], 4, 5, 6, 7, 12, 13, 14, 15);
+  r[0] = t;
+  t = __builtin_shufflevector(r[1], r[5], 0, 1, 2, 3, 8, 9, 10, 11);
+  r[5] = __builtin_shufflevector(r[1], r[5], 4, 5, 6, 7, 12, 13, 14, 15);
+  r[1] = t;
+  t = __builtin_shufflevector(r[2], r[6], 0, 1, 2, 3, 8, 9, 10, 11);
+  r[6] = __builtin_shufflevector(r[2], r[6], 4, 5, 6, 7, 12, 13, 14, 15);
+  r[2] = t;
+  t = __builtin_shufflevector(r[3], r[7], 0, 1, 2, 3, 8, 9, 10, 11);
+  r[7] = __builtin_shufflevector(r[3], r[7], 4, 5, 6, 7, 12, 13, 14, 15);
+  r[3] = t;
+}
+#endif
+#endif
+#endif
+static void panda_load(panda_lanes *v, const double *p, int size)
+{
+  int k = 0, PANDA_e;
+#if defined(PANDA_TILES)
+  panda_lanes r[PANDA_LANES];
+  if (size >= PANDA_LANES) {
+    for (; k < size; k += PANDA_LANES) {
+      if (k + PANDA_LANES > size) k = size - PANDA_LANES;
+      for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) r[PANDA_e] = *(const panda_unaligned *)(p + PANDA_e * size + k);
+      panda_transpose(r);
+      for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) v[k + PANDA_e] = r[PANDA_e];
+    }
+  } else if (2 * size >= PANDA_LANES) {
+    /* Robot e > 0 read from LANES - size numbers before its block, robot 0 from its own. */
+    r[0] = *(const panda_unaligned *)p;
+    for (PANDA_e = 1; PANDA_e < PANDA_LANES; ++PANDA_e) r[PANDA_e] = *(const panda_unaligned *)(p + PANDA_e * size - (PANDA_LANES - size));
+    panda_transpose(r);
+    for (; k < size; ++k) v[k] = PANDA_LANE0(r[PANDA_LANES - size + k], r[k]);
+  }
+#endif
+  for (; k < size; ++k) {
+    panda_lanes x;
+    for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) x[PANDA_e] = p[PANDA_e * size + k];
+    v[k] = x;
+  }
+}
+static void panda_store(double *p, const panda_lanes *v, int size)
+{
+  int k = 0, PANDA_e;
+#if defined(PANDA_TILES)
+  panda_lanes r[PANDA_LANES];
+  if (size >= PANDA_LANES) {
+    for (; k < size; k += PANDA_LANES) {
+      if (k + PANDA_LANES > size) k = size - PANDA_LANES;
+      for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) r[PANDA_e] = v[k + PANDA_e];
+      panda_transpose(r);
+      for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) *(panda_unaligned *)(p + PANDA_e * size + k) = r[PANDA_e];
+    }
+  } else if (2 * size >= PANDA_LANES) {
+    /* Robot e > 0 written with the last LANES - size numbers of robot e - 1 before its
+       block (the same numbers where two writes meet); robot 0's first ones entry by entry. */
+    for (; k < PANDA_LANES; ++k) r[k] = k >= PANDA_LANES - size ? v[k - (PANDA_LANES - size)] : PANDA_UP(v[2 * size - PANDA_LANES + k]);
+    panda_transpose(r);
+    for (PANDA_e = 1; PANDA_e < PANDA_LANES; ++PANDA_e) *(panda_unaligned *)(p + PANDA_e * size - (PANDA_LANES - size)) = r[PANDA_e];
+    for (k = 0; k < 2 * size - PANDA_LANES; ++k) p[k] = v[k][0];
+    k = size;
+  }
+#endif
+  for (; k < size; ++k) {
+    panda_lanes x = v[k];
+    for (PANDA_e = 0; PANDA_e < PANDA_LANES; ++PANDA_e) p[PANDA_e * size + k] = x[PANDA_e];
+  }
+}
 #define PANDA_SET(r, c) PANDA_EACH(r, (double)(c))
 #define PANDA_FABS(r, a) PANDA_EACH(r, fabs((a)[PANDA_e]))
 #define PANDA_ADD(r, a, b) ((r) = (a) + (b))
@@ -24462,6 +24606,7 @@ extern panda_lanes _ZGVbN2v_cos(panda_lanes);
 /* osc_panda_lambda on PANDA_LANES robots: 1569 operations per lane. */
 static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_lambda[36], v_pivots[6], v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -24470,19 +24615,20 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   panda_lanes a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   panda_lanes a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   panda_lanes a84;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -24490,7 +24636,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -24499,7 +24645,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -24518,7 +24664,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_SET(a24, 0.05034347249);
   PANDA_SET(a25, 0.017527158935000002);
   PANDA_SET(a26, 0.002034439958661797);
-  PANDA_IN(a27, q, 6, 7);
+  PANDA_IN(a27, v_q, 6);
   PANDA_COS(a28, a27);
   PANDA_MUL(a29, a26, a28);
   PANDA_SET(a30, -0.0025736053713382055);
@@ -25886,7 +26032,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_MUL(a81, a70, a7);
   PANDA_MUL(a81, a70, a81);
   PANDA_ADD(a46, a46, a81);
-  PANDA_OUT(lambda, 0, 36, a46);
+  PANDA_OUT(v_lambda, 0, a46);
   PANDA_MUL(a46, a0, a3);
   PANDA_MUL(a81, a46, a6);
   PANDA_MUL(a20, a1, a5);
@@ -25957,7 +26103,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_MUL(a50, a28, a7);
   PANDA_MUL(a43, a70, a50);
   PANDA_ADD(a48, a48, a43);
-  PANDA_OUT(lambda, 1, 36, a48);
+  PANDA_OUT(v_lambda, 1, a48);
   PANDA_MUL(a43, a3, a8);
   PANDA_MUL(a6, a2, a6);
   PANDA_MUL(a21, a6, a9);
@@ -26022,7 +26168,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_MUL(a77, a53, a7);
   PANDA_MUL(a4, a70, a77);
   PANDA_ADD(a3, a3, a4);
-  PANDA_OUT(lambda, 2, 36, a3);
+  PANDA_OUT(v_lambda, 2, a3);
   PANDA_MUL(a4, a62, a17);
   PANDA_MUL(a59, a49, a17);
   PANDA_ADD(a10, a10, a59);
@@ -26037,7 +26183,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_MUL(a21, a31, a40);
   PANDA_ADD(a73, a73, a21);
   PANDA_SUB(a59, a59, a73);
-  PANDA_OUT(lambda, 3, 36, a59);
+  PANDA_OUT(v_lambda, 3, a59);
   PANDA_MUL(a73, a62, a46);
   PANDA_MUL(a21, a49, a46);
   PANDA_SUB(a21, a21, a1);
@@ -26052,7 +26198,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_MUL(a43, a31, a56);
   PANDA_ADD(a16, a16, a43);
   PANDA_SUB(a1, a1, a16);
-  PANDA_OUT(lambda, 4, 36, a1);
+  PANDA_OUT(v_lambda, 4, a1);
   PANDA_MUL(a62, a62, a5);
   PANDA_MUL(a49, a49, a5);
   PANDA_SUB(a49, a49, a2);
@@ -26067,8 +26213,8 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_MUL(a31, a31, a78);
   PANDA_ADD(a22, a22, a31);
   PANDA_SUB(a70, a70, a22);
-  PANDA_OUT(lambda, 5, 36, a70);
-  PANDA_OUT(lambda, 6, 36, a48);
+  PANDA_OUT(v_lambda, 5, a70);
+  PANDA_OUT(v_lambda, 6, a48);
   PANDA_MUL(a81, a46, a81);
   PANDA_MUL(a34, a20, a34);
   PANDA_ADD(a81, a81, a34);
@@ -26080,7 +26226,7 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_ADD(a81, a81, a39);
   PANDA_MUL(a50, a28, a50);
   PANDA_ADD(a81, a81, a50);
-  PANDA_OUT(lambda, 7, 36, a81);
+  PANDA_OUT(v_lambda, 7, a81);
   PANDA_MUL(a81, a46, a35);
   PANDA_MUL(a20, a20, a68);
   PANDA_ADD(a81, a81, a20);
@@ -26092,27 +26238,27 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_ADD(a81, a81, a14);
   PANDA_MUL(a14, a28, a77);
   PANDA_ADD(a81, a81, a14);
-  PANDA_OUT(lambda, 8, 36, a81);
+  PANDA_OUT(v_lambda, 8, a81);
   PANDA_MUL(a14, a28, a4);
   PANDA_MUL(a20, a69, a61);
   PANDA_MUL(a50, a38, a40);
   PANDA_ADD(a20, a20, a50);
   PANDA_SUB(a14, a14, a20);
-  PANDA_OUT(lambda, 9, 36, a14);
+  PANDA_OUT(v_lambda, 9, a14);
   PANDA_MUL(a20, a28, a73);
   PANDA_MUL(a50, a69, a15);
   PANDA_MUL(a39, a38, a56);
   PANDA_ADD(a50, a50, a39);
   PANDA_SUB(a20, a20, a50);
-  PANDA_OUT(lambda, 10, 36, a20);
+  PANDA_OUT(v_lambda, 10, a20);
   PANDA_MUL(a28, a28, a7);
   PANDA_MUL(a69, a69, a26);
   PANDA_MUL(a38, a38, a78);
   PANDA_ADD(a69, a69, a38);
   PANDA_SUB(a28, a28, a69);
-  PANDA_OUT(lambda, 11, 36, a28);
-  PANDA_OUT(lambda, 12, 36, a3);
-  PANDA_OUT(lambda, 13, 36, a81);
+  PANDA_OUT(v_lambda, 11, a28);
+  PANDA_OUT(v_lambda, 12, a3);
+  PANDA_OUT(v_lambda, 13, a81);
   PANDA_MUL(a35, a5, a35);
   PANDA_MUL(a42, a42, a68);
   PANDA_ADD(a35, a35, a42);
@@ -26124,85 +26270,88 @@ static void panda_lambda_lanes(const double *q, double *lambda, double *pivots, 
   PANDA_ADD(a35, a35, a54);
   PANDA_MUL(a77, a53, a77);
   PANDA_ADD(a35, a35, a77);
-  PANDA_OUT(lambda, 14, 36, a35);
+  PANDA_OUT(v_lambda, 14, a35);
   PANDA_MUL(a35, a53, a4);
   PANDA_MUL(a77, a66, a61);
   PANDA_MUL(a54, a82, a40);
   PANDA_ADD(a77, a77, a54);
   PANDA_SUB(a35, a35, a77);
-  PANDA_OUT(lambda, 15, 36, a35);
+  PANDA_OUT(v_lambda, 15, a35);
   PANDA_MUL(a77, a53, a73);
   PANDA_MUL(a54, a66, a15);
   PANDA_MUL(a44, a82, a56);
   PANDA_ADD(a54, a54, a44);
   PANDA_SUB(a77, a77, a54);
-  PANDA_OUT(lambda, 16, 36, a77);
+  PANDA_OUT(v_lambda, 16, a77);
   PANDA_MUL(a53, a53, a7);
   PANDA_MUL(a66, a66, a26);
   PANDA_MUL(a82, a82, a78);
   PANDA_ADD(a66, a66, a82);
   PANDA_SUB(a53, a53, a66);
-  PANDA_OUT(lambda, 17, 36, a53);
-  PANDA_OUT(lambda, 18, 36, a59);
-  PANDA_OUT(lambda, 19, 36, a14);
-  PANDA_OUT(lambda, 20, 36, a35);
+  PANDA_OUT(v_lambda, 17, a53);
+  PANDA_OUT(v_lambda, 18, a59);
+  PANDA_OUT(v_lambda, 19, a14);
+  PANDA_OUT(v_lambda, 20, a35);
   PANDA_MUL(a61, a17, a61);
   PANDA_MUL(a40, a10, a40);
   PANDA_ADD(a61, a61, a40);
   PANDA_MUL(a4, a11, a4);
   PANDA_ADD(a61, a61, a4);
-  PANDA_OUT(lambda, 21, 36, a61);
+  PANDA_OUT(v_lambda, 21, a61);
   PANDA_MUL(a61, a17, a15);
   PANDA_MUL(a4, a10, a56);
   PANDA_ADD(a61, a61, a4);
   PANDA_MUL(a4, a11, a73);
   PANDA_ADD(a61, a61, a4);
-  PANDA_OUT(lambda, 22, 36, a61);
+  PANDA_OUT(v_lambda, 22, a61);
   PANDA_MUL(a17, a17, a26);
   PANDA_MUL(a10, a10, a78);
   PANDA_ADD(a17, a17, a10);
   PANDA_MUL(a11, a11, a7);
   PANDA_ADD(a17, a17, a11);
-  PANDA_OUT(lambda, 23, 36, a17);
-  PANDA_OUT(lambda, 24, 36, a1);
-  PANDA_OUT(lambda, 25, 36, a20);
-  PANDA_OUT(lambda, 26, 36, a77);
-  PANDA_OUT(lambda, 27, 36, a61);
+  PANDA_OUT(v_lambda, 23, a17);
+  PANDA_OUT(v_lambda, 24, a1);
+  PANDA_OUT(v_lambda, 25, a20);
+  PANDA_OUT(v_lambda, 26, a77);
+  PANDA_OUT(v_lambda, 27, a61);
   PANDA_MUL(a15, a46, a15);
   PANDA_MUL(a56, a21, a56);
   PANDA_ADD(a15, a15, a56);
   PANDA_MUL(a73, a0, a73);
   PANDA_ADD(a15, a15, a73);
-  PANDA_OUT(lambda, 28, 36, a15);
+  PANDA_OUT(v_lambda, 28, a15);
   PANDA_MUL(a46, a46, a26);
   PANDA_MUL(a21, a21, a78);
   PANDA_ADD(a46, a46, a21);
   PANDA_MUL(a0, a0, a7);
   PANDA_ADD(a46, a46, a0);
-  PANDA_OUT(lambda, 29, 36, a46);
-  PANDA_OUT(lambda, 30, 36, a70);
-  PANDA_OUT(lambda, 31, 36, a28);
-  PANDA_OUT(lambda, 32, 36, a53);
-  PANDA_OUT(lambda, 33, 36, a17);
-  PANDA_OUT(lambda, 34, 36, a46);
+  PANDA_OUT(v_lambda, 29, a46);
+  PANDA_OUT(v_lambda, 30, a70);
+  PANDA_OUT(v_lambda, 31, a28);
+  PANDA_OUT(v_lambda, 32, a53);
+  PANDA_OUT(v_lambda, 33, a17);
+  PANDA_OUT(v_lambda, 34, a46);
   PANDA_MUL(a5, a5, a26);
   PANDA_MUL(a49, a49, a78);
   PANDA_ADD(a5, a5, a49);
   PANDA_MUL(a6, a6, a7);
   PANDA_ADD(a5, a5, a6);
-  PANDA_OUT(lambda, 35, 36, a5);
-  PANDA_OUT(pivots, 0, 6, a19);
-  PANDA_OUT(pivots, 1, 6, a23);
-  PANDA_OUT(pivots, 2, 6, a36);
-  PANDA_OUT(pivots, 3, 6, a55);
-  PANDA_OUT(pivots, 4, 6, a75);
-  PANDA_OUT(pivots, 5, 6, a52);
-  PANDA_OUT(omega_diag, 0, 6, a19);
-  PANDA_OUT(omega_diag, 1, 6, a18);
-  PANDA_OUT(omega_diag, 2, 6, a63);
-  PANDA_OUT(omega_diag, 3, 6, a29);
-  PANDA_OUT(omega_diag, 4, 6, a58);
-  PANDA_OUT(omega_diag, 5, 6, a51);
+  PANDA_OUT(v_lambda, 35, a5);
+  PANDA_OUT(v_pivots, 0, a19);
+  PANDA_OUT(v_pivots, 1, a23);
+  PANDA_OUT(v_pivots, 2, a36);
+  PANDA_OUT(v_pivots, 3, a55);
+  PANDA_OUT(v_pivots, 4, a75);
+  PANDA_OUT(v_pivots, 5, a52);
+  PANDA_OUT(v_omega_diag, 0, a19);
+  PANDA_OUT(v_omega_diag, 1, a18);
+  PANDA_OUT(v_omega_diag, 2, a63);
+  PANDA_OUT(v_omega_diag, 3, a29);
+  PANDA_OUT(v_omega_diag, 4, a58);
+  PANDA_OUT(v_omega_diag, 5, a51);
+  panda_store(lambda, v_lambda, 36);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -26255,6 +26404,7 @@ long panda_lambda_batch(long count, const double *q, double *lambda, int *status
 /* osc_panda_coriolis on PANDA_LANES robots: 2390 operations per lane. */
 static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_qd[7], v_mu[6], v_pivots[6], v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -26277,19 +26427,21 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   panda_lanes a228, a229, a230, a231, a232, a233, a234, a235, a236, a237, a238, a239;
   panda_lanes a240, a241, a242, a243, a244, a245, a246, a247, a248, a249, a250, a251;
   panda_lanes a252;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_qd, qd, 7);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -26297,7 +26449,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -26306,7 +26458,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -26336,7 +26488,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_ADD(a28, a25, a26);
   PANDA_MUL(a28, a20, a28);
   PANDA_SUB(a29, a25, a26);
-  PANDA_IN(a30, q, 6, 7);
+  PANDA_IN(a30, v_q, 6);
   PANDA_COS(a31, a30);
   PANDA_SQ(a32, a31);
   PANDA_SIN(a30, a30);
@@ -26950,10 +27102,10 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_SUB(a148, a148, a151);
   PANDA_ADD(a19, a19, a148);
   PANDA_DIV(a19, a18, a19);
-  PANDA_IN(a148, qd, 0, 7);
+  PANDA_IN(a148, v_qd, 0);
   PANDA_MUL(a151, a3, a148);
   PANDA_SET(a158, 0.010254);
-  PANDA_IN(a159, qd, 1, 7);
+  PANDA_IN(a159, v_qd, 1);
   PANDA_MUL(a160, a158, a159);
   PANDA_SET(a161, 0.007962);
   PANDA_MUL(a162, a2, a148);
@@ -27008,7 +27160,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a176, a175, a168);
   PANDA_ADD(a174, a174, a176);
   PANDA_SET(a176, 0.01083);
-  PANDA_IN(a177, qd, 2, 7);
+  PANDA_IN(a177, v_qd, 2);
   PANDA_ADD(a178, a151, a177);
   PANDA_MUL(a176, a176, a178);
   PANDA_ADD(a174, a174, a176);
@@ -27067,7 +27219,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a192, a191, a183);
   PANDA_ADD(a190, a190, a192);
   PANDA_SET(a192, 0.028323);
-  PANDA_IN(a193, qd, 3, 7);
+  PANDA_IN(a193, v_qd, 3);
   PANDA_SUB(a194, a193, a168);
   PANDA_MUL(a192, a192, a194);
   PANDA_ADD(a190, a190, a192);
@@ -27128,7 +27280,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a206, a13, a198);
   PANDA_ADD(a205, a205, a206);
   PANDA_SET(a206, -0.011953);
-  PANDA_IN(a207, qd, 4, 7);
+  PANDA_IN(a207, v_qd, 4);
   PANDA_ADD(a208, a183, a207);
   PANDA_MUL(a209, a206, a208);
   PANDA_SET(a210, -0.038437);
@@ -27192,7 +27344,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a223, a222, a217);
   PANDA_ADD(a221, a221, a223);
   PANDA_SET(a223, 0.005433);
-  PANDA_IN(a224, qd, 5, 7);
+  PANDA_IN(a224, v_qd, 5);
   PANDA_ADD(a225, a212, a224);
   PANDA_MUL(a223, a223, a225);
   PANDA_ADD(a221, a221, a223);
@@ -27249,7 +27401,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a237, a236, a233);
   PANDA_ADD(a235, a235, a237);
   PANDA_SET(a237, 0.006676955556640956);
-  PANDA_IN(a238, qd, 6, 7);
+  PANDA_IN(a238, v_qd, 6);
   PANDA_SUB(a239, a238, a217);
   PANDA_MUL(a237, a237, a239);
   PANDA_ADD(a235, a235, a237);
@@ -28776,7 +28928,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a14, a11, a125);
   PANDA_ADD(a119, a119, a14);
   PANDA_NEG(a119, a119);
-  PANDA_OUT(mu, 0, 6, a119);
+  PANDA_OUT(v_mu, 0, a119);
   PANDA_MUL(a119, a0, a3);
   PANDA_MUL(a14, a119, a6);
   PANDA_MUL(a4, a1, a5);
@@ -28809,7 +28961,7 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a228, a0, a125);
   PANDA_ADD(a14, a14, a228);
   PANDA_NEG(a14, a14);
-  PANDA_OUT(mu, 1, 6, a14);
+  PANDA_OUT(v_mu, 1, a14);
   PANDA_MUL(a14, a3, a8);
   PANDA_MUL(a6, a2, a6);
   PANDA_MUL(a228, a6, a9);
@@ -28836,40 +28988,43 @@ static void panda_coriolis_lanes(const double *q, const double *qd, double *mu, 
   PANDA_MUL(a125, a6, a125);
   PANDA_ADD(a88, a88, a125);
   PANDA_NEG(a88, a88);
-  PANDA_OUT(mu, 2, 6, a88);
+  PANDA_OUT(v_mu, 2, a88);
   PANDA_MUL(a17, a17, a132);
   PANDA_MUL(a10, a10, a117);
   PANDA_ADD(a17, a17, a10);
   PANDA_MUL(a11, a11, a68);
   PANDA_SUB(a17, a17, a11);
   PANDA_NEG(a17, a17);
-  PANDA_OUT(mu, 3, 6, a17);
+  PANDA_OUT(v_mu, 3, a17);
   PANDA_MUL(a119, a119, a132);
   PANDA_MUL(a1, a1, a117);
   PANDA_SUB(a119, a119, a1);
   PANDA_MUL(a0, a0, a68);
   PANDA_SUB(a119, a119, a0);
   PANDA_NEG(a119, a119);
-  PANDA_OUT(mu, 4, 6, a119);
+  PANDA_OUT(v_mu, 4, a119);
   PANDA_MUL(a5, a5, a132);
   PANDA_MUL(a2, a2, a117);
   PANDA_SUB(a5, a5, a2);
   PANDA_MUL(a6, a6, a68);
   PANDA_SUB(a5, a5, a6);
   PANDA_NEG(a5, a5);
-  PANDA_OUT(mu, 5, 6, a5);
-  PANDA_OUT(pivots, 0, 6, a203);
-  PANDA_OUT(pivots, 1, 6, a192);
-  PANDA_OUT(pivots, 2, 6, a43);
-  PANDA_OUT(pivots, 3, 6, a220);
-  PANDA_OUT(pivots, 4, 6, a159);
-  PANDA_OUT(pivots, 5, 6, a31);
-  PANDA_OUT(omega_diag, 0, 6, a203);
-  PANDA_OUT(omega_diag, 1, 6, a20);
-  PANDA_OUT(omega_diag, 2, 6, a120);
-  PANDA_OUT(omega_diag, 3, 6, a70);
-  PANDA_OUT(omega_diag, 4, 6, a63);
-  PANDA_OUT(omega_diag, 5, 6, a245);
+  PANDA_OUT(v_mu, 5, a5);
+  PANDA_OUT(v_pivots, 0, a203);
+  PANDA_OUT(v_pivots, 1, a192);
+  PANDA_OUT(v_pivots, 2, a43);
+  PANDA_OUT(v_pivots, 3, a220);
+  PANDA_OUT(v_pivots, 4, a159);
+  PANDA_OUT(v_pivots, 5, a31);
+  PANDA_OUT(v_omega_diag, 0, a203);
+  PANDA_OUT(v_omega_diag, 1, a20);
+  PANDA_OUT(v_omega_diag, 2, a120);
+  PANDA_OUT(v_omega_diag, 3, a70);
+  PANDA_OUT(v_omega_diag, 4, a63);
+  PANDA_OUT(v_omega_diag, 5, a245);
+  panda_store(mu, v_mu, 6);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -28924,6 +29079,7 @@ long panda_coriolis_batch(long count, const double *q, const double *qd, double 
 /* osc_panda_gravity on PANDA_LANES robots: 1592 operations per lane. */
 static void panda_gravity_lanes(const double *q, double *p, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_p[6], v_pivots[6], v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -28933,19 +29089,20 @@ static void panda_gravity_lanes(const double *q, double *p, double *pivots, doub
   panda_lanes a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   panda_lanes a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
   panda_lanes a96, a97;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -28953,7 +29110,7 @@ static void panda_gravity_lanes(const double *q, double *p, double *pivots, doub
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -28962,7 +29119,7 @@ static void panda_gravity_lanes(const double *q, double *p, double *pivots, doub
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -28982,7 +29139,7 @@ static void panda_gravity_lanes(const double *q, double *p, double *pivots, doub
   PANDA_SET(a25, 0.05034347249);
   PANDA_SET(a26, 0.017527158935000002);
   PANDA_SET(a27, 0.002034439958661797);
-  PANDA_IN(a28, q, 6, 7);
+  PANDA_IN(a28, v_q, 6);
   PANDA_COS(a29, a28);
   PANDA_MUL(a30, a27, a29);
   PANDA_SET(a31, -0.0025736053713382055);
@@ -30593,7 +30750,7 @@ static void panda_gravity_lanes(const double *q, double *p, double *pivots, doub
   PANDA_MUL(a14, a11, a69);
   PANDA_ADD(a54, a54, a14);
   PANDA_NEG(a54, a54);
-  PANDA_OUT(p, 0, 6, a54);
+  PANDA_OUT(v_p, 0, a54);
   PANDA_MUL(a3, a0, a3);
   PANDA_MUL(a54, a3, a6);
   PANDA_MUL(a14, a1, a5);
@@ -30626,47 +30783,50 @@ static void panda_gravity_lanes(const double *q, double *p, double *pivots, doub
   PANDA_MUL(a2, a0, a69);
   PANDA_ADD(a54, a54, a2);
   PANDA_NEG(a54, a54);
-  PANDA_OUT(p, 1, 6, a54);
+  PANDA_OUT(v_p, 1, a54);
   PANDA_MUL(a48, a74, a48);
   PANDA_MUL(a34, a20, a34);
   PANDA_ADD(a48, a48, a34);
   PANDA_MUL(a69, a25, a69);
   PANDA_ADD(a48, a48, a69);
   PANDA_NEG(a48, a48);
-  PANDA_OUT(p, 2, 6, a48);
+  PANDA_OUT(v_p, 2, a48);
   PANDA_MUL(a17, a17, a42);
   PANDA_MUL(a10, a10, a68);
   PANDA_ADD(a17, a17, a10);
   PANDA_MUL(a11, a11, a18);
   PANDA_SUB(a17, a17, a11);
   PANDA_NEG(a17, a17);
-  PANDA_OUT(p, 3, 6, a17);
+  PANDA_OUT(v_p, 3, a17);
   PANDA_MUL(a3, a3, a42);
   PANDA_MUL(a1, a1, a68);
   PANDA_SUB(a3, a3, a1);
   PANDA_MUL(a0, a0, a18);
   PANDA_SUB(a3, a3, a0);
   PANDA_NEG(a3, a3);
-  PANDA_OUT(p, 4, 6, a3);
+  PANDA_OUT(v_p, 4, a3);
   PANDA_MUL(a74, a74, a42);
   PANDA_MUL(a20, a20, a68);
   PANDA_SUB(a74, a74, a20);
   PANDA_MUL(a25, a25, a18);
   PANDA_SUB(a74, a74, a25);
   PANDA_NEG(a74, a74);
-  PANDA_OUT(p, 5, 6, a74);
-  PANDA_OUT(pivots, 0, 6, a39);
-  PANDA_OUT(pivots, 1, 6, a23);
-  PANDA_OUT(pivots, 2, 6, a38);
-  PANDA_OUT(pivots, 3, 6, a7);
-  PANDA_OUT(pivots, 4, 6, a63);
-  PANDA_OUT(pivots, 5, 6, a29);
-  PANDA_OUT(omega_diag, 0, 6, a39);
-  PANDA_OUT(omega_diag, 1, 6, a93);
-  PANDA_OUT(omega_diag, 2, 6, a65);
-  PANDA_OUT(omega_diag, 3, 6, a30);
-  PANDA_OUT(omega_diag, 4, 6, a60);
-  PANDA_OUT(omega_diag, 5, 6, a57);
+  PANDA_OUT(v_p, 5, a74);
+  PANDA_OUT(v_pivots, 0, a39);
+  PANDA_OUT(v_pivots, 1, a23);
+  PANDA_OUT(v_pivots, 2, a38);
+  PANDA_OUT(v_pivots, 3, a7);
+  PANDA_OUT(v_pivots, 4, a63);
+  PANDA_OUT(v_pivots, 5, a29);
+  PANDA_OUT(v_omega_diag, 0, a39);
+  PANDA_OUT(v_omega_diag, 1, a93);
+  PANDA_OUT(v_omega_diag, 2, a65);
+  PANDA_OUT(v_omega_diag, 3, a30);
+  PANDA_OUT(v_omega_diag, 4, a60);
+  PANDA_OUT(v_omega_diag, 5, a57);
+  panda_store(p, v_p, 6);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -30719,24 +30879,27 @@ long panda_gravity_batch(long count, const double *q, double *p, int *status)
 /* osc_panda_jtf on PANDA_LANES robots: 146 operations per lane. */
 static void panda_jtf_lanes(const double *q, const double *f, double *tau)
 {
+  panda_lanes v_q[7], v_f[6], v_tau[7];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26;
-  PANDA_IN(a0, f, 5, 6);
-  PANDA_IN(a1, q, 0, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_f, f, 6);
+  PANDA_IN(a0, v_f, 5);
+  PANDA_IN(a1, v_q, 0);
   PANDA_COS(a2, a1);
-  PANDA_IN(a3, q, 1, 7);
+  PANDA_IN(a3, v_q, 1);
   PANDA_COS(a4, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_SET(a7, 0.0825);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_SET(a10, -0.0825);
-  PANDA_IN(a11, q, 4, 7);
+  PANDA_IN(a11, v_q, 4);
   PANDA_COS(a12, a11);
   PANDA_SET(a13, 0.088);
-  PANDA_IN(a14, q, 5, 7);
+  PANDA_IN(a14, v_q, 5);
   PANDA_COS(a15, a14);
   PANDA_MUL(a16, a13, a15);
   PANDA_SET(a17, -0.2104);
@@ -30777,31 +30940,31 @@ static void panda_jtf_lanes(const double *q, const double *f, double *tau)
   PANDA_ADD(a19, a19, a16);
   PANDA_MUL(a16, a1, a19);
   PANDA_SUB(a21, a21, a16);
-  PANDA_IN(a16, f, 1, 6);
+  PANDA_IN(a16, v_f, 1);
   PANDA_MUL(a24, a21, a16);
   PANDA_MUL(a22, a1, a22);
   PANDA_MUL(a19, a2, a19);
   PANDA_ADD(a22, a22, a19);
-  PANDA_IN(a19, f, 0, 6);
+  PANDA_IN(a19, v_f, 0);
   PANDA_MUL(a25, a22, a19);
   PANDA_SUB(a24, a24, a25);
   PANDA_ADD(a0, a0, a24);
-  PANDA_OUT(tau, 0, 7, a0);
-  PANDA_IN(a24, f, 4, 6);
+  PANDA_OUT(v_tau, 0, a0);
+  PANDA_IN(a24, v_f, 4);
   PANDA_SET(a25, 0.333);
   PANDA_MUL(a17, a3, a17);
   PANDA_MUL(a18, a4, a18);
   PANDA_ADD(a17, a17, a18);
   PANDA_SUB(a17, a25, a17);
   PANDA_MUL(a18, a17, a19);
-  PANDA_IN(a26, f, 2, 6);
+  PANDA_IN(a26, v_f, 2);
   PANDA_MUL(a21, a21, a26);
   PANDA_SUB(a18, a18, a21);
   PANDA_ADD(a24, a24, a18);
   PANDA_MUL(a18, a25, a19);
   PANDA_SUB(a24, a24, a18);
   PANDA_MUL(a18, a2, a24);
-  PANDA_IN(a21, f, 3, 6);
+  PANDA_IN(a21, v_f, 3);
   PANDA_MUL(a22, a22, a26);
   PANDA_MUL(a17, a17, a16);
   PANDA_SUB(a22, a22, a17);
@@ -30810,14 +30973,14 @@ static void panda_jtf_lanes(const double *q, const double *f, double *tau)
   PANDA_ADD(a21, a21, a25);
   PANDA_MUL(a25, a1, a21);
   PANDA_SUB(a18, a18, a25);
-  PANDA_OUT(tau, 1, 7, a18);
+  PANDA_OUT(v_tau, 1, a18);
   PANDA_MUL(a21, a2, a21);
   PANDA_MUL(a24, a1, a24);
   PANDA_ADD(a21, a21, a24);
   PANDA_MUL(a24, a3, a21);
   PANDA_MUL(a25, a4, a0);
   PANDA_ADD(a24, a24, a25);
-  PANDA_OUT(tau, 2, 7, a24);
+  PANDA_OUT(v_tau, 2, a24);
   PANDA_MUL(a25, a2, a19);
   PANDA_MUL(a22, a1, a16);
   PANDA_ADD(a25, a25, a22);
@@ -30843,7 +31006,7 @@ static void panda_jtf_lanes(const double *q, const double *f, double *tau)
   PANDA_MUL(a4, a7, a3);
   PANDA_ADD(a17, a17, a4);
   PANDA_NEG(a4, a17);
-  PANDA_OUT(tau, 3, 7, a4);
+  PANDA_OUT(v_tau, 3, a4);
   PANDA_MUL(a4, a6, a2);
   PANDA_MUL(a26, a5, a22);
   PANDA_SUB(a4, a4, a26);
@@ -30857,7 +31020,7 @@ static void panda_jtf_lanes(const double *q, const double *f, double *tau)
   PANDA_SUB(a7, a7, a18);
   PANDA_MUL(a18, a10, a4);
   PANDA_SUB(a7, a7, a18);
-  PANDA_OUT(tau, 4, 7, a7);
+  PANDA_OUT(v_tau, 4, a7);
   PANDA_MUL(a18, a9, a3);
   PANDA_MUL(a6, a6, a22);
   PANDA_MUL(a5, a5, a2);
@@ -30880,7 +31043,7 @@ static void panda_jtf_lanes(const double *q, const double *f, double *tau)
   PANDA_MUL(a20, a11, a9);
   PANDA_SUB(a10, a10, a20);
   PANDA_NEG(a10, a10);
-  PANDA_OUT(tau, 5, 7, a10);
+  PANDA_OUT(v_tau, 5, a10);
   PANDA_MUL(a15, a15, a7);
   PANDA_MUL(a9, a12, a9);
   PANDA_MUL(a17, a11, a17);
@@ -30893,7 +31056,8 @@ static void panda_jtf_lanes(const double *q, const double *f, double *tau)
   PANDA_MUL(a13, a13, a12);
   PANDA_SUB(a15, a15, a13);
   PANDA_NEG(a15, a15);
-  PANDA_OUT(tau, 6, 7, a15);
+  PANDA_OUT(v_tau, 6, a15);
+  panda_store(tau, v_tau, 7);
 }
 #endif
 
@@ -30945,6 +31109,8 @@ long panda_jtf_batch(long count, const double *q, const double *f, double *tau, 
 /* osc_panda_dynamics on PANDA_LANES robots: 2923 operations per lane. */
 static void panda_dynamics_lanes(const double *q, const double *qd, double *lambda, double *mu, double *p, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_qd[7], v_lambda[36], v_mu[6], v_p[6], v_pivots[6];
+  panda_lanes v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -30971,19 +31137,21 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   panda_lanes a276, a277, a278, a279, a280, a281, a282, a283, a284, a285, a286, a287;
   panda_lanes a288, a289, a290, a291, a292, a293, a294, a295, a296, a297, a298, a299;
   panda_lanes a300, a301, a302, a303, a304, a305, a306;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_qd, qd, 7);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -30991,7 +31159,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -31000,7 +31168,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -31019,7 +31187,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_SET(a24, 0.05034347249);
   PANDA_SET(a25, 0.017527158935000002);
   PANDA_SET(a26, 0.002034439958661797);
-  PANDA_IN(a27, q, 6, 7);
+  PANDA_IN(a27, v_q, 6);
   PANDA_COS(a28, a27);
   PANDA_MUL(a29, a26, a28);
   PANDA_SET(a30, -0.0025736053713382055);
@@ -32387,7 +32555,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a70, a212, a7);
   PANDA_MUL(a70, a212, a70);
   PANDA_ADD(a175, a175, a70);
-  PANDA_OUT(lambda, 0, 36, a175);
+  PANDA_OUT(v_lambda, 0, a175);
   PANDA_MUL(a175, a0, a3);
   PANDA_MUL(a70, a175, a6);
   PANDA_MUL(a180, a1, a5);
@@ -32458,7 +32626,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a164, a181, a7);
   PANDA_MUL(a185, a212, a164);
   PANDA_ADD(a188, a188, a185);
-  PANDA_OUT(lambda, 1, 36, a188);
+  PANDA_OUT(v_lambda, 1, a188);
   PANDA_MUL(a185, a3, a8);
   PANDA_MUL(a179, a2, a6);
   PANDA_MUL(a168, a179, a9);
@@ -32523,7 +32691,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a221, a220, a7);
   PANDA_MUL(a222, a212, a221);
   PANDA_ADD(a193, a193, a222);
-  PANDA_OUT(lambda, 2, 36, a193);
+  PANDA_OUT(v_lambda, 2, a193);
   PANDA_MUL(a222, a166, a17);
   PANDA_MUL(a223, a198, a17);
   PANDA_ADD(a10, a10, a223);
@@ -32538,7 +32706,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a227, a169, a226);
   PANDA_ADD(a225, a225, a227);
   PANDA_SUB(a223, a223, a225);
-  PANDA_OUT(lambda, 3, 36, a223);
+  PANDA_OUT(v_lambda, 3, a223);
   PANDA_MUL(a225, a166, a175);
   PANDA_MUL(a227, a198, a175);
   PANDA_SUB(a227, a227, a1);
@@ -32553,7 +32721,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a231, a169, a230);
   PANDA_ADD(a229, a229, a231);
   PANDA_SUB(a1, a1, a229);
-  PANDA_OUT(lambda, 4, 36, a1);
+  PANDA_OUT(v_lambda, 4, a1);
   PANDA_MUL(a229, a166, a152);
   PANDA_MUL(a231, a198, a152);
   PANDA_SUB(a231, a231, a178);
@@ -32568,8 +32736,8 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a237, a169, a236);
   PANDA_ADD(a235, a235, a237);
   PANDA_SUB(a233, a233, a235);
-  PANDA_OUT(lambda, 5, 36, a233);
-  PANDA_OUT(lambda, 6, 36, a188);
+  PANDA_OUT(v_lambda, 5, a233);
+  PANDA_OUT(v_lambda, 6, a188);
   PANDA_MUL(a70, a175, a70);
   PANDA_MUL(a150, a180, a150);
   PANDA_ADD(a70, a70, a150);
@@ -32581,7 +32749,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_ADD(a70, a70, a162);
   PANDA_MUL(a164, a181, a164);
   PANDA_ADD(a70, a70, a164);
-  PANDA_OUT(lambda, 7, 36, a70);
+  PANDA_OUT(v_lambda, 7, a70);
   PANDA_MUL(a70, a175, a177);
   PANDA_MUL(a164, a180, a214);
   PANDA_ADD(a70, a70, a164);
@@ -32593,27 +32761,27 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_ADD(a70, a70, a164);
   PANDA_MUL(a164, a181, a221);
   PANDA_ADD(a70, a70, a164);
-  PANDA_OUT(lambda, 8, 36, a70);
+  PANDA_OUT(v_lambda, 8, a70);
   PANDA_MUL(a164, a181, a222);
   PANDA_MUL(a162, a210, a224);
   PANDA_MUL(a195, a151, a226);
   PANDA_ADD(a162, a162, a195);
   PANDA_SUB(a164, a164, a162);
-  PANDA_OUT(lambda, 9, 36, a164);
+  PANDA_OUT(v_lambda, 9, a164);
   PANDA_MUL(a162, a181, a225);
   PANDA_MUL(a195, a210, a228);
   PANDA_MUL(a204, a151, a230);
   PANDA_ADD(a195, a195, a204);
   PANDA_SUB(a162, a162, a195);
-  PANDA_OUT(lambda, 10, 36, a162);
+  PANDA_OUT(v_lambda, 10, a162);
   PANDA_MUL(a195, a181, a232);
   PANDA_MUL(a204, a210, a234);
   PANDA_MUL(a150, a151, a236);
   PANDA_ADD(a204, a204, a150);
   PANDA_SUB(a195, a195, a204);
-  PANDA_OUT(lambda, 11, 36, a195);
-  PANDA_OUT(lambda, 12, 36, a193);
-  PANDA_OUT(lambda, 13, 36, a70);
+  PANDA_OUT(v_lambda, 11, a195);
+  PANDA_OUT(v_lambda, 12, a193);
+  PANDA_OUT(v_lambda, 13, a70);
   PANDA_MUL(a177, a152, a177);
   PANDA_MUL(a214, a185, a214);
   PANDA_ADD(a177, a177, a214);
@@ -32625,77 +32793,77 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_ADD(a177, a177, a219);
   PANDA_MUL(a221, a220, a221);
   PANDA_ADD(a177, a177, a221);
-  PANDA_OUT(lambda, 14, 36, a177);
+  PANDA_OUT(v_lambda, 14, a177);
   PANDA_MUL(a177, a220, a222);
   PANDA_MUL(a221, a216, a224);
   PANDA_MUL(a219, a218, a226);
   PANDA_ADD(a221, a221, a219);
   PANDA_SUB(a177, a177, a221);
-  PANDA_OUT(lambda, 15, 36, a177);
+  PANDA_OUT(v_lambda, 15, a177);
   PANDA_MUL(a221, a220, a225);
   PANDA_MUL(a219, a216, a228);
   PANDA_MUL(a217, a218, a230);
   PANDA_ADD(a219, a219, a217);
   PANDA_SUB(a221, a221, a219);
-  PANDA_OUT(lambda, 16, 36, a221);
+  PANDA_OUT(v_lambda, 16, a221);
   PANDA_MUL(a219, a220, a232);
   PANDA_MUL(a217, a216, a234);
   PANDA_MUL(a215, a218, a236);
   PANDA_ADD(a217, a217, a215);
   PANDA_SUB(a219, a219, a217);
-  PANDA_OUT(lambda, 17, 36, a219);
-  PANDA_OUT(lambda, 18, 36, a223);
-  PANDA_OUT(lambda, 19, 36, a164);
-  PANDA_OUT(lambda, 20, 36, a177);
+  PANDA_OUT(v_lambda, 17, a219);
+  PANDA_OUT(v_lambda, 18, a223);
+  PANDA_OUT(v_lambda, 19, a164);
+  PANDA_OUT(v_lambda, 20, a177);
   PANDA_MUL(a224, a17, a224);
   PANDA_MUL(a226, a10, a226);
   PANDA_ADD(a224, a224, a226);
   PANDA_MUL(a222, a11, a222);
   PANDA_ADD(a224, a224, a222);
-  PANDA_OUT(lambda, 21, 36, a224);
+  PANDA_OUT(v_lambda, 21, a224);
   PANDA_MUL(a224, a17, a228);
   PANDA_MUL(a222, a10, a230);
   PANDA_ADD(a224, a224, a222);
   PANDA_MUL(a222, a11, a225);
   PANDA_ADD(a224, a224, a222);
-  PANDA_OUT(lambda, 22, 36, a224);
+  PANDA_OUT(v_lambda, 22, a224);
   PANDA_MUL(a222, a17, a234);
   PANDA_MUL(a226, a10, a236);
   PANDA_ADD(a222, a222, a226);
   PANDA_MUL(a226, a11, a232);
   PANDA_ADD(a222, a222, a226);
-  PANDA_OUT(lambda, 23, 36, a222);
-  PANDA_OUT(lambda, 24, 36, a1);
-  PANDA_OUT(lambda, 25, 36, a162);
-  PANDA_OUT(lambda, 26, 36, a221);
-  PANDA_OUT(lambda, 27, 36, a224);
+  PANDA_OUT(v_lambda, 23, a222);
+  PANDA_OUT(v_lambda, 24, a1);
+  PANDA_OUT(v_lambda, 25, a162);
+  PANDA_OUT(v_lambda, 26, a221);
+  PANDA_OUT(v_lambda, 27, a224);
   PANDA_MUL(a228, a175, a228);
   PANDA_MUL(a230, a227, a230);
   PANDA_ADD(a228, a228, a230);
   PANDA_MUL(a225, a0, a225);
   PANDA_ADD(a228, a228, a225);
-  PANDA_OUT(lambda, 28, 36, a228);
+  PANDA_OUT(v_lambda, 28, a228);
   PANDA_MUL(a228, a175, a234);
   PANDA_MUL(a225, a227, a236);
   PANDA_ADD(a228, a228, a225);
   PANDA_MUL(a225, a0, a232);
   PANDA_ADD(a228, a228, a225);
-  PANDA_OUT(lambda, 29, 36, a228);
-  PANDA_OUT(lambda, 30, 36, a233);
-  PANDA_OUT(lambda, 31, 36, a195);
-  PANDA_OUT(lambda, 32, 36, a219);
-  PANDA_OUT(lambda, 33, 36, a222);
-  PANDA_OUT(lambda, 34, 36, a228);
+  PANDA_OUT(v_lambda, 29, a228);
+  PANDA_OUT(v_lambda, 30, a233);
+  PANDA_OUT(v_lambda, 31, a195);
+  PANDA_OUT(v_lambda, 32, a219);
+  PANDA_OUT(v_lambda, 33, a222);
+  PANDA_OUT(v_lambda, 34, a228);
   PANDA_MUL(a234, a152, a234);
   PANDA_MUL(a236, a231, a236);
   PANDA_ADD(a234, a234, a236);
   PANDA_MUL(a232, a229, a232);
   PANDA_ADD(a234, a234, a232);
-  PANDA_OUT(lambda, 35, 36, a234);
-  PANDA_IN(a234, qd, 0, 7);
+  PANDA_OUT(v_lambda, 35, a234);
+  PANDA_IN(a234, v_qd, 0);
   PANDA_MUL(a232, a3, a234);
   PANDA_SET(a236, 0.010254);
-  PANDA_IN(a228, qd, 1, 7);
+  PANDA_IN(a228, v_qd, 1);
   PANDA_MUL(a222, a236, a228);
   PANDA_SET(a219, 0.007962);
   PANDA_MUL(a195, a2, a234);
@@ -32750,7 +32918,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a214, a215, a162);
   PANDA_ADD(a217, a217, a214);
   PANDA_SET(a214, 0.01083);
-  PANDA_IN(a70, qd, 2, 7);
+  PANDA_IN(a70, v_qd, 2);
   PANDA_ADD(a193, a232, a70);
   PANDA_MUL(a214, a214, a193);
   PANDA_ADD(a217, a217, a214);
@@ -32809,7 +32977,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a246, a245, a237);
   PANDA_ADD(a244, a244, a246);
   PANDA_SET(a246, 0.028323);
-  PANDA_IN(a247, qd, 3, 7);
+  PANDA_IN(a247, v_qd, 3);
   PANDA_SUB(a248, a247, a162);
   PANDA_MUL(a246, a246, a248);
   PANDA_ADD(a244, a244, a246);
@@ -32870,7 +33038,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a260, a13, a252);
   PANDA_ADD(a259, a259, a260);
   PANDA_SET(a260, -0.011953);
-  PANDA_IN(a261, qd, 4, 7);
+  PANDA_IN(a261, v_qd, 4);
   PANDA_ADD(a262, a237, a261);
   PANDA_MUL(a263, a260, a262);
   PANDA_SET(a264, -0.038437);
@@ -32934,7 +33102,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a277, a276, a271);
   PANDA_ADD(a275, a275, a277);
   PANDA_SET(a277, 0.005433);
-  PANDA_IN(a278, qd, 5, 7);
+  PANDA_IN(a278, v_qd, 5);
   PANDA_ADD(a279, a266, a278);
   PANDA_MUL(a277, a277, a279);
   PANDA_ADD(a275, a275, a277);
@@ -32991,7 +33159,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a291, a290, a287);
   PANDA_ADD(a289, a289, a291);
   PANDA_SET(a291, 0.006676955556640956);
-  PANDA_IN(a292, qd, 6, 7);
+  PANDA_IN(a292, v_qd, 6);
   PANDA_SUB(a293, a292, a271);
   PANDA_MUL(a291, a291, a293);
   PANDA_ADD(a289, a289, a291);
@@ -33795,7 +33963,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a259, a212, a74);
   PANDA_SUB(a110, a110, a259);
   PANDA_NEG(a110, a110);
-  PANDA_OUT(mu, 0, 6, a110);
+  PANDA_OUT(v_mu, 0, a110);
   PANDA_MUL(a110, a175, a278);
   PANDA_MUL(a259, a180, a292);
   PANDA_SUB(a110, a110, a259);
@@ -33808,7 +33976,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a259, a181, a74);
   PANDA_SUB(a110, a110, a259);
   PANDA_NEG(a110, a110);
-  PANDA_OUT(mu, 1, 6, a110);
+  PANDA_OUT(v_mu, 1, a110);
   PANDA_MUL(a278, a152, a278);
   PANDA_MUL(a292, a185, a292);
   PANDA_SUB(a278, a278, a292);
@@ -33821,28 +33989,28 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a274, a220, a74);
   PANDA_SUB(a278, a278, a274);
   PANDA_NEG(a278, a278);
-  PANDA_OUT(mu, 2, 6, a278);
+  PANDA_OUT(v_mu, 2, a278);
   PANDA_MUL(a278, a17, a201);
   PANDA_MUL(a274, a10, a35);
   PANDA_SUB(a278, a278, a274);
   PANDA_MUL(a274, a11, a74);
   PANDA_SUB(a278, a278, a274);
   PANDA_NEG(a278, a278);
-  PANDA_OUT(mu, 3, 6, a278);
+  PANDA_OUT(v_mu, 3, a278);
   PANDA_MUL(a278, a175, a201);
   PANDA_MUL(a274, a227, a35);
   PANDA_SUB(a278, a278, a274);
   PANDA_MUL(a274, a0, a74);
   PANDA_SUB(a278, a278, a274);
   PANDA_NEG(a278, a278);
-  PANDA_OUT(mu, 4, 6, a278);
+  PANDA_OUT(v_mu, 4, a278);
   PANDA_MUL(a201, a152, a201);
   PANDA_MUL(a35, a231, a35);
   PANDA_SUB(a201, a201, a35);
   PANDA_MUL(a74, a229, a74);
   PANDA_SUB(a201, a201, a74);
   PANDA_NEG(a201, a201);
-  PANDA_OUT(mu, 5, 6, a201);
+  PANDA_OUT(v_mu, 5, a201);
   PANDA_SET(a201, -9.81);
   PANDA_MUL(a74, a201, a2);
   PANDA_SET(a35, 9.81);
@@ -34084,7 +34252,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a212, a212, a202);
   PANDA_SUB(a89, a89, a212);
   PANDA_NEG(a89, a89);
-  PANDA_OUT(p, 0, 6, a89);
+  PANDA_OUT(v_p, 0, a89);
   PANDA_MUL(a89, a175, a82);
   PANDA_MUL(a180, a180, a192);
   PANDA_ADD(a89, a89, a180);
@@ -34097,7 +34265,7 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a181, a181, a202);
   PANDA_SUB(a89, a89, a181);
   PANDA_NEG(a89, a89);
-  PANDA_OUT(p, 1, 6, a89);
+  PANDA_OUT(v_p, 1, a89);
   PANDA_MUL(a82, a152, a82);
   PANDA_MUL(a185, a185, a192);
   PANDA_ADD(a82, a82, a185);
@@ -34110,40 +34278,45 @@ static void panda_dynamics_lanes(const double *q, const double *qd, double *lamb
   PANDA_MUL(a220, a220, a202);
   PANDA_SUB(a82, a82, a220);
   PANDA_NEG(a82, a82);
-  PANDA_OUT(p, 2, 6, a82);
+  PANDA_OUT(v_p, 2, a82);
   PANDA_MUL(a17, a17, a170);
   PANDA_MUL(a10, a10, a200);
   PANDA_SUB(a17, a17, a10);
   PANDA_MUL(a11, a11, a202);
   PANDA_SUB(a17, a17, a11);
   PANDA_NEG(a17, a17);
-  PANDA_OUT(p, 3, 6, a17);
+  PANDA_OUT(v_p, 3, a17);
   PANDA_MUL(a175, a175, a170);
   PANDA_MUL(a227, a227, a200);
   PANDA_SUB(a175, a175, a227);
   PANDA_MUL(a0, a0, a202);
   PANDA_SUB(a175, a175, a0);
   PANDA_NEG(a175, a175);
-  PANDA_OUT(p, 4, 6, a175);
+  PANDA_OUT(v_p, 4, a175);
   PANDA_MUL(a152, a152, a170);
   PANDA_MUL(a231, a231, a200);
   PANDA_SUB(a152, a152, a231);
   PANDA_MUL(a229, a229, a202);
   PANDA_SUB(a152, a152, a229);
   PANDA_NEG(a152, a152);
-  PANDA_OUT(p, 5, 6, a152);
-  PANDA_OUT(pivots, 0, 6, a184);
-  PANDA_OUT(pivots, 1, 6, a186);
-  PANDA_OUT(pivots, 2, 6, a29);
-  PANDA_OUT(pivots, 3, 6, a173);
-  PANDA_OUT(pivots, 4, 6, a199);
-  PANDA_OUT(pivots, 5, 6, a128);
-  PANDA_OUT(omega_diag, 0, 6, a184);
-  PANDA_OUT(omega_diag, 1, 6, a194);
-  PANDA_OUT(omega_diag, 2, 6, a124);
-  PANDA_OUT(omega_diag, 3, 6, a77);
-  PANDA_OUT(omega_diag, 4, 6, a183);
-  PANDA_OUT(omega_diag, 5, 6, a213);
+  PANDA_OUT(v_p, 5, a152);
+  PANDA_OUT(v_pivots, 0, a184);
+  PANDA_OUT(v_pivots, 1, a186);
+  PANDA_OUT(v_pivots, 2, a29);
+  PANDA_OUT(v_pivots, 3, a173);
+  PANDA_OUT(v_pivots, 4, a199);
+  PANDA_OUT(v_pivots, 5, a128);
+  PANDA_OUT(v_omega_diag, 0, a184);
+  PANDA_OUT(v_omega_diag, 1, a194);
+  PANDA_OUT(v_omega_diag, 2, a124);
+  PANDA_OUT(v_omega_diag, 3, a77);
+  PANDA_OUT(v_omega_diag, 4, a183);
+  PANDA_OUT(v_omega_diag, 5, a213);
+  panda_store(lambda, v_lambda, 36);
+  panda_store(mu, v_mu, 6);
+  panda_store(p, v_p, 6);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -34204,6 +34377,7 @@ long panda_dynamics_batch(long count, const double *q, const double *qd, double 
 /* osc_panda_omega on PANDA_LANES robots: 1451 operations per lane. */
 static void panda_omega_lanes(const double *q, double *omega)
 {
+  panda_lanes v_q[7], v_omega[36];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -34212,19 +34386,20 @@ static void panda_omega_lanes(const double *q, double *omega)
   panda_lanes a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   panda_lanes a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   panda_lanes a84;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -34232,7 +34407,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -34241,7 +34416,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -34259,7 +34434,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SET(a23, 0.05034347249);
   PANDA_SET(a24, 0.017527158935000002);
   PANDA_SET(a25, 0.002034439958661797);
-  PANDA_IN(a26, q, 6, 7);
+  PANDA_IN(a26, v_q, 6);
   PANDA_COS(a27, a26);
   PANDA_MUL(a28, a25, a27);
   PANDA_SET(a29, -0.0025736053713382055);
@@ -35438,7 +35613,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a40, a40, a36);
   PANDA_MUL(a36, a40, a11);
   PANDA_SUB(a52, a52, a36);
-  PANDA_OUT(omega, 0, 36, a52);
+  PANDA_OUT(v_omega, 0, a52);
   PANDA_MUL(a52, a0, a3);
   PANDA_MUL(a36, a52, a6);
   PANDA_MUL(a29, a1, a5);
@@ -35470,7 +35645,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a0, a0, a61);
   PANDA_MUL(a61, a40, a0);
   PANDA_SUB(a36, a36, a61);
-  PANDA_OUT(omega, 1, 36, a36);
+  PANDA_OUT(v_omega, 1, a36);
   PANDA_MUL(a61, a3, a8);
   PANDA_MUL(a6, a2, a6);
   PANDA_MUL(a29, a6, a9);
@@ -35496,7 +35671,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a6, a6, a29);
   PANDA_MUL(a40, a40, a6);
   PANDA_SUB(a35, a35, a40);
-  PANDA_OUT(omega, 2, 36, a35);
+  PANDA_OUT(v_omega, 2, a35);
   PANDA_MUL(a40, a42, a79);
   PANDA_SUB(a40, a60, a40);
   PANDA_MUL(a29, a17, a40);
@@ -35584,20 +35759,20 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a53, a53, a72);
   PANDA_MUL(a72, a53, a11);
   PANDA_SUB(a16, a16, a72);
-  PANDA_OUT(omega, 3, 36, a16);
+  PANDA_OUT(v_omega, 3, a16);
   PANDA_MUL(a72, a29, a52);
   PANDA_MUL(a18, a61, a1);
   PANDA_SUB(a72, a72, a18);
   PANDA_MUL(a18, a53, a0);
   PANDA_SUB(a72, a72, a18);
-  PANDA_OUT(omega, 4, 36, a72);
+  PANDA_OUT(v_omega, 4, a72);
   PANDA_MUL(a29, a29, a5);
   PANDA_MUL(a61, a61, a2);
   PANDA_SUB(a29, a29, a61);
   PANDA_MUL(a53, a53, a6);
   PANDA_SUB(a29, a29, a53);
-  PANDA_OUT(omega, 5, 36, a29);
-  PANDA_OUT(omega, 6, 36, a36);
+  PANDA_OUT(v_omega, 5, a29);
+  PANDA_OUT(v_omega, 6, a36);
   PANDA_MUL(a36, a52, a76);
   PANDA_MUL(a53, a1, a4);
   PANDA_SUB(a36, a36, a53);
@@ -35618,13 +35793,13 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a18, a18, a41);
   PANDA_MUL(a41, a18, a0);
   PANDA_SUB(a53, a53, a41);
-  PANDA_OUT(omega, 7, 36, a53);
+  PANDA_OUT(v_omega, 7, a53);
   PANDA_MUL(a36, a36, a5);
   PANDA_MUL(a61, a61, a2);
   PANDA_SUB(a36, a36, a61);
   PANDA_MUL(a18, a18, a6);
   PANDA_SUB(a36, a36, a18);
-  PANDA_OUT(omega, 8, 36, a36);
+  PANDA_OUT(v_omega, 8, a36);
   PANDA_MUL(a18, a52, a40);
   PANDA_MUL(a61, a1, a15);
   PANDA_SUB(a18, a18, a61);
@@ -35645,21 +35820,21 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a41, a41, a69);
   PANDA_MUL(a69, a41, a11);
   PANDA_SUB(a61, a61, a69);
-  PANDA_OUT(omega, 9, 36, a61);
+  PANDA_OUT(v_omega, 9, a61);
   PANDA_MUL(a69, a18, a52);
   PANDA_MUL(a60, a53, a1);
   PANDA_SUB(a69, a69, a60);
   PANDA_MUL(a60, a41, a0);
   PANDA_SUB(a69, a69, a60);
-  PANDA_OUT(omega, 10, 36, a69);
+  PANDA_OUT(v_omega, 10, a69);
   PANDA_MUL(a18, a18, a5);
   PANDA_MUL(a53, a53, a2);
   PANDA_SUB(a18, a18, a53);
   PANDA_MUL(a41, a41, a6);
   PANDA_SUB(a18, a18, a41);
-  PANDA_OUT(omega, 11, 36, a18);
-  PANDA_OUT(omega, 12, 36, a35);
-  PANDA_OUT(omega, 13, 36, a36);
+  PANDA_OUT(v_omega, 11, a18);
+  PANDA_OUT(v_omega, 12, a35);
+  PANDA_OUT(v_omega, 13, a36);
   PANDA_MUL(a76, a5, a76);
   PANDA_MUL(a36, a2, a4);
   PANDA_SUB(a76, a76, a36);
@@ -35680,7 +35855,7 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a46, a46, a63);
   PANDA_MUL(a46, a46, a6);
   PANDA_SUB(a76, a76, a46);
-  PANDA_OUT(omega, 14, 36, a76);
+  PANDA_OUT(v_omega, 14, a76);
   PANDA_MUL(a40, a5, a40);
   PANDA_MUL(a15, a2, a15);
   PANDA_SUB(a40, a40, a15);
@@ -35701,22 +35876,22 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a42, a42, a65);
   PANDA_MUL(a65, a42, a11);
   PANDA_SUB(a83, a83, a65);
-  PANDA_OUT(omega, 15, 36, a83);
+  PANDA_OUT(v_omega, 15, a83);
   PANDA_MUL(a65, a40, a52);
   PANDA_MUL(a47, a56, a1);
   PANDA_SUB(a65, a65, a47);
   PANDA_MUL(a47, a42, a0);
   PANDA_SUB(a65, a65, a47);
-  PANDA_OUT(omega, 16, 36, a65);
+  PANDA_OUT(v_omega, 16, a65);
   PANDA_MUL(a40, a40, a5);
   PANDA_MUL(a56, a56, a2);
   PANDA_SUB(a40, a40, a56);
   PANDA_MUL(a42, a42, a6);
   PANDA_SUB(a40, a40, a42);
-  PANDA_OUT(omega, 17, 36, a40);
-  PANDA_OUT(omega, 18, 36, a16);
-  PANDA_OUT(omega, 19, 36, a61);
-  PANDA_OUT(omega, 20, 36, a83);
+  PANDA_OUT(v_omega, 17, a40);
+  PANDA_OUT(v_omega, 18, a16);
+  PANDA_OUT(v_omega, 19, a61);
+  PANDA_OUT(v_omega, 20, a83);
   PANDA_MUL(a83, a17, a28);
   PANDA_MUL(a61, a10, a79);
   PANDA_SUB(a83, a83, a61);
@@ -35745,23 +35920,23 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a17, a17, a34);
   PANDA_MUL(a11, a17, a11);
   PANDA_SUB(a61, a61, a11);
-  PANDA_OUT(omega, 21, 36, a61);
+  PANDA_OUT(v_omega, 21, a61);
   PANDA_MUL(a61, a83, a52);
   PANDA_MUL(a11, a16, a1);
   PANDA_SUB(a61, a61, a11);
   PANDA_MUL(a11, a17, a0);
   PANDA_SUB(a61, a61, a11);
-  PANDA_OUT(omega, 22, 36, a61);
+  PANDA_OUT(v_omega, 22, a61);
   PANDA_MUL(a83, a83, a5);
   PANDA_MUL(a16, a16, a2);
   PANDA_SUB(a83, a83, a16);
   PANDA_MUL(a17, a17, a6);
   PANDA_SUB(a83, a83, a17);
-  PANDA_OUT(omega, 23, 36, a83);
-  PANDA_OUT(omega, 24, 36, a72);
-  PANDA_OUT(omega, 25, 36, a69);
-  PANDA_OUT(omega, 26, 36, a65);
-  PANDA_OUT(omega, 27, 36, a61);
+  PANDA_OUT(v_omega, 23, a83);
+  PANDA_OUT(v_omega, 24, a72);
+  PANDA_OUT(v_omega, 25, a69);
+  PANDA_OUT(v_omega, 26, a65);
+  PANDA_OUT(v_omega, 27, a61);
   PANDA_MUL(a61, a52, a28);
   PANDA_MUL(a65, a1, a79);
   PANDA_ADD(a61, a61, a65);
@@ -35782,18 +35957,18 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a52, a52, a1);
   PANDA_MUL(a0, a52, a0);
   PANDA_SUB(a65, a65, a0);
-  PANDA_OUT(omega, 28, 36, a65);
+  PANDA_OUT(v_omega, 28, a65);
   PANDA_MUL(a61, a61, a5);
   PANDA_MUL(a69, a69, a2);
   PANDA_SUB(a61, a61, a69);
   PANDA_MUL(a52, a52, a6);
   PANDA_SUB(a61, a61, a52);
-  PANDA_OUT(omega, 29, 36, a61);
-  PANDA_OUT(omega, 30, 36, a29);
-  PANDA_OUT(omega, 31, 36, a18);
-  PANDA_OUT(omega, 32, 36, a40);
-  PANDA_OUT(omega, 33, 36, a83);
-  PANDA_OUT(omega, 34, 36, a61);
+  PANDA_OUT(v_omega, 29, a61);
+  PANDA_OUT(v_omega, 30, a29);
+  PANDA_OUT(v_omega, 31, a18);
+  PANDA_OUT(v_omega, 32, a40);
+  PANDA_OUT(v_omega, 33, a83);
+  PANDA_OUT(v_omega, 34, a61);
   PANDA_MUL(a28, a5, a28);
   PANDA_MUL(a61, a2, a79);
   PANDA_ADD(a28, a28, a61);
@@ -35814,7 +35989,8 @@ static void panda_omega_lanes(const double *q, double *omega)
   PANDA_SUB(a5, a5, a3);
   PANDA_MUL(a5, a5, a6);
   PANDA_SUB(a28, a28, a5);
-  PANDA_OUT(omega, 35, 36, a28);
+  PANDA_OUT(v_omega, 35, a28);
+  panda_store(omega, v_omega, 36);
 }
 #endif
 
@@ -35864,6 +36040,7 @@ long panda_omega_batch(long count, const double *q, double *omega, int *status)
 /* osc_panda_lambda_damped on PANDA_LANES robots: 1604 operations per lane. */
 static void panda_lambda_damped_lanes(const double *q, const double *damping, double *lambda, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_damping[1], v_lambda[36], v_pivots[6], v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -35872,19 +36049,21 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   panda_lanes a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   panda_lanes a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   panda_lanes a84;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_damping, damping, 1);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -35892,7 +36071,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -35901,7 +36080,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -35920,7 +36099,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_SET(a24, 0.05034347249);
   PANDA_SET(a25, 0.017527158935000002);
   PANDA_SET(a26, 0.002034439958661797);
-  PANDA_IN(a27, q, 6, 7);
+  PANDA_IN(a27, v_q, 6);
   PANDA_COS(a28, a27);
   PANDA_MUL(a29, a26, a28);
   PANDA_SET(a30, -0.0025736053713382055);
@@ -37026,7 +37205,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_ADD(a58, a58, a35);
   PANDA_MUL(a35, a23, a58);
   PANDA_SUB(a19, a19, a35);
-  PANDA_IN(a35, damping, 0, 1);
+  PANDA_IN(a35, v_damping, 0);
   PANDA_ADD(a46, a19, a35);
   PANDA_ADD(a46, a46, a35);
   PANDA_FABS(a42, a19);
@@ -37324,7 +37503,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_MUL(a33, a38, a7);
   PANDA_MUL(a33, a38, a33);
   PANDA_ADD(a52, a52, a33);
-  PANDA_OUT(lambda, 0, 36, a52);
+  PANDA_OUT(v_lambda, 0, a52);
   PANDA_MUL(a52, a0, a3);
   PANDA_MUL(a33, a52, a6);
   PANDA_MUL(a34, a1, a5);
@@ -37395,7 +37574,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_MUL(a50, a80, a7);
   PANDA_MUL(a28, a38, a50);
   PANDA_ADD(a31, a31, a28);
-  PANDA_OUT(lambda, 1, 36, a31);
+  PANDA_OUT(v_lambda, 1, a31);
   PANDA_MUL(a28, a3, a8);
   PANDA_MUL(a6, a2, a6);
   PANDA_MUL(a24, a6, a9);
@@ -37460,7 +37639,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_MUL(a77, a53, a7);
   PANDA_MUL(a4, a38, a77);
   PANDA_ADD(a3, a3, a4);
-  PANDA_OUT(lambda, 2, 36, a3);
+  PANDA_OUT(v_lambda, 2, a3);
   PANDA_MUL(a4, a55, a17);
   PANDA_MUL(a54, a78, a17);
   PANDA_ADD(a10, a10, a54);
@@ -37475,7 +37654,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_MUL(a24, a59, a40);
   PANDA_ADD(a61, a61, a24);
   PANDA_SUB(a54, a54, a61);
-  PANDA_OUT(lambda, 3, 36, a54);
+  PANDA_OUT(v_lambda, 3, a54);
   PANDA_MUL(a61, a55, a52);
   PANDA_MUL(a24, a78, a52);
   PANDA_SUB(a24, a24, a1);
@@ -37490,7 +37669,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_MUL(a28, a59, a73);
   PANDA_ADD(a16, a16, a28);
   PANDA_SUB(a1, a1, a16);
-  PANDA_OUT(lambda, 4, 36, a1);
+  PANDA_OUT(v_lambda, 4, a1);
   PANDA_MUL(a55, a55, a5);
   PANDA_MUL(a78, a78, a5);
   PANDA_SUB(a78, a78, a2);
@@ -37505,8 +37684,8 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_MUL(a59, a59, a70);
   PANDA_ADD(a22, a22, a59);
   PANDA_SUB(a38, a38, a22);
-  PANDA_OUT(lambda, 5, 36, a38);
-  PANDA_OUT(lambda, 6, 36, a31);
+  PANDA_OUT(v_lambda, 5, a38);
+  PANDA_OUT(v_lambda, 6, a31);
   PANDA_MUL(a33, a52, a33);
   PANDA_MUL(a20, a34, a20);
   PANDA_ADD(a33, a33, a20);
@@ -37518,7 +37697,7 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_ADD(a33, a33, a45);
   PANDA_MUL(a50, a80, a50);
   PANDA_ADD(a33, a33, a50);
-  PANDA_OUT(lambda, 7, 36, a33);
+  PANDA_OUT(v_lambda, 7, a33);
   PANDA_MUL(a33, a52, a42);
   PANDA_MUL(a34, a34, a23);
   PANDA_ADD(a33, a33, a34);
@@ -37530,27 +37709,27 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_ADD(a33, a33, a35);
   PANDA_MUL(a35, a80, a77);
   PANDA_ADD(a33, a33, a35);
-  PANDA_OUT(lambda, 8, 36, a33);
+  PANDA_OUT(v_lambda, 8, a33);
   PANDA_MUL(a35, a80, a4);
   PANDA_MUL(a34, a48, a44);
   PANDA_MUL(a50, a69, a40);
   PANDA_ADD(a34, a34, a50);
   PANDA_SUB(a35, a35, a34);
-  PANDA_OUT(lambda, 9, 36, a35);
+  PANDA_OUT(v_lambda, 9, a35);
   PANDA_MUL(a34, a80, a61);
   PANDA_MUL(a50, a48, a15);
   PANDA_MUL(a45, a69, a73);
   PANDA_ADD(a50, a50, a45);
   PANDA_SUB(a34, a34, a50);
-  PANDA_OUT(lambda, 10, 36, a34);
+  PANDA_OUT(v_lambda, 10, a34);
   PANDA_MUL(a80, a80, a7);
   PANDA_MUL(a48, a48, a81);
   PANDA_MUL(a69, a69, a70);
   PANDA_ADD(a48, a48, a69);
   PANDA_SUB(a80, a80, a48);
-  PANDA_OUT(lambda, 11, 36, a80);
-  PANDA_OUT(lambda, 12, 36, a3);
-  PANDA_OUT(lambda, 13, 36, a33);
+  PANDA_OUT(v_lambda, 11, a80);
+  PANDA_OUT(v_lambda, 12, a3);
+  PANDA_OUT(v_lambda, 13, a33);
   PANDA_MUL(a42, a5, a42);
   PANDA_MUL(a56, a56, a23);
   PANDA_ADD(a42, a42, a56);
@@ -37562,85 +37741,88 @@ static void panda_lambda_damped_lanes(const double *q, const double *damping, do
   PANDA_ADD(a42, a42, a49);
   PANDA_MUL(a77, a53, a77);
   PANDA_ADD(a42, a42, a77);
-  PANDA_OUT(lambda, 14, 36, a42);
+  PANDA_OUT(v_lambda, 14, a42);
   PANDA_MUL(a42, a53, a4);
   PANDA_MUL(a77, a66, a44);
   PANDA_MUL(a49, a21, a40);
   PANDA_ADD(a77, a77, a49);
   PANDA_SUB(a42, a42, a77);
-  PANDA_OUT(lambda, 15, 36, a42);
+  PANDA_OUT(v_lambda, 15, a42);
   PANDA_MUL(a77, a53, a61);
   PANDA_MUL(a49, a66, a15);
   PANDA_MUL(a26, a21, a73);
   PANDA_ADD(a49, a49, a26);
   PANDA_SUB(a77, a77, a49);
-  PANDA_OUT(lambda, 16, 36, a77);
+  PANDA_OUT(v_lambda, 16, a77);
   PANDA_MUL(a53, a53, a7);
   PANDA_MUL(a66, a66, a81);
   PANDA_MUL(a21, a21, a70);
   PANDA_ADD(a66, a66, a21);
   PANDA_SUB(a53, a53, a66);
-  PANDA_OUT(lambda, 17, 36, a53);
-  PANDA_OUT(lambda, 18, 36, a54);
-  PANDA_OUT(lambda, 19, 36, a35);
-  PANDA_OUT(lambda, 20, 36, a42);
+  PANDA_OUT(v_lambda, 17, a53);
+  PANDA_OUT(v_lambda, 18, a54);
+  PANDA_OUT(v_lambda, 19, a35);
+  PANDA_OUT(v_lambda, 20, a42);
   PANDA_MUL(a44, a17, a44);
   PANDA_MUL(a40, a10, a40);
   PANDA_ADD(a44, a44, a40);
   PANDA_MUL(a4, a11, a4);
   PANDA_ADD(a44, a44, a4);
-  PANDA_OUT(lambda, 21, 36, a44);
+  PANDA_OUT(v_lambda, 21, a44);
   PANDA_MUL(a44, a17, a15);
   PANDA_MUL(a4, a10, a73);
   PANDA_ADD(a44, a44, a4);
   PANDA_MUL(a4, a11, a61);
   PANDA_ADD(a44, a44, a4);
-  PANDA_OUT(lambda, 22, 36, a44);
+  PANDA_OUT(v_lambda, 22, a44);
   PANDA_MUL(a17, a17, a81);
   PANDA_MUL(a10, a10, a70);
   PANDA_ADD(a17, a17, a10);
   PANDA_MUL(a11, a11, a7);
   PANDA_ADD(a17, a17, a11);
-  PANDA_OUT(lambda, 23, 36, a17);
-  PANDA_OUT(lambda, 24, 36, a1);
-  PANDA_OUT(lambda, 25, 36, a34);
-  PANDA_OUT(lambda, 26, 36, a77);
-  PANDA_OUT(lambda, 27, 36, a44);
+  PANDA_OUT(v_lambda, 23, a17);
+  PANDA_OUT(v_lambda, 24, a1);
+  PANDA_OUT(v_lambda, 25, a34);
+  PANDA_OUT(v_lambda, 26, a77);
+  PANDA_OUT(v_lambda, 27, a44);
   PANDA_MUL(a15, a52, a15);
   PANDA_MUL(a73, a24, a73);
   PANDA_ADD(a15, a15, a73);
   PANDA_MUL(a61, a0, a61);
   PANDA_ADD(a15, a15, a61);
-  PANDA_OUT(lambda, 28, 36, a15);
+  PANDA_OUT(v_lambda, 28, a15);
   PANDA_MUL(a52, a52, a81);
   PANDA_MUL(a24, a24, a70);
   PANDA_ADD(a52, a52, a24);
   PANDA_MUL(a0, a0, a7);
   PANDA_ADD(a52, a52, a0);
-  PANDA_OUT(lambda, 29, 36, a52);
-  PANDA_OUT(lambda, 30, 36, a38);
-  PANDA_OUT(lambda, 31, 36, a80);
-  PANDA_OUT(lambda, 32, 36, a53);
-  PANDA_OUT(lambda, 33, 36, a17);
-  PANDA_OUT(lambda, 34, 36, a52);
+  PANDA_OUT(v_lambda, 29, a52);
+  PANDA_OUT(v_lambda, 30, a38);
+  PANDA_OUT(v_lambda, 31, a80);
+  PANDA_OUT(v_lambda, 32, a53);
+  PANDA_OUT(v_lambda, 33, a17);
+  PANDA_OUT(v_lambda, 34, a52);
   PANDA_MUL(a5, a5, a81);
   PANDA_MUL(a78, a78, a70);
   PANDA_ADD(a5, a5, a78);
   PANDA_MUL(a6, a6, a7);
   PANDA_ADD(a5, a5, a6);
-  PANDA_OUT(lambda, 35, 36, a5);
-  PANDA_OUT(pivots, 0, 6, a46);
-  PANDA_OUT(pivots, 1, 6, a68);
-  PANDA_OUT(pivots, 2, 6, a30);
-  PANDA_OUT(pivots, 3, 6, a82);
-  PANDA_OUT(pivots, 4, 6, a39);
-  PANDA_OUT(pivots, 5, 6, a18);
-  PANDA_OUT(omega_diag, 0, 6, a19);
-  PANDA_OUT(omega_diag, 1, 6, a51);
-  PANDA_OUT(omega_diag, 2, 6, a63);
-  PANDA_OUT(omega_diag, 3, 6, a29);
-  PANDA_OUT(omega_diag, 4, 6, a58);
-  PANDA_OUT(omega_diag, 5, 6, a76);
+  PANDA_OUT(v_lambda, 35, a5);
+  PANDA_OUT(v_pivots, 0, a46);
+  PANDA_OUT(v_pivots, 1, a68);
+  PANDA_OUT(v_pivots, 2, a30);
+  PANDA_OUT(v_pivots, 3, a82);
+  PANDA_OUT(v_pivots, 4, a39);
+  PANDA_OUT(v_pivots, 5, a18);
+  PANDA_OUT(v_omega_diag, 0, a19);
+  PANDA_OUT(v_omega_diag, 1, a51);
+  PANDA_OUT(v_omega_diag, 2, a63);
+  PANDA_OUT(v_omega_diag, 3, a29);
+  PANDA_OUT(v_omega_diag, 4, a58);
+  PANDA_OUT(v_omega_diag, 5, a76);
+  panda_store(lambda, v_lambda, 36);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -37696,6 +37878,8 @@ long panda_lambda_damped_batch(long count, const double *q, const double *dampin
 /* osc_panda_dynamics_damped on PANDA_LANES robots: 2958 operations per lane. */
 static void panda_dynamics_damped_lanes(const double *q, const double *qd, const double *damping, double *lambda, double *mu, double *p, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_qd[7], v_damping[1], v_lambda[36], v_mu[6], v_p[6];
+  panda_lanes v_pivots[6], v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -37722,19 +37906,22 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   panda_lanes a276, a277, a278, a279, a280, a281, a282, a283, a284, a285, a286, a287;
   panda_lanes a288, a289, a290, a291, a292, a293, a294, a295, a296, a297, a298, a299;
   panda_lanes a300, a301, a302, a303, a304, a305, a306, a307;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_qd, qd, 7);
+  panda_load(v_damping, damping, 1);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -37742,7 +37929,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -37751,7 +37938,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -37770,7 +37957,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_SET(a24, 0.05034347249);
   PANDA_SET(a25, 0.017527158935000002);
   PANDA_SET(a26, 0.002034439958661797);
-  PANDA_IN(a27, q, 6, 7);
+  PANDA_IN(a27, v_q, 6);
   PANDA_COS(a28, a27);
   PANDA_MUL(a29, a26, a28);
   PANDA_SET(a30, -0.0025736053713382055);
@@ -38876,7 +39063,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_ADD(a183, a183, a35);
   PANDA_MUL(a82, a186, a183);
   PANDA_SUB(a184, a184, a82);
-  PANDA_IN(a82, damping, 0, 1);
+  PANDA_IN(a82, v_damping, 0);
   PANDA_ADD(a175, a184, a82);
   PANDA_ADD(a175, a175, a82);
   PANDA_FABS(a174, a184);
@@ -39174,7 +39361,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a150, a214, a7);
   PANDA_MUL(a150, a214, a150);
   PANDA_ADD(a171, a171, a150);
-  PANDA_OUT(lambda, 0, 36, a171);
+  PANDA_OUT(v_lambda, 0, a171);
   PANDA_MUL(a171, a0, a3);
   PANDA_MUL(a150, a171, a6);
   PANDA_MUL(a82, a1, a5);
@@ -39245,7 +39432,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a76, a166, a7);
   PANDA_MUL(a164, a214, a76);
   PANDA_ADD(a180, a180, a164);
-  PANDA_OUT(lambda, 1, 36, a180);
+  PANDA_OUT(v_lambda, 1, a180);
   PANDA_MUL(a164, a3, a8);
   PANDA_MUL(a185, a2, a6);
   PANDA_MUL(a179, a185, a9);
@@ -39310,7 +39497,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a222, a221, a7);
   PANDA_MUL(a223, a214, a222);
   PANDA_ADD(a177, a177, a223);
-  PANDA_OUT(lambda, 2, 36, a177);
+  PANDA_OUT(v_lambda, 2, a177);
   PANDA_MUL(a223, a173, a17);
   PANDA_MUL(a224, a200, a17);
   PANDA_ADD(a10, a10, a224);
@@ -39325,7 +39512,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a228, a142, a227);
   PANDA_ADD(a226, a226, a228);
   PANDA_SUB(a224, a224, a226);
-  PANDA_OUT(lambda, 3, 36, a224);
+  PANDA_OUT(v_lambda, 3, a224);
   PANDA_MUL(a226, a173, a171);
   PANDA_MUL(a228, a200, a171);
   PANDA_SUB(a228, a228, a1);
@@ -39340,7 +39527,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a232, a142, a231);
   PANDA_ADD(a230, a230, a232);
   PANDA_SUB(a1, a1, a230);
-  PANDA_OUT(lambda, 4, 36, a1);
+  PANDA_OUT(v_lambda, 4, a1);
   PANDA_MUL(a230, a173, a178);
   PANDA_MUL(a232, a200, a178);
   PANDA_SUB(a232, a232, a168);
@@ -39355,8 +39542,8 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a238, a142, a237);
   PANDA_ADD(a236, a236, a238);
   PANDA_SUB(a234, a234, a236);
-  PANDA_OUT(lambda, 5, 36, a234);
-  PANDA_OUT(lambda, 6, 36, a180);
+  PANDA_OUT(v_lambda, 5, a234);
+  PANDA_OUT(v_lambda, 6, a180);
   PANDA_MUL(a150, a171, a150);
   PANDA_MUL(a14, a82, a14);
   PANDA_ADD(a150, a150, a14);
@@ -39368,7 +39555,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_ADD(a150, a150, a195);
   PANDA_MUL(a76, a166, a76);
   PANDA_ADD(a150, a150, a76);
-  PANDA_OUT(lambda, 7, 36, a150);
+  PANDA_OUT(v_lambda, 7, a150);
   PANDA_MUL(a150, a171, a152);
   PANDA_MUL(a76, a82, a193);
   PANDA_ADD(a150, a150, a76);
@@ -39380,27 +39567,27 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_ADD(a150, a150, a76);
   PANDA_MUL(a76, a166, a222);
   PANDA_ADD(a150, a150, a76);
-  PANDA_OUT(lambda, 8, 36, a150);
+  PANDA_OUT(v_lambda, 8, a150);
   PANDA_MUL(a76, a166, a223);
   PANDA_MUL(a195, a206, a225);
   PANDA_MUL(a212, a197, a227);
   PANDA_ADD(a195, a195, a212);
   PANDA_SUB(a76, a76, a195);
-  PANDA_OUT(lambda, 9, 36, a76);
+  PANDA_OUT(v_lambda, 9, a76);
   PANDA_MUL(a195, a166, a226);
   PANDA_MUL(a212, a206, a229);
   PANDA_MUL(a188, a197, a231);
   PANDA_ADD(a212, a212, a188);
   PANDA_SUB(a195, a195, a212);
-  PANDA_OUT(lambda, 10, 36, a195);
+  PANDA_OUT(v_lambda, 10, a195);
   PANDA_MUL(a212, a166, a233);
   PANDA_MUL(a188, a206, a235);
   PANDA_MUL(a14, a197, a237);
   PANDA_ADD(a188, a188, a14);
   PANDA_SUB(a212, a212, a188);
-  PANDA_OUT(lambda, 11, 36, a212);
-  PANDA_OUT(lambda, 12, 36, a177);
-  PANDA_OUT(lambda, 13, 36, a150);
+  PANDA_OUT(v_lambda, 11, a212);
+  PANDA_OUT(v_lambda, 12, a177);
+  PANDA_OUT(v_lambda, 13, a150);
   PANDA_MUL(a152, a178, a152);
   PANDA_MUL(a193, a164, a193);
   PANDA_ADD(a152, a152, a193);
@@ -39412,77 +39599,77 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_ADD(a152, a152, a220);
   PANDA_MUL(a222, a221, a222);
   PANDA_ADD(a152, a152, a222);
-  PANDA_OUT(lambda, 14, 36, a152);
+  PANDA_OUT(v_lambda, 14, a152);
   PANDA_MUL(a152, a221, a223);
   PANDA_MUL(a222, a217, a225);
   PANDA_MUL(a220, a219, a227);
   PANDA_ADD(a222, a222, a220);
   PANDA_SUB(a152, a152, a222);
-  PANDA_OUT(lambda, 15, 36, a152);
+  PANDA_OUT(v_lambda, 15, a152);
   PANDA_MUL(a222, a221, a226);
   PANDA_MUL(a220, a217, a229);
   PANDA_MUL(a218, a219, a231);
   PANDA_ADD(a220, a220, a218);
   PANDA_SUB(a222, a222, a220);
-  PANDA_OUT(lambda, 16, 36, a222);
+  PANDA_OUT(v_lambda, 16, a222);
   PANDA_MUL(a220, a221, a233);
   PANDA_MUL(a218, a217, a235);
   PANDA_MUL(a216, a219, a237);
   PANDA_ADD(a218, a218, a216);
   PANDA_SUB(a220, a220, a218);
-  PANDA_OUT(lambda, 17, 36, a220);
-  PANDA_OUT(lambda, 18, 36, a224);
-  PANDA_OUT(lambda, 19, 36, a76);
-  PANDA_OUT(lambda, 20, 36, a152);
+  PANDA_OUT(v_lambda, 17, a220);
+  PANDA_OUT(v_lambda, 18, a224);
+  PANDA_OUT(v_lambda, 19, a76);
+  PANDA_OUT(v_lambda, 20, a152);
   PANDA_MUL(a225, a17, a225);
   PANDA_MUL(a227, a10, a227);
   PANDA_ADD(a225, a225, a227);
   PANDA_MUL(a223, a11, a223);
   PANDA_ADD(a225, a225, a223);
-  PANDA_OUT(lambda, 21, 36, a225);
+  PANDA_OUT(v_lambda, 21, a225);
   PANDA_MUL(a225, a17, a229);
   PANDA_MUL(a223, a10, a231);
   PANDA_ADD(a225, a225, a223);
   PANDA_MUL(a223, a11, a226);
   PANDA_ADD(a225, a225, a223);
-  PANDA_OUT(lambda, 22, 36, a225);
+  PANDA_OUT(v_lambda, 22, a225);
   PANDA_MUL(a223, a17, a235);
   PANDA_MUL(a227, a10, a237);
   PANDA_ADD(a223, a223, a227);
   PANDA_MUL(a227, a11, a233);
   PANDA_ADD(a223, a223, a227);
-  PANDA_OUT(lambda, 23, 36, a223);
-  PANDA_OUT(lambda, 24, 36, a1);
-  PANDA_OUT(lambda, 25, 36, a195);
-  PANDA_OUT(lambda, 26, 36, a222);
-  PANDA_OUT(lambda, 27, 36, a225);
+  PANDA_OUT(v_lambda, 23, a223);
+  PANDA_OUT(v_lambda, 24, a1);
+  PANDA_OUT(v_lambda, 25, a195);
+  PANDA_OUT(v_lambda, 26, a222);
+  PANDA_OUT(v_lambda, 27, a225);
   PANDA_MUL(a229, a171, a229);
   PANDA_MUL(a231, a228, a231);
   PANDA_ADD(a229, a229, a231);
   PANDA_MUL(a226, a0, a226);
   PANDA_ADD(a229, a229, a226);
-  PANDA_OUT(lambda, 28, 36, a229);
+  PANDA_OUT(v_lambda, 28, a229);
   PANDA_MUL(a229, a171, a235);
   PANDA_MUL(a226, a228, a237);
   PANDA_ADD(a229, a229, a226);
   PANDA_MUL(a226, a0, a233);
   PANDA_ADD(a229, a229, a226);
-  PANDA_OUT(lambda, 29, 36, a229);
-  PANDA_OUT(lambda, 30, 36, a234);
-  PANDA_OUT(lambda, 31, 36, a212);
-  PANDA_OUT(lambda, 32, 36, a220);
-  PANDA_OUT(lambda, 33, 36, a223);
-  PANDA_OUT(lambda, 34, 36, a229);
+  PANDA_OUT(v_lambda, 29, a229);
+  PANDA_OUT(v_lambda, 30, a234);
+  PANDA_OUT(v_lambda, 31, a212);
+  PANDA_OUT(v_lambda, 32, a220);
+  PANDA_OUT(v_lambda, 33, a223);
+  PANDA_OUT(v_lambda, 34, a229);
   PANDA_MUL(a235, a178, a235);
   PANDA_MUL(a237, a232, a237);
   PANDA_ADD(a235, a235, a237);
   PANDA_MUL(a233, a230, a233);
   PANDA_ADD(a235, a235, a233);
-  PANDA_OUT(lambda, 35, 36, a235);
-  PANDA_IN(a235, qd, 0, 7);
+  PANDA_OUT(v_lambda, 35, a235);
+  PANDA_IN(a235, v_qd, 0);
   PANDA_MUL(a233, a3, a235);
   PANDA_SET(a237, 0.010254);
-  PANDA_IN(a229, qd, 1, 7);
+  PANDA_IN(a229, v_qd, 1);
   PANDA_MUL(a223, a237, a229);
   PANDA_SET(a220, 0.007962);
   PANDA_MUL(a212, a2, a235);
@@ -39537,7 +39724,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a193, a216, a195);
   PANDA_ADD(a218, a218, a193);
   PANDA_SET(a193, 0.01083);
-  PANDA_IN(a150, qd, 2, 7);
+  PANDA_IN(a150, v_qd, 2);
   PANDA_ADD(a177, a233, a150);
   PANDA_MUL(a193, a193, a177);
   PANDA_ADD(a218, a218, a193);
@@ -39596,7 +39783,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a247, a246, a238);
   PANDA_ADD(a245, a245, a247);
   PANDA_SET(a247, 0.028323);
-  PANDA_IN(a248, qd, 3, 7);
+  PANDA_IN(a248, v_qd, 3);
   PANDA_SUB(a249, a248, a195);
   PANDA_MUL(a247, a247, a249);
   PANDA_ADD(a245, a245, a247);
@@ -39657,7 +39844,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a261, a13, a253);
   PANDA_ADD(a260, a260, a261);
   PANDA_SET(a261, -0.011953);
-  PANDA_IN(a262, qd, 4, 7);
+  PANDA_IN(a262, v_qd, 4);
   PANDA_ADD(a263, a238, a262);
   PANDA_MUL(a264, a261, a263);
   PANDA_SET(a265, -0.038437);
@@ -39721,7 +39908,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a278, a277, a272);
   PANDA_ADD(a276, a276, a278);
   PANDA_SET(a278, 0.005433);
-  PANDA_IN(a279, qd, 5, 7);
+  PANDA_IN(a279, v_qd, 5);
   PANDA_ADD(a280, a267, a279);
   PANDA_MUL(a278, a278, a280);
   PANDA_ADD(a276, a276, a278);
@@ -39778,7 +39965,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a292, a291, a288);
   PANDA_ADD(a290, a290, a292);
   PANDA_SET(a292, 0.006676955556640956);
-  PANDA_IN(a293, qd, 6, 7);
+  PANDA_IN(a293, v_qd, 6);
   PANDA_SUB(a294, a293, a272);
   PANDA_MUL(a292, a292, a294);
   PANDA_ADD(a290, a290, a292);
@@ -40582,7 +40769,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a260, a214, a74);
   PANDA_SUB(a110, a110, a260);
   PANDA_NEG(a110, a110);
-  PANDA_OUT(mu, 0, 6, a110);
+  PANDA_OUT(v_mu, 0, a110);
   PANDA_MUL(a110, a171, a279);
   PANDA_MUL(a260, a82, a293);
   PANDA_SUB(a110, a110, a260);
@@ -40595,7 +40782,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a260, a166, a74);
   PANDA_SUB(a110, a110, a260);
   PANDA_NEG(a110, a110);
-  PANDA_OUT(mu, 1, 6, a110);
+  PANDA_OUT(v_mu, 1, a110);
   PANDA_MUL(a279, a178, a279);
   PANDA_MUL(a293, a164, a293);
   PANDA_SUB(a279, a279, a293);
@@ -40608,28 +40795,28 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a275, a221, a74);
   PANDA_SUB(a279, a279, a275);
   PANDA_NEG(a279, a279);
-  PANDA_OUT(mu, 2, 6, a279);
+  PANDA_OUT(v_mu, 2, a279);
   PANDA_MUL(a279, a17, a203);
   PANDA_MUL(a275, a10, a35);
   PANDA_SUB(a279, a279, a275);
   PANDA_MUL(a275, a11, a74);
   PANDA_SUB(a279, a279, a275);
   PANDA_NEG(a279, a279);
-  PANDA_OUT(mu, 3, 6, a279);
+  PANDA_OUT(v_mu, 3, a279);
   PANDA_MUL(a279, a171, a203);
   PANDA_MUL(a275, a228, a35);
   PANDA_SUB(a279, a279, a275);
   PANDA_MUL(a275, a0, a74);
   PANDA_SUB(a279, a279, a275);
   PANDA_NEG(a279, a279);
-  PANDA_OUT(mu, 4, 6, a279);
+  PANDA_OUT(v_mu, 4, a279);
   PANDA_MUL(a203, a178, a203);
   PANDA_MUL(a35, a232, a35);
   PANDA_SUB(a203, a203, a35);
   PANDA_MUL(a74, a230, a74);
   PANDA_SUB(a203, a203, a74);
   PANDA_NEG(a203, a203);
-  PANDA_OUT(mu, 5, 6, a203);
+  PANDA_OUT(v_mu, 5, a203);
   PANDA_SET(a203, -9.81);
   PANDA_MUL(a74, a203, a2);
   PANDA_SET(a35, 9.81);
@@ -40871,7 +41058,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a214, a214, a204);
   PANDA_SUB(a89, a89, a214);
   PANDA_NEG(a89, a89);
-  PANDA_OUT(p, 0, 6, a89);
+  PANDA_OUT(v_p, 0, a89);
   PANDA_MUL(a89, a171, a174);
   PANDA_MUL(a82, a82, a186);
   PANDA_ADD(a89, a89, a82);
@@ -40884,7 +41071,7 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a166, a166, a204);
   PANDA_SUB(a89, a89, a166);
   PANDA_NEG(a89, a89);
-  PANDA_OUT(p, 1, 6, a89);
+  PANDA_OUT(v_p, 1, a89);
   PANDA_MUL(a174, a178, a174);
   PANDA_MUL(a164, a164, a186);
   PANDA_ADD(a174, a174, a164);
@@ -40897,40 +41084,45 @@ static void panda_dynamics_damped_lanes(const double *q, const double *qd, const
   PANDA_MUL(a221, a221, a204);
   PANDA_SUB(a174, a174, a221);
   PANDA_NEG(a174, a174);
-  PANDA_OUT(p, 2, 6, a174);
+  PANDA_OUT(v_p, 2, a174);
   PANDA_MUL(a17, a17, a70);
   PANDA_MUL(a10, a10, a201);
   PANDA_SUB(a17, a17, a10);
   PANDA_MUL(a11, a11, a204);
   PANDA_SUB(a17, a17, a11);
   PANDA_NEG(a17, a17);
-  PANDA_OUT(p, 3, 6, a17);
+  PANDA_OUT(v_p, 3, a17);
   PANDA_MUL(a171, a171, a70);
   PANDA_MUL(a228, a228, a201);
   PANDA_SUB(a171, a171, a228);
   PANDA_MUL(a0, a0, a204);
   PANDA_SUB(a171, a171, a0);
   PANDA_NEG(a171, a171);
-  PANDA_OUT(p, 4, 6, a171);
+  PANDA_OUT(v_p, 4, a171);
   PANDA_MUL(a178, a178, a70);
   PANDA_MUL(a232, a232, a201);
   PANDA_SUB(a178, a178, a232);
   PANDA_MUL(a230, a230, a204);
   PANDA_SUB(a178, a178, a230);
   PANDA_NEG(a178, a178);
-  PANDA_OUT(p, 5, 6, a178);
-  PANDA_OUT(pivots, 0, 6, a175);
-  PANDA_OUT(pivots, 1, 6, a192);
-  PANDA_OUT(pivots, 2, 6, a47);
-  PANDA_OUT(pivots, 3, 6, a33);
-  PANDA_OUT(pivots, 4, 6, a202);
-  PANDA_OUT(pivots, 5, 6, a128);
-  PANDA_OUT(omega_diag, 0, 6, a184);
-  PANDA_OUT(omega_diag, 1, 6, a194);
-  PANDA_OUT(omega_diag, 2, 6, a124);
-  PANDA_OUT(omega_diag, 3, 6, a77);
-  PANDA_OUT(omega_diag, 4, 6, a183);
-  PANDA_OUT(omega_diag, 5, 6, a215);
+  PANDA_OUT(v_p, 5, a178);
+  PANDA_OUT(v_pivots, 0, a175);
+  PANDA_OUT(v_pivots, 1, a192);
+  PANDA_OUT(v_pivots, 2, a47);
+  PANDA_OUT(v_pivots, 3, a33);
+  PANDA_OUT(v_pivots, 4, a202);
+  PANDA_OUT(v_pivots, 5, a128);
+  PANDA_OUT(v_omega_diag, 0, a184);
+  PANDA_OUT(v_omega_diag, 1, a194);
+  PANDA_OUT(v_omega_diag, 2, a124);
+  PANDA_OUT(v_omega_diag, 3, a77);
+  PANDA_OUT(v_omega_diag, 4, a183);
+  PANDA_OUT(v_omega_diag, 5, a215);
+  panda_store(lambda, v_lambda, 36);
+  panda_store(mu, v_mu, 6);
+  panda_store(p, v_p, 6);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -40994,6 +41186,8 @@ long panda_dynamics_damped_batch(long count, const double *q, const double *qd, 
 /* osc_panda_osc on PANDA_LANES robots: 2558 operations per lane. */
 static void panda_osc_lanes(const double *q, const double *qd, const double *a_des, const double *tau0, double *tau, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_qd[7], v_a_des[6], v_tau0[7], v_tau[7], v_pivots[6];
+  panda_lanes v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -41017,18 +41211,22 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   panda_lanes a240, a241, a242, a243, a244, a245, a246, a247, a248, a249, a250, a251;
   panda_lanes a252, a253, a254, a255, a256, a257, a258, a259, a260, a261, a262, a263;
   panda_lanes a264, a265, a266, a267, a268, a269, a270, a271, a272, a273;
-  PANDA_IN(a0, tau0, 0, 7);
-  PANDA_IN(a1, q, 1, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_qd, qd, 7);
+  panda_load(v_a_des, a_des, 6);
+  panda_load(v_tau0, tau0, 7);
+  PANDA_IN(a0, v_tau0, 0);
+  PANDA_IN(a1, v_q, 1);
   PANDA_SIN(a2, a1);
-  PANDA_IN(a3, q, 2, 7);
+  PANDA_IN(a3, v_q, 2);
   PANDA_COS(a4, a3);
-  PANDA_IN(a5, q, 3, 7);
+  PANDA_IN(a5, v_q, 3);
   PANDA_COS(a6, a5);
-  PANDA_IN(a7, q, 4, 7);
+  PANDA_IN(a7, v_q, 4);
   PANDA_COS(a8, a7);
-  PANDA_IN(a9, q, 5, 7);
+  PANDA_IN(a9, v_q, 5);
   PANDA_COS(a10, a9);
-  PANDA_IN(a11, q, 0, 7);
+  PANDA_IN(a11, v_q, 0);
   PANDA_COS(a12, a11);
   PANDA_COS(a1, a1);
   PANDA_MUL(a13, a12, a1);
@@ -41056,7 +41254,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_SIN(a9, a9);
   PANDA_MUL(a14, a16, a9);
   PANDA_ADD(a18, a18, a14);
-  PANDA_IN(a14, a_des, 3, 6);
+  PANDA_IN(a14, v_a_des, 3);
   PANDA_MUL(a19, a18, a14);
   PANDA_MUL(a20, a11, a1);
   PANDA_MUL(a21, a20, a4);
@@ -41078,7 +41276,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_SUB(a11, a11, a21);
   PANDA_MUL(a21, a11, a9);
   PANDA_ADD(a20, a20, a21);
-  PANDA_IN(a21, a_des, 4, 6);
+  PANDA_IN(a21, v_a_des, 4);
   PANDA_MUL(a24, a20, a21);
   PANDA_ADD(a19, a19, a24);
   PANDA_MUL(a24, a1, a5);
@@ -41095,7 +41293,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_ADD(a25, a25, a29);
   PANDA_MUL(a29, a25, a9);
   PANDA_ADD(a28, a28, a29);
-  PANDA_IN(a29, a_des, 5, 6);
+  PANDA_IN(a29, v_a_des, 5);
   PANDA_MUL(a30, a28, a29);
   PANDA_ADD(a19, a19, a30);
   PANDA_SET(a30, 1.0);
@@ -41118,7 +41316,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_ADD(a40, a37, a38);
   PANDA_MUL(a40, a32, a40);
   PANDA_SUB(a41, a37, a38);
-  PANDA_IN(a42, q, 6, 7);
+  PANDA_IN(a42, v_q, 6);
   PANDA_COS(a43, a42);
   PANDA_SQ(a44, a43);
   PANDA_SIN(a42, a42);
@@ -41732,11 +41930,11 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_SUB(a163, a163, a176);
   PANDA_ADD(a31, a31, a163);
   PANDA_DIV(a31, a30, a31);
-  PANDA_IN(a163, tau0, 1, 7);
-  PANDA_IN(a176, qd, 0, 7);
+  PANDA_IN(a163, v_tau0, 1);
+  PANDA_IN(a176, v_qd, 0);
   PANDA_MUL(a177, a1, a176);
   PANDA_SET(a178, 0.010254);
-  PANDA_IN(a179, qd, 1, 7);
+  PANDA_IN(a179, v_qd, 1);
   PANDA_MUL(a180, a178, a179);
   PANDA_SET(a181, 0.007962);
   PANDA_MUL(a182, a2, a176);
@@ -41791,7 +41989,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a196, a195, a188);
   PANDA_ADD(a194, a194, a196);
   PANDA_SET(a196, 0.01083);
-  PANDA_IN(a197, qd, 2, 7);
+  PANDA_IN(a197, v_qd, 2);
   PANDA_ADD(a198, a177, a197);
   PANDA_MUL(a196, a196, a198);
   PANDA_ADD(a194, a194, a196);
@@ -41851,7 +42049,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a213, a212, a204);
   PANDA_ADD(a211, a211, a213);
   PANDA_SET(a213, 0.028323);
-  PANDA_IN(a214, qd, 3, 7);
+  PANDA_IN(a214, v_qd, 3);
   PANDA_SUB(a215, a214, a188);
   PANDA_MUL(a213, a213, a215);
   PANDA_ADD(a211, a211, a213);
@@ -41912,7 +42110,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a227, a8, a219);
   PANDA_ADD(a226, a226, a227);
   PANDA_SET(a227, -0.011953);
-  PANDA_IN(a228, qd, 4, 7);
+  PANDA_IN(a228, v_qd, 4);
   PANDA_ADD(a229, a204, a228);
   PANDA_MUL(a230, a227, a229);
   PANDA_SET(a231, -0.038437);
@@ -41976,7 +42174,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a244, a243, a238);
   PANDA_ADD(a242, a242, a244);
   PANDA_SET(a244, 0.005433);
-  PANDA_IN(a245, qd, 5, 7);
+  PANDA_IN(a245, v_qd, 5);
   PANDA_ADD(a246, a233, a245);
   PANDA_MUL(a244, a244, a246);
   PANDA_ADD(a242, a242, a244);
@@ -42033,7 +42231,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a258, a257, a254);
   PANDA_ADD(a256, a256, a258);
   PANDA_SET(a258, 0.006676955556640956);
-  PANDA_IN(a259, qd, 6, 7);
+  PANDA_IN(a259, v_qd, 6);
   PANDA_SUB(a260, a259, a238);
   PANDA_MUL(a258, a258, a260);
   PANDA_ADD(a256, a256, a258);
@@ -42096,7 +42294,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_ADD(a258, a258, a37);
   PANDA_SET(a37, -0.000965305169919112);
   PANDA_MUL(a37, a37, a39);
-  PANDA_IN(a272, tau0, 6, 7);
+  PANDA_IN(a272, v_tau0, 6);
   PANDA_MUL(a262, a255, a262);
   PANDA_SET(a273, 0.016529853712634626);
   PANDA_MUL(a273, a273, a255);
@@ -42152,7 +42350,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_SUB(a71, a71, a255);
   PANDA_ADD(a36, a36, a71);
   PANDA_ADD(a244, a244, a36);
-  PANDA_IN(a36, tau0, 5, 7);
+  PANDA_IN(a36, v_tau0, 5);
   PANDA_MUL(a248, a241, a248);
   PANDA_SET(a71, 0.0019640000000000005);
   PANDA_MUL(a71, a71, a241);
@@ -42247,7 +42445,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_ADD(a35, a35, a50);
   PANDA_SUB(a258, a258, a35);
   PANDA_ADD(a234, a234, a258);
-  PANDA_IN(a258, tau0, 4, 7);
+  PANDA_IN(a258, v_tau0, 4);
   PANDA_MUL(a240, a218, a240);
   PANDA_SET(a35, 0.035549);
   PANDA_MUL(a35, a35, a218);
@@ -42376,7 +42574,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_ADD(a126, a126, a214);
   PANDA_ADD(a34, a34, a126);
   PANDA_ADD(a213, a213, a34);
-  PANDA_IN(a34, tau0, 3, 7);
+  PANDA_IN(a34, v_tau0, 3);
   PANDA_MUL(a217, a210, a217);
   PANDA_SET(a126, 0.025853);
   PANDA_MUL(a126, a126, a210);
@@ -42458,7 +42656,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_ADD(a92, a92, a197);
   PANDA_ADD(a33, a33, a92);
   PANDA_ADD(a196, a196, a33);
-  PANDA_IN(a33, tau0, 2, 7);
+  PANDA_IN(a33, v_tau0, 2);
   PANDA_MUL(a200, a193, a200);
   PANDA_SET(a92, 0.037242);
   PANDA_MUL(a92, a92, a193);
@@ -43312,12 +43510,12 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_SUB(a164, a164, a86);
   PANDA_DIV(a86, a30, a164);
   PANDA_MUL(a177, a75, a86);
-  PANDA_IN(a144, a_des, 0, 6);
+  PANDA_IN(a144, v_a_des, 0);
   PANDA_MUL(a18, a18, a144);
-  PANDA_IN(a140, a_des, 1, 6);
+  PANDA_IN(a140, v_a_des, 1);
   PANDA_MUL(a20, a20, a140);
   PANDA_ADD(a18, a18, a20);
-  PANDA_IN(a20, a_des, 2, 6);
+  PANDA_IN(a20, v_a_des, 2);
   PANDA_MUL(a108, a28, a20);
   PANDA_ADD(a18, a18, a108);
   PANDA_MUL(a108, a10, a228);
@@ -43764,7 +43962,7 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a1, a1, a5);
   PANDA_SUB(a2, a2, a1);
   PANDA_SUB(a0, a0, a2);
-  PANDA_OUT(tau, 0, 7, a0);
+  PANDA_OUT(v_tau, 0, a0);
   PANDA_MUL(a119, a3, a119);
   PANDA_MUL(a7, a4, a7);
   PANDA_SUB(a119, a119, a7);
@@ -43774,29 +43972,32 @@ static void panda_osc_lanes(const double *q, const double *qd, const double *a_d
   PANDA_MUL(a201, a201, a4);
   PANDA_SUB(a119, a119, a201);
   PANDA_ADD(a163, a163, a119);
-  PANDA_OUT(tau, 1, 7, a163);
+  PANDA_OUT(v_tau, 1, a163);
   PANDA_ADD(a33, a33, a5);
-  PANDA_OUT(tau, 2, 7, a33);
+  PANDA_OUT(v_tau, 2, a33);
   PANDA_ADD(a34, a34, a76);
-  PANDA_OUT(tau, 3, 7, a34);
+  PANDA_OUT(v_tau, 3, a34);
   PANDA_ADD(a258, a258, a65);
-  PANDA_OUT(tau, 4, 7, a258);
+  PANDA_OUT(v_tau, 4, a258);
   PANDA_ADD(a36, a36, a26);
-  PANDA_OUT(tau, 5, 7, a36);
+  PANDA_OUT(v_tau, 5, a36);
   PANDA_SUB(a272, a272, a16);
-  PANDA_OUT(tau, 6, 7, a272);
-  PANDA_OUT(pivots, 0, 6, a164);
-  PANDA_OUT(pivots, 1, 6, a84);
-  PANDA_OUT(pivots, 2, 6, a55);
-  PANDA_OUT(pivots, 3, 6, a61);
-  PANDA_OUT(pivots, 4, 6, a27);
-  PANDA_OUT(pivots, 5, 6, a82);
-  PANDA_OUT(omega_diag, 0, 6, a164);
-  PANDA_OUT(omega_diag, 1, 6, a219);
-  PANDA_OUT(omega_diag, 2, 6, a32);
-  PANDA_OUT(omega_diag, 3, 6, a195);
-  PANDA_OUT(omega_diag, 4, 6, a148);
-  PANDA_OUT(omega_diag, 5, 6, a51);
+  PANDA_OUT(v_tau, 6, a272);
+  PANDA_OUT(v_pivots, 0, a164);
+  PANDA_OUT(v_pivots, 1, a84);
+  PANDA_OUT(v_pivots, 2, a55);
+  PANDA_OUT(v_pivots, 3, a61);
+  PANDA_OUT(v_pivots, 4, a27);
+  PANDA_OUT(v_pivots, 5, a82);
+  PANDA_OUT(v_omega_diag, 0, a164);
+  PANDA_OUT(v_omega_diag, 1, a219);
+  PANDA_OUT(v_omega_diag, 2, a32);
+  PANDA_OUT(v_omega_diag, 3, a195);
+  PANDA_OUT(v_omega_diag, 4, a148);
+  PANDA_OUT(v_omega_diag, 5, a51);
+  panda_store(tau, v_tau, 7);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -43855,6 +44056,8 @@ long panda_osc_batch(long count, const double *q, const double *qd, const double
 /* osc_panda_osc_damped on PANDA_LANES robots: 2593 operations per lane. */
 static void panda_osc_damped_lanes(const double *q, const double *qd, const double *a_des, const double *tau0, const double *damping, double *tau, double *pivots, double *omega_diag)
 {
+  panda_lanes v_q[7], v_qd[7], v_a_des[6], v_tau0[7], v_damping[1], v_tau[7];
+  panda_lanes v_pivots[6], v_omega_diag[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -43878,18 +44081,23 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   panda_lanes a240, a241, a242, a243, a244, a245, a246, a247, a248, a249, a250, a251;
   panda_lanes a252, a253, a254, a255, a256, a257, a258, a259, a260, a261, a262, a263;
   panda_lanes a264, a265, a266, a267, a268, a269, a270, a271, a272, a273;
-  PANDA_IN(a0, tau0, 0, 7);
-  PANDA_IN(a1, q, 1, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_qd, qd, 7);
+  panda_load(v_a_des, a_des, 6);
+  panda_load(v_tau0, tau0, 7);
+  panda_load(v_damping, damping, 1);
+  PANDA_IN(a0, v_tau0, 0);
+  PANDA_IN(a1, v_q, 1);
   PANDA_SIN(a2, a1);
-  PANDA_IN(a3, q, 2, 7);
+  PANDA_IN(a3, v_q, 2);
   PANDA_COS(a4, a3);
-  PANDA_IN(a5, q, 3, 7);
+  PANDA_IN(a5, v_q, 3);
   PANDA_COS(a6, a5);
-  PANDA_IN(a7, q, 4, 7);
+  PANDA_IN(a7, v_q, 4);
   PANDA_COS(a8, a7);
-  PANDA_IN(a9, q, 5, 7);
+  PANDA_IN(a9, v_q, 5);
   PANDA_COS(a10, a9);
-  PANDA_IN(a11, q, 0, 7);
+  PANDA_IN(a11, v_q, 0);
   PANDA_COS(a12, a11);
   PANDA_COS(a1, a1);
   PANDA_MUL(a13, a12, a1);
@@ -43917,7 +44125,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_SIN(a9, a9);
   PANDA_MUL(a14, a16, a9);
   PANDA_ADD(a18, a18, a14);
-  PANDA_IN(a14, a_des, 3, 6);
+  PANDA_IN(a14, v_a_des, 3);
   PANDA_MUL(a19, a18, a14);
   PANDA_MUL(a20, a11, a1);
   PANDA_MUL(a21, a20, a4);
@@ -43939,7 +44147,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_SUB(a11, a11, a21);
   PANDA_MUL(a21, a11, a9);
   PANDA_ADD(a20, a20, a21);
-  PANDA_IN(a21, a_des, 4, 6);
+  PANDA_IN(a21, v_a_des, 4);
   PANDA_MUL(a24, a20, a21);
   PANDA_ADD(a19, a19, a24);
   PANDA_MUL(a24, a1, a5);
@@ -43956,7 +44164,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a25, a25, a29);
   PANDA_MUL(a29, a25, a9);
   PANDA_ADD(a28, a28, a29);
-  PANDA_IN(a29, a_des, 5, 6);
+  PANDA_IN(a29, v_a_des, 5);
   PANDA_MUL(a30, a28, a29);
   PANDA_ADD(a19, a19, a30);
   PANDA_SET(a30, 1.0);
@@ -43979,7 +44187,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a40, a37, a38);
   PANDA_MUL(a40, a32, a40);
   PANDA_SUB(a41, a37, a38);
-  PANDA_IN(a42, q, 6, 7);
+  PANDA_IN(a42, v_q, 6);
   PANDA_COS(a43, a42);
   PANDA_SQ(a44, a43);
   PANDA_SIN(a42, a42);
@@ -44593,11 +44801,11 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_SUB(a163, a163, a176);
   PANDA_ADD(a31, a31, a163);
   PANDA_DIV(a31, a30, a31);
-  PANDA_IN(a163, tau0, 1, 7);
-  PANDA_IN(a176, qd, 0, 7);
+  PANDA_IN(a163, v_tau0, 1);
+  PANDA_IN(a176, v_qd, 0);
   PANDA_MUL(a177, a1, a176);
   PANDA_SET(a178, 0.010254);
-  PANDA_IN(a179, qd, 1, 7);
+  PANDA_IN(a179, v_qd, 1);
   PANDA_MUL(a180, a178, a179);
   PANDA_SET(a181, 0.007962);
   PANDA_MUL(a182, a2, a176);
@@ -44652,7 +44860,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a196, a195, a188);
   PANDA_ADD(a194, a194, a196);
   PANDA_SET(a196, 0.01083);
-  PANDA_IN(a197, qd, 2, 7);
+  PANDA_IN(a197, v_qd, 2);
   PANDA_ADD(a198, a177, a197);
   PANDA_MUL(a196, a196, a198);
   PANDA_ADD(a194, a194, a196);
@@ -44712,7 +44920,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a213, a212, a204);
   PANDA_ADD(a211, a211, a213);
   PANDA_SET(a213, 0.028323);
-  PANDA_IN(a214, qd, 3, 7);
+  PANDA_IN(a214, v_qd, 3);
   PANDA_SUB(a215, a214, a188);
   PANDA_MUL(a213, a213, a215);
   PANDA_ADD(a211, a211, a213);
@@ -44773,7 +44981,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a227, a8, a219);
   PANDA_ADD(a226, a226, a227);
   PANDA_SET(a227, -0.011953);
-  PANDA_IN(a228, qd, 4, 7);
+  PANDA_IN(a228, v_qd, 4);
   PANDA_ADD(a229, a204, a228);
   PANDA_MUL(a230, a227, a229);
   PANDA_SET(a231, -0.038437);
@@ -44837,7 +45045,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a244, a243, a238);
   PANDA_ADD(a242, a242, a244);
   PANDA_SET(a244, 0.005433);
-  PANDA_IN(a245, qd, 5, 7);
+  PANDA_IN(a245, v_qd, 5);
   PANDA_ADD(a246, a233, a245);
   PANDA_MUL(a244, a244, a246);
   PANDA_ADD(a242, a242, a244);
@@ -44894,7 +45102,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a258, a257, a254);
   PANDA_ADD(a256, a256, a258);
   PANDA_SET(a258, 0.006676955556640956);
-  PANDA_IN(a259, qd, 6, 7);
+  PANDA_IN(a259, v_qd, 6);
   PANDA_SUB(a260, a259, a238);
   PANDA_MUL(a258, a258, a260);
   PANDA_ADD(a256, a256, a258);
@@ -44957,7 +45165,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a258, a258, a37);
   PANDA_SET(a37, -0.000965305169919112);
   PANDA_MUL(a37, a37, a39);
-  PANDA_IN(a272, tau0, 6, 7);
+  PANDA_IN(a272, v_tau0, 6);
   PANDA_MUL(a262, a255, a262);
   PANDA_SET(a273, 0.016529853712634626);
   PANDA_MUL(a273, a273, a255);
@@ -45013,7 +45221,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_SUB(a71, a71, a255);
   PANDA_ADD(a36, a36, a71);
   PANDA_ADD(a244, a244, a36);
-  PANDA_IN(a36, tau0, 5, 7);
+  PANDA_IN(a36, v_tau0, 5);
   PANDA_MUL(a248, a241, a248);
   PANDA_SET(a71, 0.0019640000000000005);
   PANDA_MUL(a71, a71, a241);
@@ -45108,7 +45316,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a35, a35, a50);
   PANDA_SUB(a258, a258, a35);
   PANDA_ADD(a234, a234, a258);
-  PANDA_IN(a258, tau0, 4, 7);
+  PANDA_IN(a258, v_tau0, 4);
   PANDA_MUL(a240, a218, a240);
   PANDA_SET(a35, 0.035549);
   PANDA_MUL(a35, a35, a218);
@@ -45237,7 +45445,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a126, a126, a214);
   PANDA_ADD(a34, a34, a126);
   PANDA_ADD(a213, a213, a34);
-  PANDA_IN(a34, tau0, 3, 7);
+  PANDA_IN(a34, v_tau0, 3);
   PANDA_MUL(a217, a210, a217);
   PANDA_SET(a126, 0.025853);
   PANDA_MUL(a126, a126, a210);
@@ -45319,7 +45527,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a92, a92, a197);
   PANDA_ADD(a33, a33, a92);
   PANDA_ADD(a196, a196, a33);
-  PANDA_IN(a33, tau0, 2, 7);
+  PANDA_IN(a33, v_tau0, 2);
   PANDA_MUL(a200, a193, a200);
   PANDA_SET(a92, 0.037242);
   PANDA_MUL(a92, a92, a193);
@@ -46171,7 +46379,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_ADD(a148, a148, a51);
   PANDA_MUL(a86, a119, a148);
   PANDA_SUB(a164, a164, a86);
-  PANDA_IN(a86, damping, 0, 1);
+  PANDA_IN(a86, v_damping, 0);
   PANDA_ADD(a177, a164, a86);
   PANDA_ADD(a177, a177, a86);
   PANDA_FABS(a144, a164);
@@ -46179,12 +46387,12 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a177, a32, a177);
   PANDA_DIV(a144, a30, a177);
   PANDA_MUL(a140, a75, a144);
-  PANDA_IN(a108, a_des, 0, 6);
+  PANDA_IN(a108, v_a_des, 0);
   PANDA_MUL(a18, a18, a108);
-  PANDA_IN(a31, a_des, 1, 6);
+  PANDA_IN(a31, v_a_des, 1);
   PANDA_MUL(a20, a20, a31);
   PANDA_ADD(a18, a18, a20);
-  PANDA_IN(a20, a_des, 2, 6);
+  PANDA_IN(a20, v_a_des, 2);
   PANDA_MUL(a168, a28, a20);
   PANDA_ADD(a18, a18, a168);
   PANDA_MUL(a168, a10, a228);
@@ -46661,7 +46869,7 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a1, a1, a5);
   PANDA_SUB(a2, a2, a1);
   PANDA_SUB(a0, a0, a2);
-  PANDA_OUT(tau, 0, 7, a0);
+  PANDA_OUT(v_tau, 0, a0);
   PANDA_MUL(a84, a3, a84);
   PANDA_MUL(a7, a4, a7);
   PANDA_SUB(a84, a84, a7);
@@ -46671,29 +46879,32 @@ static void panda_osc_damped_lanes(const double *q, const double *qd, const doub
   PANDA_MUL(a201, a201, a4);
   PANDA_SUB(a84, a84, a201);
   PANDA_ADD(a163, a163, a84);
-  PANDA_OUT(tau, 1, 7, a163);
+  PANDA_OUT(v_tau, 1, a163);
   PANDA_ADD(a33, a33, a5);
-  PANDA_OUT(tau, 2, 7, a33);
+  PANDA_OUT(v_tau, 2, a33);
   PANDA_ADD(a34, a34, a76);
-  PANDA_OUT(tau, 3, 7, a34);
+  PANDA_OUT(v_tau, 3, a34);
   PANDA_ADD(a258, a258, a160);
-  PANDA_OUT(tau, 4, 7, a258);
+  PANDA_OUT(v_tau, 4, a258);
   PANDA_ADD(a36, a36, a26);
-  PANDA_OUT(tau, 5, 7, a36);
+  PANDA_OUT(v_tau, 5, a36);
   PANDA_SUB(a272, a272, a16);
-  PANDA_OUT(tau, 6, 7, a272);
-  PANDA_OUT(pivots, 0, 6, a177);
-  PANDA_OUT(pivots, 1, 6, a100);
-  PANDA_OUT(pivots, 2, 6, a65);
-  PANDA_OUT(pivots, 3, 6, a108);
-  PANDA_OUT(pivots, 4, 6, a12);
-  PANDA_OUT(pivots, 5, 6, a32);
-  PANDA_OUT(omega_diag, 0, 6, a164);
-  PANDA_OUT(omega_diag, 1, 6, a219);
-  PANDA_OUT(omega_diag, 2, 6, a132);
-  PANDA_OUT(omega_diag, 3, 6, a195);
-  PANDA_OUT(omega_diag, 4, 6, a148);
-  PANDA_OUT(omega_diag, 5, 6, a51);
+  PANDA_OUT(v_tau, 6, a272);
+  PANDA_OUT(v_pivots, 0, a177);
+  PANDA_OUT(v_pivots, 1, a100);
+  PANDA_OUT(v_pivots, 2, a65);
+  PANDA_OUT(v_pivots, 3, a108);
+  PANDA_OUT(v_pivots, 4, a12);
+  PANDA_OUT(v_pivots, 5, a32);
+  PANDA_OUT(v_omega_diag, 0, a164);
+  PANDA_OUT(v_omega_diag, 1, a219);
+  PANDA_OUT(v_omega_diag, 2, a132);
+  PANDA_OUT(v_omega_diag, 3, a195);
+  PANDA_OUT(v_omega_diag, 4, a148);
+  PANDA_OUT(v_omega_diag, 5, a51);
+  panda_store(tau, v_tau, 7);
+  panda_store(pivots, v_pivots, 6);
+  panda_store(omega_diag, v_omega_diag, 6);
 }
 #endif
 
@@ -46755,16 +46966,18 @@ long panda_osc_damped_batch(long count, const double *q, const double *qd, const
 /* osc_panda_pose on PANDA_LANES robots: 156 operations per lane. */
 static void panda_pose_lanes(const double *q, double *pos, double *rot)
 {
+  panda_lanes v_q[7], v_pos[3], v_rot[9];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26;
+  panda_load(v_q, q, 7);
   PANDA_SET(a0, 0.0825);
-  PANDA_IN(a1, q, 0, 7);
+  PANDA_IN(a1, v_q, 0);
   PANDA_COS(a2, a1);
-  PANDA_IN(a3, q, 1, 7);
+  PANDA_IN(a3, v_q, 1);
   PANDA_COS(a4, a3);
   PANDA_MUL(a5, a2, a4);
-  PANDA_IN(a6, q, 2, 7);
+  PANDA_IN(a6, v_q, 2);
   PANDA_COS(a7, a6);
   PANDA_MUL(a8, a5, a7);
   PANDA_SIN(a1, a1);
@@ -46778,7 +46991,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_MUL(a12, a10, a11);
   PANDA_SUB(a9, a9, a12);
   PANDA_SET(a12, -0.0825);
-  PANDA_IN(a13, q, 3, 7);
+  PANDA_IN(a13, v_q, 3);
   PANDA_COS(a14, a13);
   PANDA_MUL(a15, a8, a14);
   PANDA_SIN(a13, a13);
@@ -46793,7 +47006,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_ADD(a16, a16, a8);
   PANDA_ADD(a9, a9, a16);
   PANDA_SET(a16, 0.088);
-  PANDA_IN(a8, q, 4, 7);
+  PANDA_IN(a8, v_q, 4);
   PANDA_COS(a18, a8);
   PANDA_MUL(a19, a15, a18);
   PANDA_MUL(a5, a5, a6);
@@ -46802,7 +47015,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_SIN(a8, a8);
   PANDA_MUL(a20, a5, a8);
   PANDA_SUB(a19, a19, a20);
-  PANDA_IN(a20, q, 5, 7);
+  PANDA_IN(a20, v_q, 5);
   PANDA_COS(a21, a20);
   PANDA_MUL(a22, a19, a21);
   PANDA_SIN(a20, a20);
@@ -46816,7 +47029,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_SUB(a11, a11, a19);
   PANDA_MUL(a19, a23, a11);
   PANDA_SUB(a9, a9, a19);
-  PANDA_OUT(pos, 0, 3, a9);
+  PANDA_OUT(v_pos, 0, a9);
   PANDA_MUL(a9, a1, a4);
   PANDA_MUL(a19, a9, a7);
   PANDA_MUL(a24, a2, a6);
@@ -46851,7 +47064,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_SUB(a1, a1, a26);
   PANDA_MUL(a26, a23, a1);
   PANDA_SUB(a24, a24, a26);
-  PANDA_OUT(pos, 1, 3, a24);
+  PANDA_OUT(v_pos, 1, a24);
   PANDA_SET(a24, 0.333);
   PANDA_MUL(a10, a10, a4);
   PANDA_SUB(a24, a24, a10);
@@ -46882,9 +47095,9 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_SUB(a7, a7, a12);
   PANDA_MUL(a23, a23, a7);
   PANDA_SUB(a24, a24, a23);
-  PANDA_OUT(pos, 2, 3, a24);
+  PANDA_OUT(v_pos, 2, a24);
   PANDA_SET(a24, 0.7071067811865476);
-  PANDA_IN(a23, q, 6, 7);
+  PANDA_IN(a23, v_q, 6);
   PANDA_COS(a12, a23);
   PANDA_MUL(a20, a22, a12);
   PANDA_MUL(a15, a15, a8);
@@ -46900,7 +47113,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_SUB(a15, a15, a22);
   PANDA_MUL(a22, a5, a15);
   PANDA_ADD(a22, a20, a22);
-  PANDA_OUT(rot, 0, 9, a22);
+  PANDA_OUT(v_rot, 0, a22);
   PANDA_MUL(a22, a9, a12);
   PANDA_MUL(a2, a2, a18);
   PANDA_MUL(a25, a25, a8);
@@ -46913,7 +47126,7 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_ADD(a9, a9, a2);
   PANDA_MUL(a2, a5, a9);
   PANDA_SUB(a2, a22, a2);
-  PANDA_OUT(rot, 1, 9, a2);
+  PANDA_OUT(v_rot, 1, a2);
   PANDA_MUL(a2, a6, a12);
   PANDA_MUL(a3, a3, a18);
   PANDA_MUL(a0, a0, a8);
@@ -46926,22 +47139,24 @@ static void panda_pose_lanes(const double *q, double *pos, double *rot)
   PANDA_ADD(a6, a6, a3);
   PANDA_MUL(a5, a5, a6);
   PANDA_SUB(a5, a2, a5);
-  PANDA_OUT(rot, 2, 9, a5);
+  PANDA_OUT(v_rot, 2, a5);
   PANDA_MUL(a15, a24, a15);
   PANDA_ADD(a20, a20, a15);
-  PANDA_OUT(rot, 3, 9, a20);
+  PANDA_OUT(v_rot, 3, a20);
   PANDA_MUL(a9, a24, a9);
   PANDA_SUB(a22, a22, a9);
-  PANDA_OUT(rot, 4, 9, a22);
+  PANDA_OUT(v_rot, 4, a22);
   PANDA_MUL(a24, a24, a6);
   PANDA_SUB(a2, a2, a24);
-  PANDA_OUT(rot, 5, 9, a2);
+  PANDA_OUT(v_rot, 5, a2);
   PANDA_NEG(a11, a11);
-  PANDA_OUT(rot, 6, 9, a11);
+  PANDA_OUT(v_rot, 6, a11);
   PANDA_NEG(a1, a1);
-  PANDA_OUT(rot, 7, 9, a1);
+  PANDA_OUT(v_rot, 7, a1);
   PANDA_NEG(a7, a7);
-  PANDA_OUT(rot, 8, 9, a7);
+  PANDA_OUT(v_rot, 8, a7);
+  panda_store(pos, v_pos, 3);
+  panda_store(rot, v_rot, 9);
 }
 #endif
 
@@ -46994,21 +47209,23 @@ long panda_pose_batch(long count, const double *q, double *pos, double *rot, int
 /* osc_panda_jacobian on PANDA_LANES robots: 181 operations per lane. */
 static void panda_jacobian_lanes(const double *q, double *J)
 {
+  panda_lanes v_q[7], v_J[42];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   panda_lanes a36, a37, a38, a39;
+  panda_load(v_q, q, 7);
   PANDA_SET(a0, 0.316);
-  PANDA_IN(a1, q, 0, 7);
+  PANDA_IN(a1, v_q, 0);
   PANDA_SIN(a2, a1);
-  PANDA_IN(a3, q, 1, 7);
+  PANDA_IN(a3, v_q, 1);
   PANDA_SIN(a4, a3);
   PANDA_MUL(a5, a2, a4);
   PANDA_MUL(a6, a0, a5);
   PANDA_SET(a7, 0.0825);
   PANDA_COS(a3, a3);
   PANDA_MUL(a8, a2, a3);
-  PANDA_IN(a9, q, 2, 7);
+  PANDA_IN(a9, v_q, 2);
   PANDA_COS(a10, a9);
   PANDA_MUL(a11, a8, a10);
   PANDA_COS(a1, a1);
@@ -47018,7 +47235,7 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_MUL(a12, a7, a11);
   PANDA_ADD(a12, a6, a12);
   PANDA_SET(a13, -0.0825);
-  PANDA_IN(a14, q, 3, 7);
+  PANDA_IN(a14, v_q, 3);
   PANDA_COS(a15, a14);
   PANDA_MUL(a16, a11, a15);
   PANDA_SIN(a14, a14);
@@ -47033,7 +47250,7 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_MUL(a11, a18, a19);
   PANDA_ADD(a17, a17, a11);
   PANDA_SET(a11, 0.088);
-  PANDA_IN(a20, q, 4, 7);
+  PANDA_IN(a20, v_q, 4);
   PANDA_COS(a21, a20);
   PANDA_MUL(a22, a16, a21);
   PANDA_MUL(a23, a1, a10);
@@ -47042,7 +47259,7 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_SIN(a20, a20);
   PANDA_MUL(a8, a23, a20);
   PANDA_ADD(a22, a22, a8);
-  PANDA_IN(a8, q, 5, 7);
+  PANDA_IN(a8, v_q, 5);
   PANDA_COS(a24, a8);
   PANDA_MUL(a25, a22, a24);
   PANDA_SIN(a8, a8);
@@ -47057,7 +47274,7 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_MUL(a22, a26, a27);
   PANDA_SUB(a25, a25, a22);
   PANDA_NEG(a22, a25);
-  PANDA_OUT(J, 0, 42, a22);
+  PANDA_OUT(v_J, 0, a22);
   PANDA_MUL(a22, a1, a4);
   PANDA_MUL(a28, a0, a22);
   PANDA_MUL(a29, a1, a3);
@@ -47092,13 +47309,13 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_SUB(a36, a36, a30);
   PANDA_MUL(a30, a26, a36);
   PANDA_SUB(a35, a35, a30);
-  PANDA_OUT(J, 1, 42, a35);
+  PANDA_OUT(v_J, 1, a35);
   PANDA_SET(a30, 0.0);
-  PANDA_OUT(J, 2, 42, a30);
-  PANDA_OUT(J, 3, 42, a30);
-  PANDA_OUT(J, 4, 42, a30);
+  PANDA_OUT(v_J, 2, a30);
+  PANDA_OUT(v_J, 3, a30);
+  PANDA_OUT(v_J, 4, a30);
   PANDA_SET(a37, 1.0);
-  PANDA_OUT(J, 5, 42, a37);
+  PANDA_OUT(v_J, 5, a37);
   PANDA_SET(a37, 0.333);
   PANDA_MUL(a0, a0, a3);
   PANDA_ADD(a0, a37, a0);
@@ -47131,75 +47348,75 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_SUB(a11, a11, a26);
   PANDA_SUB(a37, a11, a37);
   PANDA_MUL(a26, a1, a37);
-  PANDA_OUT(J, 6, 42, a26);
+  PANDA_OUT(v_J, 6, a26);
   PANDA_MUL(a37, a2, a37);
-  PANDA_OUT(J, 7, 42, a37);
+  PANDA_OUT(v_J, 7, a37);
   PANDA_MUL(a37, a2, a25);
   PANDA_MUL(a26, a1, a35);
   PANDA_ADD(a37, a37, a26);
   PANDA_NEG(a37, a37);
-  PANDA_OUT(J, 8, 42, a37);
+  PANDA_OUT(v_J, 8, a37);
   PANDA_NEG(a2, a2);
-  PANDA_OUT(J, 9, 42, a2);
-  PANDA_OUT(J, 10, 42, a1);
-  PANDA_OUT(J, 11, 42, a30);
+  PANDA_OUT(v_J, 9, a2);
+  PANDA_OUT(v_J, 10, a1);
+  PANDA_OUT(v_J, 11, a30);
   PANDA_SUB(a0, a11, a0);
   PANDA_MUL(a1, a5, a0);
   PANDA_SUB(a6, a25, a6);
   PANDA_MUL(a2, a3, a6);
   PANDA_SUB(a1, a1, a2);
-  PANDA_OUT(J, 12, 42, a1);
+  PANDA_OUT(v_J, 12, a1);
   PANDA_SUB(a28, a35, a28);
   PANDA_MUL(a1, a3, a28);
   PANDA_MUL(a0, a22, a0);
   PANDA_SUB(a1, a1, a0);
-  PANDA_OUT(J, 13, 42, a1);
+  PANDA_OUT(v_J, 13, a1);
   PANDA_MUL(a6, a22, a6);
   PANDA_MUL(a28, a5, a28);
   PANDA_SUB(a6, a6, a28);
-  PANDA_OUT(J, 14, 42, a6);
-  PANDA_OUT(J, 15, 42, a22);
-  PANDA_OUT(J, 16, 42, a5);
-  PANDA_OUT(J, 17, 42, a3);
+  PANDA_OUT(v_J, 14, a6);
+  PANDA_OUT(v_J, 15, a22);
+  PANDA_OUT(v_J, 16, a5);
+  PANDA_OUT(v_J, 17, a3);
   PANDA_SUB(a12, a25, a12);
   PANDA_MUL(a3, a4, a12);
   PANDA_SUB(a7, a11, a7);
   PANDA_MUL(a5, a23, a7);
   PANDA_SUB(a3, a3, a5);
-  PANDA_OUT(J, 18, 42, a3);
+  PANDA_OUT(v_J, 18, a3);
   PANDA_SUB(a31, a35, a31);
   PANDA_MUL(a3, a4, a31);
   PANDA_MUL(a7, a29, a7);
   PANDA_ADD(a3, a3, a7);
   PANDA_NEG(a3, a3);
-  PANDA_OUT(J, 19, 42, a3);
+  PANDA_OUT(v_J, 19, a3);
   PANDA_MUL(a12, a29, a12);
   PANDA_MUL(a31, a23, a31);
   PANDA_ADD(a12, a12, a31);
-  PANDA_OUT(J, 20, 42, a12);
-  PANDA_OUT(J, 21, 42, a29);
+  PANDA_OUT(v_J, 20, a12);
+  PANDA_OUT(v_J, 21, a29);
   PANDA_NEG(a12, a23);
-  PANDA_OUT(J, 22, 42, a12);
+  PANDA_OUT(v_J, 22, a12);
   PANDA_NEG(a12, a4);
-  PANDA_OUT(J, 23, 42, a12);
+  PANDA_OUT(v_J, 23, a12);
   PANDA_SUB(a11, a11, a13);
   PANDA_MUL(a13, a19, a11);
   PANDA_SUB(a25, a25, a17);
   PANDA_MUL(a17, a10, a25);
   PANDA_SUB(a13, a13, a17);
-  PANDA_OUT(J, 24, 42, a13);
+  PANDA_OUT(v_J, 24, a13);
   PANDA_SUB(a35, a35, a33);
   PANDA_MUL(a33, a10, a35);
   PANDA_MUL(a13, a34, a11);
   PANDA_SUB(a33, a33, a13);
-  PANDA_OUT(J, 25, 42, a33);
+  PANDA_OUT(v_J, 25, a33);
   PANDA_MUL(a33, a34, a25);
   PANDA_MUL(a13, a19, a35);
   PANDA_SUB(a33, a33, a13);
-  PANDA_OUT(J, 26, 42, a33);
-  PANDA_OUT(J, 27, 42, a34);
-  PANDA_OUT(J, 28, 42, a19);
-  PANDA_OUT(J, 29, 42, a10);
+  PANDA_OUT(v_J, 26, a33);
+  PANDA_OUT(v_J, 27, a34);
+  PANDA_OUT(v_J, 28, a19);
+  PANDA_OUT(v_J, 29, a10);
   PANDA_MUL(a4, a4, a21);
   PANDA_MUL(a38, a38, a20);
   PANDA_SUB(a4, a4, a38);
@@ -47209,7 +47426,7 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_SUB(a23, a23, a16);
   PANDA_MUL(a16, a23, a11);
   PANDA_SUB(a38, a38, a16);
-  PANDA_OUT(J, 30, 42, a38);
+  PANDA_OUT(v_J, 30, a38);
   PANDA_MUL(a38, a4, a35);
   PANDA_MUL(a32, a32, a20);
   PANDA_MUL(a29, a29, a21);
@@ -47217,25 +47434,26 @@ static void panda_jacobian_lanes(const double *q, double *J)
   PANDA_MUL(a11, a32, a11);
   PANDA_ADD(a38, a38, a11);
   PANDA_NEG(a38, a38);
-  PANDA_OUT(J, 31, 42, a38);
+  PANDA_OUT(v_J, 31, a38);
   PANDA_MUL(a25, a32, a25);
   PANDA_MUL(a35, a23, a35);
   PANDA_ADD(a25, a25, a35);
-  PANDA_OUT(J, 32, 42, a25);
-  PANDA_OUT(J, 33, 42, a32);
+  PANDA_OUT(v_J, 32, a25);
+  PANDA_OUT(v_J, 33, a32);
   PANDA_NEG(a23, a23);
-  PANDA_OUT(J, 34, 42, a23);
+  PANDA_OUT(v_J, 34, a23);
   PANDA_NEG(a4, a4);
-  PANDA_OUT(J, 35, 42, a4);
-  PANDA_OUT(J, 36, 42, a30);
-  PANDA_OUT(J, 37, 42, a30);
-  PANDA_OUT(J, 38, 42, a30);
+  PANDA_OUT(v_J, 35, a4);
+  PANDA_OUT(v_J, 36, a30);
+  PANDA_OUT(v_J, 37, a30);
+  PANDA_OUT(v_J, 38, a30);
   PANDA_NEG(a36, a36);
-  PANDA_OUT(J, 39, 42, a36);
+  PANDA_OUT(v_J, 39, a36);
   PANDA_NEG(a27, a27);
-  PANDA_OUT(J, 40, 42, a27);
+  PANDA_OUT(v_J, 40, a27);
   PANDA_NEG(a24, a24);
-  PANDA_OUT(J, 41, 42, a24);
+  PANDA_OUT(v_J, 41, a24);
+  panda_store(J, v_J, 42);
 }
 #endif
 
@@ -47285,23 +47503,26 @@ long panda_jacobian_batch(long count, const double *q, double *J, int *status)
 /* osc_panda_bias_acceleration on PANDA_LANES robots: 304 operations per lane. */
 static void panda_bias_acceleration_lanes(const double *q, const double *qd, double *a)
 {
+  panda_lanes v_q[7], v_qd[7], v_a[6];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   panda_lanes a36, a37, a38, a39, a40, a41, a42;
-  PANDA_IN(a0, q, 0, 7);
+  panda_load(v_q, q, 7);
+  panda_load(v_qd, qd, 7);
+  PANDA_IN(a0, v_q, 0);
   PANDA_COS(a1, a0);
-  PANDA_IN(a2, q, 1, 7);
+  PANDA_IN(a2, v_q, 1);
   PANDA_COS(a3, a2);
   PANDA_MUL(a4, a1, a3);
-  PANDA_IN(a5, q, 2, 7);
+  PANDA_IN(a5, v_q, 2);
   PANDA_COS(a6, a5);
   PANDA_MUL(a7, a4, a6);
   PANDA_SIN(a0, a0);
   PANDA_SIN(a5, a5);
   PANDA_MUL(a8, a0, a5);
   PANDA_SUB(a7, a7, a8);
-  PANDA_IN(a8, q, 3, 7);
+  PANDA_IN(a8, v_q, 3);
   PANDA_COS(a9, a8);
   PANDA_MUL(a10, a7, a9);
   PANDA_SIN(a2, a2);
@@ -47309,7 +47530,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_SIN(a8, a8);
   PANDA_MUL(a12, a11, a8);
   PANDA_ADD(a10, a10, a12);
-  PANDA_IN(a12, q, 4, 7);
+  PANDA_IN(a12, v_q, 4);
   PANDA_COS(a13, a12);
   PANDA_MUL(a14, a10, a13);
   PANDA_MUL(a4, a4, a5);
@@ -47318,7 +47539,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_SIN(a12, a12);
   PANDA_MUL(a15, a4, a12);
   PANDA_SUB(a14, a14, a15);
-  PANDA_IN(a15, q, 5, 7);
+  PANDA_IN(a15, v_q, 5);
   PANDA_COS(a16, a15);
   PANDA_MUL(a17, a14, a16);
   PANDA_MUL(a11, a11, a9);
@@ -47328,15 +47549,15 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_MUL(a7, a11, a15);
   PANDA_ADD(a17, a17, a7);
   PANDA_SET(a7, -0.316);
-  PANDA_IN(a18, qd, 1, 7);
+  PANDA_IN(a18, v_qd, 1);
   PANDA_MUL(a19, a7, a18);
   PANDA_MUL(a20, a5, a19);
-  PANDA_IN(a21, qd, 0, 7);
+  PANDA_IN(a21, v_qd, 0);
   PANDA_MUL(a22, a2, a21);
   PANDA_MUL(a23, a7, a22);
   PANDA_MUL(a24, a6, a23);
   PANDA_SUB(a20, a20, a24);
-  PANDA_IN(a24, qd, 2, 7);
+  PANDA_IN(a24, v_qd, 2);
   PANDA_MUL(a25, a20, a24);
   PANDA_MUL(a21, a3, a21);
   PANDA_MUL(a26, a21, a18);
@@ -47364,7 +47585,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_MUL(a33, a28, a32);
   PANDA_MUL(a34, a9, a33);
   PANDA_SUB(a23, a23, a34);
-  PANDA_IN(a34, qd, 3, 7);
+  PANDA_IN(a34, v_qd, 3);
   PANDA_MUL(a35, a23, a34);
   PANDA_ADD(a27, a27, a35);
   PANDA_SET(a35, 0.384);
@@ -47419,7 +47640,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_ADD(a20, a20, a28);
   PANDA_MUL(a28, a13, a20);
   PANDA_ADD(a24, a24, a28);
-  PANDA_IN(a28, qd, 4, 7);
+  PANDA_IN(a28, v_qd, 4);
   PANDA_MUL(a35, a24, a28);
   PANDA_ADD(a36, a36, a35);
   PANDA_MUL(a35, a16, a36);
@@ -47440,7 +47661,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_SUB(a20, a20, a33);
   PANDA_MUL(a33, a15, a20);
   PANDA_SUB(a37, a37, a33);
-  PANDA_IN(a33, qd, 5, 7);
+  PANDA_IN(a33, v_qd, 5);
   PANDA_MUL(a25, a37, a33);
   PANDA_ADD(a35, a35, a25);
   PANDA_SET(a25, 0.088);
@@ -47453,7 +47674,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_SUB(a31, a31, a21);
   PANDA_MUL(a21, a25, a31);
   PANDA_ADD(a24, a24, a21);
-  PANDA_IN(a21, qd, 6, 7);
+  PANDA_IN(a21, v_qd, 6);
   PANDA_MUL(a22, a24, a21);
   PANDA_SUB(a35, a35, a22);
   PANDA_SET(a22, 0.2104);
@@ -47541,7 +47762,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_ADD(a19, a19, a34);
   PANDA_MUL(a34, a11, a19);
   PANDA_ADD(a41, a41, a34);
-  PANDA_OUT(a, 0, 6, a41);
+  PANDA_OUT(v_a, 0, a41);
   PANDA_MUL(a41, a0, a3);
   PANDA_MUL(a34, a41, a6);
   PANDA_MUL(a32, a1, a5);
@@ -47573,7 +47794,7 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_SUB(a0, a0, a22);
   PANDA_MUL(a22, a0, a19);
   PANDA_ADD(a34, a34, a22);
-  PANDA_OUT(a, 1, 6, a34);
+  PANDA_OUT(v_a, 1, a34);
   PANDA_MUL(a34, a3, a8);
   PANDA_MUL(a6, a2, a6);
   PANDA_MUL(a22, a6, a9);
@@ -47599,25 +47820,26 @@ static void panda_bias_acceleration_lanes(const double *q, const double *qd, dou
   PANDA_SUB(a6, a6, a22);
   PANDA_MUL(a19, a6, a19);
   PANDA_ADD(a35, a35, a19);
-  PANDA_OUT(a, 2, 6, a35);
+  PANDA_OUT(v_a, 2, a35);
   PANDA_MUL(a17, a17, a38);
   PANDA_MUL(a10, a10, a40);
   PANDA_SUB(a17, a17, a10);
   PANDA_MUL(a11, a11, a18);
   PANDA_SUB(a17, a17, a11);
-  PANDA_OUT(a, 3, 6, a17);
+  PANDA_OUT(v_a, 3, a17);
   PANDA_MUL(a41, a41, a38);
   PANDA_MUL(a1, a1, a40);
   PANDA_ADD(a41, a41, a1);
   PANDA_MUL(a0, a0, a18);
   PANDA_SUB(a41, a41, a0);
-  PANDA_OUT(a, 4, 6, a41);
+  PANDA_OUT(v_a, 4, a41);
   PANDA_MUL(a5, a5, a38);
   PANDA_MUL(a2, a2, a40);
   PANDA_ADD(a5, a5, a2);
   PANDA_MUL(a6, a6, a18);
   PANDA_SUB(a5, a5, a6);
-  PANDA_OUT(a, 5, 6, a5);
+  PANDA_OUT(v_a, 5, a5);
+  panda_store(a, v_a, 6);
 }
 #endif
 
@@ -47669,18 +47891,20 @@ long panda_bias_acceleration_batch(long count, const double *q, const double *qd
 /* osc_panda_joint_gravity on PANDA_LANES robots: 214 operations per lane. */
 static void panda_joint_gravity_lanes(const double *q, double *g)
 {
+  panda_lanes v_q[7], v_g[7];
   panda_lanes a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11;
   panda_lanes a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   panda_lanes a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   panda_lanes a36;
-  PANDA_IN(a0, q, 1, 7);
+  panda_load(v_q, q, 7);
+  PANDA_IN(a0, v_q, 1);
   PANDA_SIN(a1, a0);
   PANDA_SET(a2, 0.0221804724897);
   PANDA_COS(a0, a0);
   PANDA_MUL(a2, a2, a0);
-  PANDA_IN(a3, q, 2, 7);
+  PANDA_IN(a3, v_q, 2);
   PANDA_COS(a4, a3);
-  PANDA_IN(a5, q, 3, 7);
+  PANDA_IN(a5, v_q, 3);
   PANDA_COS(a6, a5);
   PANDA_SET(a7, 0.3746444080049999);
   PANDA_SIN(a3, a3);
@@ -47697,9 +47921,9 @@ static void panda_joint_gravity_lanes(const double *q, double *g)
   PANDA_ADD(a12, a12, a13);
   PANDA_MUL(a11, a11, a12);
   PANDA_SUB(a7, a7, a11);
-  PANDA_IN(a11, q, 4, 7);
+  PANDA_IN(a11, v_q, 4);
   PANDA_COS(a13, a11);
-  PANDA_IN(a14, q, 5, 7);
+  PANDA_IN(a14, v_q, 5);
   PANDA_COS(a15, a14);
   PANDA_SET(a16, -0.023526756935);
   PANDA_SIN(a11, a11);
@@ -47720,7 +47944,7 @@ static void panda_joint_gravity_lanes(const double *q, double *g)
   PANDA_ADD(a20, a20, a21);
   PANDA_MUL(a18, a18, a20);
   PANDA_SUB(a16, a16, a18);
-  PANDA_IN(a18, q, 6, 7);
+  PANDA_IN(a18, v_q, 6);
   PANDA_COS(a21, a18);
   PANDA_SET(a22, -0.150277948634);
   PANDA_MUL(a23, a21, a8);
@@ -47925,7 +48149,7 @@ static void panda_joint_gravity_lanes(const double *q, double *g)
   PANDA_MUL(a28, a0, a28);
   PANDA_ADD(a2, a2, a28);
   PANDA_NEG(a2, a2);
-  PANDA_OUT(g, 0, 7, a2);
+  PANDA_OUT(v_g, 0, a2);
   PANDA_SET(a2, -0.18226700140319999);
   PANDA_MUL(a2, a2, a1);
   PANDA_SET(a1, 0.01993386669246);
@@ -47940,12 +48164,13 @@ static void panda_joint_gravity_lanes(const double *q, double *g)
   PANDA_MUL(a35, a35, a4);
   PANDA_SUB(a30, a30, a35);
   PANDA_ADD(a2, a2, a30);
-  PANDA_OUT(g, 1, 7, a2);
-  PANDA_OUT(g, 2, 7, a17);
-  PANDA_OUT(g, 3, 7, a8);
-  PANDA_OUT(g, 4, 7, a32);
-  PANDA_OUT(g, 5, 7, a34);
-  PANDA_OUT(g, 6, 7, a29);
+  PANDA_OUT(v_g, 1, a2);
+  PANDA_OUT(v_g, 2, a17);
+  PANDA_OUT(v_g, 3, a8);
+  PANDA_OUT(v_g, 4, a32);
+  PANDA_OUT(v_g, 5, a34);
+  PANDA_OUT(v_g, 6, a29);
+  panda_store(g, v_g, 7);
 }
 #endif
 
