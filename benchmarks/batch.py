@@ -103,11 +103,13 @@ void keep(void *p);
 void keep(void *p) { (void)p; }
 """
 
-TIMING = r"""
-static void time_%(fn)s(long count)
+#: Two ways of computing the same robots' outputs, alternated round after round: the median
+#: ns per robot of each and of the per-round ratio first / second.
+ALTERNATE = r"""
+static void %(fn)s(long count)
 {
-  double scalar[%(rounds)d], batch[%(rounds)d];
-  long reps = count >= %(sample)d ? 1 : %(sample)d / count, i, r;
+  double first[%(rounds)d], second[%(rounds)d], ratio[%(rounds)d];
+  long reps = count >= %(sample)d ? 1 : %(sample)d / count, r;
   int round;
   int *status = calloc((size_t)count, sizeof(int));
 %(declare)s
@@ -115,16 +117,16 @@ static void time_%(fn)s(long count)
 %(fill)s
   for (round = 0; round < %(rounds)d; ++round) {
     double t0 = now(), t1, t2;
-    for (r = 0; r < reps; ++r)
-      for (i = 0; i < count; ++i) %(scalar_call)s;
+    for (r = 0; r < reps; ++r) %(first)s;
     t1 = now();
-    for (r = 0; r < reps; ++r) %(batch_call)s;
+    for (r = 0; r < reps; ++r) %(second)s;
     t2 = now();
-    scalar[round] = (t1 - t0) / (double)(reps * count);
-    batch[round] = (t2 - t1) / (double)(reps * count);
+    first[round] = (t1 - t0) / (double)(reps * count);
+    second[round] = (t2 - t1) / (double)(reps * count);
+    ratio[round] = (t1 - t0) / (t2 - t1);
   }
-  printf("{\"package\": \"%(package)s\", \"key\": \"%(key)s\", \"count\": %%ld, \"scalar\": %%.2f, \"batch\": %%.2f}\n",
-         count, 1e9 * median(scalar, %(rounds)d), 1e9 * median(batch, %(rounds)d));
+  printf("{%(label)s, \"count\": %%ld, \"%(first_name)s\": %%.2f, \"%(second_name)s\": %%.2f, \"ratio\": %%.3f}\n",
+         count, 1e9 * median(first, %(rounds)d), 1e9 * median(second, %(rounds)d), median(ratio, %(rounds)d));
   free(status);
 %(free)s
 }
@@ -158,33 +160,6 @@ static void transpose_%(package)s(long count)
 }
 """
 
-#: One double batch call against its float twin's on the same states, alternately.
-PAIR = r"""
-static void pair_%(double)s_%(key)s(long count)
-{
-  double ratio[%(rounds)d];
-  long reps = count >= %(sample)d ? 1 : %(sample)d / count, r;
-  int round;
-  int *status = calloc((size_t)count, sizeof(int));
-%(declare)s
-  srand(7);
-%(fill)s
-  for (round = 0; round < %(rounds)d; ++round) {
-    double t0 = now(), t1, t2;
-    for (r = 0; r < reps; ++r) %(double_call)s;
-    t1 = now();
-    for (r = 0; r < reps; ++r) %(float_call)s;
-    t2 = now();
-    ratio[round] = (t1 - t0) / (t2 - t1);
-  }
-  printf("{\"pair\": \"%(double)s/%(float)s\", \"key\": \"%(key)s\", \"count\": %%ld, \"ratio\": %%.3f}\n",
-         count, median(ratio, %(rounds)d));
-  free(status);
-%(free)s
-}
-"""
-
-
 def _generate(src: Path) -> dict[str, dict]:
     """The packages of PACKAGES in src/, and beside each a one-function package of the same
     robot and real type (``<name>t``) whose load and store the transposition program times."""
@@ -215,25 +190,31 @@ def _arrays(entry: dict, real: str, suffix: str = "") -> tuple[str, str, str]:
 
 
 def _timing(name: str, key: str, entry: dict, real: str) -> str:
+    """One batch call against count scalar calls on the same arrays."""
     sizes = _sizes(entry)
     declare, fill, free = _arrays(entry, real)
     scalar = ", ".join(f"{a['name']} + i * {sizes[a['name']]}" for a in entry["arguments"])
     batch = ", ".join(a["name"] for a in entry["arguments"])
-    return TIMING % {
-        "fn": f"{name}_{key}", "package": name, "key": key, "rounds": ROUNDS, "sample": SAMPLE_ROBOTS,
-        "declare": declare, "fill": fill, "scalar_call": f"{name}_{key}({scalar})",
-        "batch_call": f"{name}_{key}_batch(count, {batch}, status)", "free": free,
+    return ALTERNATE % {
+        "fn": f"time_{name}_{key}", "label": f'\\"package\\": \\"{name}\\", \\"key\\": \\"{key}\\"',
+        "rounds": ROUNDS, "sample": SAMPLE_ROBOTS, "declare": declare, "fill": fill, "free": free,
+        "first": f"for (long i = 0; i < count; ++i) {name}_{key}({scalar})", "first_name": "scalar",
+        "second": f"{name}_{key}_batch(count, {batch}, status)", "second_name": "batch",
     }
 
 
 def _pair(double: str, single: str, key: str, entry_double: dict, entry_float: dict) -> str:
+    """One double batch call against its float twin's on the same states."""
     declare_d, fill_d, free_d = _arrays(entry_double, "double")
     declare_f, fill_f, free_f = _arrays(entry_float, "float", "_f")
-    return PAIR % {
-        "double": double, "float": single, "key": key, "rounds": ROUNDS, "sample": SAMPLE_ROBOTS,
-        "declare": declare_d + "\n" + declare_f, "fill": fill_d + "\n" + fill_f, "free": free_d + "\n" + free_f,
-        "double_call": f"{double}_{key}_batch(count, {', '.join(a['name'] for a in entry_double['arguments'])}, status)",
-        "float_call": f"{single}_{key}_batch(count, {', '.join(a['name'] + '_f' for a in entry_float['arguments'])}, status)",
+    return ALTERNATE % {
+        "fn": f"pair_{double}_{key}", "label": f'\\"pair\\": \\"{double}/{single}\\", \\"key\\": \\"{key}\\"',
+        "rounds": ROUNDS, "sample": SAMPLE_ROBOTS, "declare": declare_d + "\n" + declare_f,
+        "fill": fill_d + "\n" + fill_f, "free": free_d + "\n" + free_f,
+        "first": f"{double}_{key}_batch(count, {', '.join(a['name'] for a in entry_double['arguments'])}, status)",
+        "first_name": "double",
+        "second": f"{single}_{key}_batch(count, {', '.join(a['name'] + '_f' for a in entry_float['arguments'])}, status)",
+        "second_name": "float",
     }
 
 
