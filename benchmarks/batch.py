@@ -226,7 +226,8 @@ def _pairs() -> list[tuple[str, str]]:
 def _transpose(name: str, entry: dict, real: str) -> str:
     """The transposition of one group of ``dynamics``' blocks, by the one-function package's helpers."""
     tiny = name + "t"
-    sizes = [(a["name"], a["direction"], int(np.prod(a["shape"], dtype=int))) for a in entry["arguments"]]
+    size_of = _sizes(entry)
+    sizes = [(a["name"], a["direction"], size_of[a["name"]]) for a in entry["arguments"]]
     declare = "\n".join(f"  {real} *{n} = block(count + LANES, {size}, sizeof({real}));" for n, _, size in sizes)
     load = "\n".join(f"        {tiny}_load(v, {n} + first * {size}, {size});" for n, d, size in sizes if d == "in")
     store = "\n".join(f"        {tiny}_store({n} + first * {size}, v, {size});" for n, d, size in sizes if d == "out")

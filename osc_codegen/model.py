@@ -650,6 +650,14 @@ def _rename_shadowed_frames(model) -> None:
 # From the reduced model to internal frames with the joint axis on +z
 
 
+def _path_indices(several: tuple[TipFrame, ...], serial: bool, length: int) -> tuple[int, ...]:
+    """Chain.path_indices: the first tip's path with several tips; on a tree, the path's
+    links (depth-first order puts them first); () for a serial chain (all links)."""
+    if several:
+        return several[0].path
+    return () if serial else tuple(range(length))
+
+
 def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked, snap_tolerance: float,
                         floating: bool = False) -> Chain:
     """The reduced model in internal frames: the links that carry the task frames ``tips``
@@ -723,7 +731,7 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
         parents=() if serial else tuple(parents),
         base=_floating_base(reduced, snap_tolerance) if floating else None,
         tips=several,
-        path_indices=several[0].path if several else () if serial else tuple(range(len(path))),
+        path_indices=_path_indices(several, serial, len(path)),
     )
 
 

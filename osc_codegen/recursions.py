@@ -467,15 +467,16 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
     union cost 8–34% more on every tree measured). On a fixed base, paths that share no
     joint give an exact zero block."""
     maps = task_maps(chain, kin, art, tasks)
-    root: list[ca.SX | None] = [None] * len(tasks)
+    root: list[ca.SX] = []  # L⁻¹ χ_{a,0}ᵀ, 6 × r_a, with a floating base
+    root_scaled: list[ca.SX] = []  # D⁻¹ L⁻¹ χ_{a,0}ᵀ
     if art.base is not None:
         factor = art.base.factor
-        root = [ca.horzcat(*[forward_substitution(factor, chi[BASE][r, :].T) for r in range(chi[BASE].shape[0])])
-                for chi in maps]  # L⁻¹ χ_{a,0}ᵀ, 6 × r_a
+        for chi in maps:
+            Y = ca.horzcat(*[forward_substitution(factor, chi[BASE][r, :].T) for r in range(chi[BASE].shape[0])])
+            root.append(Y)
+            root_scaled.append(ca.vertcat(*[Y[i, :] * factor.inv_diag[i] for i in range(6)]))
     columns = {(a, j): joint_column(maps[a][j], chain.links[j]) for a, (path, _) in enumerate(tasks) for j in path}
     scaled = {key: column * art.D_inv[key[1]] for key, column in columns.items()}  # c_{a,j} D_j⁻¹
-    root_scaled = [None if Y is None else ca.vertcat(*[Y[i, :] * art.base.factor.inv_diag[i] for i in range(6)])
-                   for Y in root]  # D⁻¹ L⁻¹ χ_{a,0}ᵀ
 
     def block(a: int, b: int) -> ca.SX:
         joints = shared_path(tasks[a][0], tasks[b][0])

@@ -159,14 +159,14 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
     kernel_name = lane_kernel_name(name, spec.key)
     parameters = [f"const {real} *{n}" for n, _ in kernel.inputs] + [f"{real} *{n}" for n, _ in kernel.results]
     read = [n for n, _ in kernel.read]
-    vectors_of = [vectors(n) for n in read] + [vectors(n) for n, _ in kernel.results]
+    passed = read + [n for n, _ in kernel.results]  # what the stages get, as one vector per entry
     return {
         "signature": batch_signature(spec, name, real),
         "kernel": kernel_name,
         "locals": declarations(kernel.locals),
         "slots": kernel.slots,
         "stages": [{"name": f"{kernel_name}{k}", "statements": statements,
-                    "unused": [vectors(n) for n in unused if n in read or n in dict(kernel.results)]}
+                    "unused": [vectors(n) for n in passed if n in unused]}
                    for k, (statements, unused) in enumerate(zip(kernel.stages, kernel.unused))],
         # The inputs some statement reads, transposed into one vector per entry first; the
         # results transposed back last; an input nothing reads is only named.
@@ -186,7 +186,7 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
                            for n, size in kernel.inputs + kernel.results],
         "part_arguments": [f"osc_{n}" if n in FACTOR_OUTPUTS else f"part_{n}" for n, _ in kernel.inputs + kernel.results],
         "kernel_parameters": parameters,
-        "stage_parameters": ["w", *vectors_of],
+        "stage_parameters": ["w", *map(vectors, passed)],
         "stage_declaration": [f"{name}_lanes *w", *[f"const {name}_lanes *{vectors(n)}" for n in read],
                               *[f"{name}_lanes *{vectors(n)}" for n, _ in kernel.results]],
         # The portable path: robot k's scalar call on its blocks (a scalar argument by value).

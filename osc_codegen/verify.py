@@ -175,9 +175,9 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
     the wrapper plus CasADi's entry point plus the CasADi function it calls (the whole
     static call chain); with ``--batch`` also each twin (``KEY_batch``): the twin, its lane
     kernel and the deeper of its stages and its layout's load and store (``flags`` choose
-    the lane width, e.g. ``-mavx2``). Raises
-    if any frame is dynamic (a VLA or alloca); "dynamic,bounded", gcc's word for a fixed
-    frame it realigns for wide vectors, counts as its size."""
+    the lane width, e.g. ``-mavx2``). Raises if any frame is dynamic (a VLA or alloca);
+    "dynamic,bounded", gcc's word for a fixed frame it realigns for wide vectors, counts
+    as its size."""
     name = manifest["name"]
     build_dir.mkdir(parents=True, exist_ok=True)
     obj = build_dir / f"{name}_stack.o"

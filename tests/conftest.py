@@ -10,6 +10,16 @@ import pytest
 from helpers import Generator
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Under pytest-xdist (``--dist loadgroup``) a test that uses a fixture built once per
+    module runs where that fixture was built: each module's such tests are one group,
+    named after the module; the other tests spread one by one."""
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info and any(d.scope == "module" for defs in info.name2fixturedefs.values() for d in defs):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+
+
 @pytest.fixture(scope="session")
 def generator(tmp_path_factory) -> Generator:
     """One per run: under pytest-xdist every worker's generator works in one shared folder

@@ -72,10 +72,6 @@ class Built:
     paths: dict[tuple[str, str], Path]
 
 
-#: Under pytest-xdist every test of this file runs on one worker, so that the module fixture
-#: below is built once.
-pytestmark = pytest.mark.xdist_group("test_batch")
-
 
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory) -> dict[str, Built]:

@@ -42,10 +42,6 @@ def _float_build(robot: str, root: str):
     return folder, library, Reference.of(loaded, options)
 
 
-#: Under pytest-xdist every test of this file runs on one worker, so that the module fixture
-#: below is built once.
-pytestmark = pytest.mark.xdist_group("test_float_build")
-
 
 @pytest.fixture(scope="module")
 def float_root(tmp_path_factory):

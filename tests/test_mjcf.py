@@ -26,10 +26,6 @@ from urdfs import FLOATING_MJCF, mjcf_from_urdf
 PANDA_LOCKS = (("panda_finger_joint1", None), ("panda_finger_joint2", None))
 
 
-#: Under pytest-xdist every test of this file runs on one worker, so that the module fixture
-#: below is built once.
-pytestmark = pytest.mark.xdist_group("test_mjcf")
-
 
 @pytest.fixture(scope="module")
 def panda_mjcf(tmp_path_factory):

@@ -21,10 +21,6 @@ def _ops(chain, **options) -> dict[str, int]:
     return {b.spec.key: b.ops for b in build_functions(chain, GenerationOptions(**options), "x")}
 
 
-#: Under pytest-xdist every test of this file runs on one worker, so that the module fixture
-#: below is built once.
-pytestmark = pytest.mark.xdist_group("test_operation_counts")
-
 
 @pytest.fixture(scope="module")
 def chains(tmp_path_factory):

@@ -11,10 +11,6 @@ from urdfs import random_chain
 CHAINS = [(6, 31), (8, 33)]
 
 
-#: Under pytest-xdist every test of this file runs on one worker, so that the module fixture
-#: below is built once.
-pytestmark = pytest.mark.xdist_group("test_properties")
-
 
 @pytest.fixture(scope="module")
 def chains(generator, tmp_path_factory):
