@@ -9,8 +9,11 @@ sequence (CasADi's algorithm, in order) into as few equal stages of at most
 ``limit`` operations as it can: each stage is an SX function of the inputs and
 of the values that earlier stages computed and it reads; an MX function calls
 them in turn. Every operation is still computed once, in the same order; only
-the values that cross a cut go through the work vector. Functions within the
-limit are left alone.
+the values that cross a cut go through the work vector. The last stage writes the
+function's outputs itself, whole vectors, so the MX function ends with one block
+copy per output: gathering them entry by entry in MX costs one guarded copy per
+entry, which gcc turns into a call of memcpy each (Talos' four-frame Ω: 1,095
+calls, a third of the function's time). Functions within the limit are left alone.
 """
 
 from __future__ import annotations
@@ -98,14 +101,17 @@ def _cut(ops: list[int], limit: int) -> tuple[list[int], list[_Stage]]:
 
 
 def _link(ops: list[int], sources: list[list[int]], stage_of: list[int], stages: list[_Stage]) -> None:
-    """Which values cross a cut, and which the outputs read. Inputs and constants never
-    cross: each stage reads the inputs itself and writes its own constants."""
+    """Which values cross a cut. The outputs belong to the last stage, wherever CasADi's
+    sequence writes them. Inputs and constants never cross: each stage reads the inputs
+    itself and writes its own constants."""
+    last = len(stages) - 1
     for k, reads in enumerate(sources):
+        reader = last if ops[k] == ca.OP_OUTPUT else stage_of[k]
         for v in reads:
-            if ops[v] in (ca.OP_INPUT, ca.OP_CONST) or (stage_of[v] == stage_of[k] and ops[k] != ca.OP_OUTPUT):
+            if ops[v] in (ca.OP_INPUT, ca.OP_CONST) or stage_of[v] == reader:
                 continue
-            if ops[k] != ca.OP_OUTPUT and v not in stages[stage_of[k]].imports:
-                stages[stage_of[k]].imports.append(v)
+            if v not in stages[reader].imports:
+                stages[reader].imports.append(v)
             if v not in stages[stage_of[v]].exports:
                 stages[stage_of[v]].exports.append(v)
 
@@ -113,20 +119,21 @@ def _link(ops: list[int], sources: list[list[int]], stage_of: list[int], stages:
 def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], stages: list[_Stage]) -> ca.Function:
     """The stages as SX functions, called in turn by one MX function of the same signature.
     A stage takes the inputs and, whole, the output vector of each earlier stage it reads
-    from: the MX function passes those vectors where they lie, with no copy."""
+    from: the MX function passes those vectors where they lie, with no copy. The last
+    stage's outputs are the function's."""
     name = function.name()
     inputs_sx = [ca.SX.sym(function.name_in(i), function.sparsity_in(i)) for i in range(function.n_in())]
     inputs_mx = [ca.MX.sym(function.name_in(i), function.sparsity_in(i)) for i in range(function.n_in())]
 
-    def leaf(v: int, inputs):
-        """An input's nonzero or a constant, in SX or MX."""
+    def leaf(v: int) -> ca.SX:
+        """An input's nonzero or a constant."""
         if ops[v] == ca.OP_INPUT:
             i, nz = function.instruction_input(v)
-            return inputs[i].nz[nz]
-        return function.instruction_constant(v)
+            return inputs_sx[i].nz[nz]
+        return ca.SX(function.instruction_constant(v))
 
     where: dict[int, tuple[int, int]] = {}  # a value → (the stage that exports it, its place there)
-    results: list[ca.MX] = []  # each stage's output vector
+    results: list[ca.MX] = []  # each earlier stage's output vector
     for index, stage in enumerate(stages):
         sources_of = sorted({where[v][0] for v in stage.imports})
         earlier = {p: ca.SX.sym(f"stage{p}", len(stages[p].exports)) for p in sources_of}
@@ -135,20 +142,25 @@ def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], st
             op = ops[k]
             if op in (ca.OP_INPUT, ca.OP_CONST, ca.OP_OUTPUT):
                 continue
-            args = [expression[v] if v in expression else ca.SX(leaf(v, inputs_sx)) for v in sources[k]]
+            args = [expression[v] if v in expression else leaf(v) for v in sources[k]]
             expression[k] = ca.SX.binary(op, *args) if len(args) == 2 else ca.SX.unary(op, args[0])
-        stage_function = ca.Function(f"{name}_stage{index}", [*inputs_sx, *earlier.values()],
-                                     [ca.vertcat(*[expression[v] for v in stage.exports])])
-        results.append(stage_function(*inputs_mx, *[results[p] for p in sources_of]))
+        if index < len(stages) - 1:
+            outputs = [ca.vertcat(*[expression[v] for v in stage.exports])]
+        else:
+            outputs = _outputs(function, ops, sources, lambda v: expression[v] if v in expression else leaf(v))
+        stage_function = ca.Function(f"{name}_stage{index}", [*inputs_sx, *earlier.values()], outputs)
+        called = stage_function.call([*inputs_mx, *[results[p] for p in sources_of]])
+        results.append(called[0])
         for j, v in enumerate(stage.exports):
             where[v] = (index, j)
+    return ca.Function(name, inputs_mx, called, function.name_in(), function.name_out())
 
-    outputs = [[ca.MX(0.0)] * function.nnz_out(i) for i in range(function.n_out())]
+
+def _outputs(function: ca.Function, ops: list[int], sources: list[list[int]], value) -> list[ca.SX]:
+    """The function's outputs, each nonzero the ``value`` of the instruction it copies."""
+    entries: list[list[ca.SX]] = [[ca.SX(0.0)] * function.nnz_out(i) for i in range(function.n_out())]
     for k, op in enumerate(ops):
         if op == ca.OP_OUTPUT:
             i, nz = function.instruction_output(k)
-            v = sources[k][0]
-            outputs[i][nz] = results[where[v][0]][where[v][1]] if v in where else ca.MX(leaf(v, inputs_mx))
-    return ca.Function(name, inputs_mx, [ca.MX(function.sparsity_out(i), ca.vertcat(*entries))
-                                         for i, entries in enumerate(outputs)],
-                       function.name_in(), function.name_out())
+            entries[i][nz] = value(sources[k][0])
+    return [ca.SX(function.sparsity_out(i), ca.vertcat(*column)) for i, column in enumerate(entries)]

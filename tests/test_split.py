@@ -3,6 +3,7 @@ and C that the compiler's time grows with linearly."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from helpers import STAGED, assert_matches_pinocchio
@@ -44,3 +45,14 @@ def test_staged_c_matches_pinocchio(generator):
     g = generator.example(STAGED, "world", "-O1")
     assert "dynamics" in g.package.manifest["staged"]
     assert_matches_pinocchio(g, 100, seed=32)
+
+
+def test_the_last_stage_writes_the_outputs_whole():
+    # Gathered entry by entry in MX, each output entry would be one guarded copy in C
+    # (gcc calls memcpy for each); from the last stage, each output is one block copy.
+    for b in _panda(1000):
+        if b.function.is_a("MXFunction"):
+            f = b.function
+            calls = [k for k in range(f.n_instructions()) if f.instruction_id(k) == ca.OP_CALL]
+            assert f.n_instructions() == f.n_in() + len(calls) + f.n_out()
+            assert f.instruction_id(f.n_instructions() - 1) == ca.OP_OUTPUT
