@@ -430,3 +430,16 @@ def test_the_layout_transposition_moves_every_entry_and_nothing_past_the_blocks(
         run = subprocess.run([str(binary)], capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1"})
         assert run.returncode == 0 and "Sanitizer" not in run.stderr and "runtime error" not in run.stderr, run.stderr
         assert run.stdout.strip() == "0", (lanes, run.stdout)
+
+
+def test_optimised_twins_compile_without_warnings(tmp_path):
+    """gcc at -O2 with AVX sees the layout's load and store at call sites of constant
+    sizes, the paths for short blocks included (Baxter's two-hands dynamics: blocks of 144
+    and 12 numbers); no loop there may read past a tile (-Waggressive-loop-optimizations
+    is on by default, an error under -Werror). The fixture's builds are at -O0, where
+    gcc does not look."""
+    example = EXAMPLES[SEVERAL]
+    tasks = [parse_task(task) for task in example.tasks]
+    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), batch=True, functions=("dynamics",))
+    write_folder(tmp_path, generate_package(load_robot(example.spec()), options, "sev").files)
+    compile_shared(tmp_path, "sev", tmp_path / "libsev.so", "gcc", (*STRICT_FLAGS, "-O2", "-mavx2", "-mfma"))

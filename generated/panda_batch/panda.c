@@ -24547,7 +24547,8 @@ static void panda_store(double *p, const panda_lanes *v, int size)
   } else if (2 * size >= PANDA_LANES) {
     /* Robot e > 0 written with the last LANES - size numbers of robot e - 1 before its
        block (the same numbers where two writes meet); robot 0's first ones entry by entry. */
-    for (; k < PANDA_LANES; ++k) r[k] = k >= PANDA_LANES - size ? v[k - (PANDA_LANES - size)] : PANDA_UP(v[2 * size - PANDA_LANES + k]);
+    for (PANDA_e = 0; PANDA_e < PANDA_LANES - size; ++PANDA_e) r[PANDA_e] = PANDA_UP(v[2 * size - PANDA_LANES + PANDA_e]);
+    for (PANDA_e = 0; PANDA_e < size; ++PANDA_e) r[PANDA_LANES - size + PANDA_e] = v[PANDA_e];
     panda_transpose(r);
     for (PANDA_e = 1; PANDA_e < PANDA_LANES; ++PANDA_e) *(panda_unaligned *)(p + PANDA_e * size - (PANDA_LANES - size)) = r[PANDA_e];
     for (k = 0; k < 2 * size - PANDA_LANES; ++k) p[k] = v[k][0];
