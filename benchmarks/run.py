@@ -67,7 +67,12 @@ ROBOTS = ("panda", "ur5", "kinova")
 SNAP = 1e-9
 ROWS = {**{robot: (robot, ROUND_OFF) for robot in ROBOTS}, "panda_as_parsed": ("panda", 0.0),
         "ur5_snapped": ("ur5", SNAP), "kinova_snapped": ("kinova", SNAP)}
-FLAG_SETS = {"-O2": ("-O2",), "-O3 -march=native": ("-O3", "-march=native")}
+#: The flag sets, each for both sides. ISO C and C++ keep gcc from fusing a*b + c into one
+#: instruction in the generated code (the default of its GNU modes, and of --flags with
+#: -ffp-contract=fast), while Eigen calls FMA intrinsics under -march=native either way.
+FLAG_SETS = {"-O2": ("-O2",), "-O3 -march=native": ("-O3", "-march=native"),
+             "-O3 -march=native -ffp-contract=fast": ("-O3", "-march=native", "-ffp-contract=fast")}
+DEFAULT_FLAG_SETS = ("-O2", "-O3 -march=native")
 INPUTS = 64
 PIN_DEFINES = ("BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
                "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "BOOST_FUSION_INVOKE_MAX_ARITY=12")
@@ -939,7 +944,7 @@ def main() -> int:
     elif not args.no_timing:
         program, ops = prepare(args.build)
         results = {label: build_and_run(args.build, program, label, FLAG_SETS[label])
-                   for label in (args.flags or FLAG_SETS)}
+                   for label in (args.flags or DEFAULT_FLAG_SETS)}
         sections.append(timing_tables(results, ops))
         (args.build / "results.json").write_text(json.dumps({"results": results, "ops": ops}, indent=1))
     if args.scaling and not args.tips:
