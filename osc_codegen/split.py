@@ -18,6 +18,7 @@ calls, a third of the function's time). Functions within the limit are left alon
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -156,7 +157,8 @@ def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], st
     return ca.Function(name, inputs_mx, called, function.name_in(), function.name_out())
 
 
-def _outputs(function: ca.Function, ops: list[int], sources: list[list[int]], value) -> list[ca.SX]:
+def _outputs(function: ca.Function, ops: list[int], sources: list[list[int]],
+             value: Callable[[int], ca.SX]) -> list[ca.SX]:
     """The function's outputs, each nonzero the ``value`` of the instruction it copies."""
     entries: list[list[ca.SX]] = [[ca.SX(0.0)] * function.nnz_out(i) for i in range(function.n_out())]
     for k, op in enumerate(ops):
