@@ -24547,8 +24547,13 @@ static void panda_store(double *p, const panda_lanes *v, int size)
   } else if (2 * size >= PANDA_LANES) {
     /* Robot e > 0 written with the last LANES - size numbers of robot e - 1 before its
        block (the same numbers where two writes meet); robot 0's first ones entry by entry. */
-    for (PANDA_e = 0; PANDA_e < PANDA_LANES - size; ++PANDA_e) r[PANDA_e] = PANDA_UP(v[2 * size - PANDA_LANES + PANDA_e]);
-    for (PANDA_e = 0; PANDA_e < size; ++PANDA_e) r[PANDA_LANES - size + PANDA_e] = v[PANDA_e];
+    for (k = 0; k < PANDA_LANES; ++k) {
+      /* Entry j of robot e, or where j < 0 entry j + size of robot e - 1: every index read is
+         inside the block (a plain copy loop here became a call of memcpy through the stack). */
+      int j = k + size - PANDA_LANES;
+      panda_lanes x = v[j < 0 ? j + size : j];
+      r[k] = j < 0 ? PANDA_UP(x) : x;
+    }
     panda_transpose(r);
     for (PANDA_e = 1; PANDA_e < PANDA_LANES; ++PANDA_e) *(panda_unaligned *)(p + PANDA_e * size - (PANDA_LANES - size)) = r[PANDA_e];
     for (k = 0; k < 2 * size - PANDA_LANES; ++k) p[k] = v[k][0];
