@@ -10,6 +10,7 @@ import importlib.metadata
 from dataclasses import dataclass
 from pathlib import Path
 
+from .catalog import GenerationOptions, parse_task
 from .errors import ModelError
 from .model import RobotSpec
 
@@ -37,6 +38,11 @@ class Example:
     def tasks(self) -> tuple[str, ...]:
         """Each task frame's task, in order (see catalog.parse_task)."""
         return (self.task, *(task for _, task in self.more_tips))
+
+    def options(self, **more) -> GenerationOptions:
+        """The generation options of ``--example NAME`` (each frame's task), with ``more`` set."""
+        tasks = [parse_task(task) for task in self.tasks]
+        return GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), **more)
 
 
 #: The robots the tests cover; ``--example NAME`` generates any of them.

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from osc_codegen.binding import Robot
-from osc_codegen.catalog import BY_KEY, FUNCTIONS, GenerationOptions, parse_task
+from osc_codegen.catalog import BY_KEY, FUNCTIONS, GenerationOptions
 from osc_codegen.errors import ModelError, OscError, UsageError
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.lanes import lane_kernel, transpose_stages
@@ -72,7 +72,6 @@ class Built:
     paths: dict[tuple[str, str], Path]
 
 
-
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory) -> dict[str, Built]:
     """The packages generated once with ``--batch``, compiled in every (compiler, build) of
@@ -83,8 +82,7 @@ def batch(tmp_path_factory) -> dict[str, Built]:
         example = EXAMPLES[robot] if robot in EXAMPLES else EXAMPLES[robot.split("_")[0]]
         loaded = load_robot(example.spec())
         variant = VARIANTS.get(robot, {})
-        tasks = [parse_task(task) for task in example.tasks]
-        options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), batch=True, **variant)
+        options = example.options(batch=True, **variant)
         name = c_identifier(loaded.chain.name) + ("f" if variant.get("real") else "")
         packages[robot] = generate_package(loaded, options, name)
         write_folder(root / robot, packages[robot].files)
@@ -439,7 +437,6 @@ def test_optimised_twins_compile_without_warnings(tmp_path):
     is on by default, an error under -Werror). The fixture's builds are at -O0, where
     gcc does not look."""
     example = EXAMPLES[SEVERAL]
-    tasks = [parse_task(task) for task in example.tasks]
-    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), batch=True, functions=("dynamics",))
+    options = example.options(batch=True, functions=("dynamics",))
     write_folder(tmp_path, generate_package(load_robot(example.spec()), options, "sev").files)
     compile_shared(tmp_path, "sev", tmp_path / "libsev.so", "gcc", (*STRICT_FLAGS, "-O2", "-mavx2", "-mfma"))

@@ -14,7 +14,6 @@ import pytest
 
 from helpers import ROBOTS
 from osc_codegen.examples import EXAMPLES
-from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
@@ -32,15 +31,13 @@ def _float_build(robot: str, root: str):
 
     example = EXAMPLES[robot]
     loaded = load_robot(example.spec())
-    tasks = [parse_task(task) for task in example.tasks]
-    options = GenerationOptions(real="float", task=tasks[0], extra_tasks=tuple(tasks[1:]))  # pivot threshold 1e-6
+    options = example.options(real="float")  # pivot threshold 1e-6
     package = generate_package(loaded, options, robot)
     folder = Path(root) / f"{robot}_float"
     write_folder(folder, package.files)
     library = GeneratedLibrary(compile_shared(folder, robot, Path(root) / f"lib{robot}_float.so", "gcc"),
                                package.manifest)
     return folder, library, Reference.of(loaded, options)
-
 
 
 @pytest.fixture(scope="module")

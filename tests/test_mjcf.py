@@ -26,7 +26,6 @@ from urdfs import FLOATING_MJCF, mjcf_from_urdf
 PANDA_LOCKS = (("panda_finger_joint1", None), ("panda_finger_joint2", None))
 
 
-
 @pytest.fixture(scope="module")
 def panda_mjcf(tmp_path_factory):
     path = tmp_path_factory.mktemp("mjcf") / "panda.xml"

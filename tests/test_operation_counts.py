@@ -21,7 +21,6 @@ def _ops(chain, **options) -> dict[str, int]:
     return {b.spec.key: b.ops for b in build_functions(chain, GenerationOptions(**options), "x")}
 
 
-
 @pytest.fixture(scope="module")
 def chains(tmp_path_factory):
     folder = tmp_path_factory.mktemp("chains")

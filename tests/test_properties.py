@@ -11,7 +11,6 @@ from urdfs import random_chain
 CHAINS = [(6, 31), (8, 33)]
 
 
-
 @pytest.fixture(scope="module")
 def chains(generator, tmp_path_factory):
     folder = tmp_path_factory.mktemp("chains")
