@@ -183,7 +183,7 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
                  lambda ref, x: (ref.p,)),
     FunctionSpec("jtf", (_Q, _F), (_TAU,), "none",
                  "tau = J^T f, the joint torques that produce a tip force", "eq. 39",
-                 lambda ref, x: (ref.jacobian.T @ x["f"],)),
+                 lambda ref, x: (ref.jtf(x["f"]),)),
     FunctionSpec("dynamics", (_Q, _QD), (_LAMBDA, _MU_BESIDE_LAMBDA, _P_BESIDE_LAMBDA), "factor",
                  "Lambda, mu and p at once, sharing the sweeps and the factor",
                  "eqs. 37, 58, 62-72, 12, 65",

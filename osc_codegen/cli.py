@@ -20,6 +20,7 @@ from .functions import build_functions
 from .model import c_identifier, list_frames, load_robot
 from .output import diff_folder, write_folder
 from .render import render_package
+from .verify import check_at_generation
 
 
 def parser() -> argparse.ArgumentParser:
@@ -68,6 +69,10 @@ def parser() -> argparse.ArgumentParser:
                    help="also generate NAME_F_batch(count, ..., status) for every function F: count robots "
                    "per call, block k of every array robot k's, several robots per SIMD vector (GNU C "
                    "vectors, or plain C99 with -DNAME_PORTABLE), each robot's numbers bitwise those of NAME_F")
+    p.add_argument("--allow-inaccurate", action="store_true",
+                   help="write the folder even where the generated functions, checked against Pinocchio "
+                   "(MuJoCo for MJCF) at a few random states before anything is written, are off by more "
+                   "than 1e-9: a warning names them and the manifest records each error (default: refuse)")
     p.add_argument("--report", action="store_true",
                    help="also write REPORT.md: robot, options, conventions and each function's operations "
                    "(deterministic, so --check with the same options stays clean)")
@@ -149,8 +154,10 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--name '{name}' is not a C identifier")
     with progress.stage(f"tracing the recursions ({robot.chain.n} joints)"):
         built = build_functions(robot.chain, options, name)
+    with progress.stage("checking the functions against the reference"):
+        accuracy = check_at_generation(robot, built, options, args.allow_inaccurate)
     with progress.stage("rendering C"):
-        package = render_package(robot, built, options, name, report=args.report)
+        package = render_package(robot, built, options, name, report=args.report, accuracy=accuracy)
     out = args.out if args.out is not None else Path("generated") / name
     if args.check:
         diff = diff_folder(out, package.files)

@@ -31,9 +31,10 @@ def model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
                    "0, ±1/2, ±√2/2, ±√3/2, ±1 by the exact rotation, and translations below TOL by 0: "
                    "saves operations where a URDF writes right angles with a truncated pi; changes the "
                    "model by at most TOL. " + (
-                       f"Without the option TOL is {ROUND_OFF:g}, the round-off of the URDF's own numbers "
-                       "(pi/2 written to full precision is exact); 0 keeps every constant as Pinocchio "
-                       "computes it" if defaults else "Default: the tolerance in the folder's manifest"))
+                       f"Without the option TOL is {ROUND_OFF:.2g} (64 units in the last place of 1), and "
+                       "entries of a placement, centre of mass or inertia within that of the object's "
+                       "largest are exact zeros (round-off, not geometry); 0 keeps every constant as "
+                       "Pinocchio computes it" if defaults else "Default: the tolerance in the folder's manifest"))
     p.add_argument("--tip-offset", nargs=6, type=float, action=TipOption, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
                    help="a task frame fixed to the tip frame: translation [m] and roll-pitch-yaw [rad] "
                    "in the tip frame (a tool centre point not in the URDF)")

@@ -38,7 +38,7 @@ def verify(argv: list[str]) -> int:
     from .catalog import GenerationOptions
     from .model import load_robot
     from .runtime import GeneratedLibrary, build_library, read_manifest
-    from .verify import COND_MAX, TOLERANCE, compare_with_reference
+    from .verify import COND_MAX, TOLERANCE, compare_with_reference, reference_for
 
     manifest = read_manifest(args.folder)
     spec = _spec_from_manifest(args, manifest)
@@ -57,26 +57,9 @@ def verify(argv: list[str]) -> int:
     options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]),
                                 extra_tasks=tuple(tuple(block["task"]) for block in manifest.get("tips", [])[1:]))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
-    reference, against = _reference(robot, options, manifest)
+    reference, against = reference_for(robot, options, bool(manifest.get("payload")))
     result = compare_with_reference(library, reference, args.samples, args.seed, cond_max)
     return _print_verification(args.folder, spec.urdf, manifest, result, tolerance, cond_max, against)
-
-
-def _reference(robot, options, manifest: dict):
-    """MuJoCo's own dynamics for a package of an MJCF file (what a MuJoCo user simulates),
-    Pinocchio's for a URDF, for a runtime payload, and for a floating base the file does not
-    have (``--floating-base``): the reference and its name."""
-    if robot.mujoco is not None and not manifest.get("payload"):
-        import mujoco
-
-        from .reference_mujoco import MujocoReference
-
-        return MujocoReference(robot, options), f"MuJoCo {mujoco.__version__} (its compiled model)"
-    import pinocchio as pin
-
-    from .reference import Reference
-
-    return Reference.of(robot, options), f"Pinocchio {pin.__version__}"
 
 
 def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
@@ -111,7 +94,10 @@ def _print_verification(folder: Path, urdf: Path, manifest: dict, result, tolera
     print(f"  tip {manifest['tip']}, frame {manifest['frame']}, task {','.join(manifest['task'])}, "
           f"{manifest.get('real', 'double')}; {result.ill_conditioned} poses with cond(Omega) > {cond_max:g} "
           "left out of the undamped factoring functions")
-    print(f"  {'function':<28} {'ops':>6} {'compared':>9} {'failed':>7} {'max rel. error':>15}  result")
+    print(f"  conditioning over the samples: {_spread('cond(M)', [m for m, _ in result.conditioning])}, "
+          f"{_spread('cond(Omega)', [o for _, o in result.conditioning])}")
+    print(f"  {'function':<28} {'ops':>6} {'compared':>9} {'failed':>7} {'max rel. error':>15} "
+          f"{'at generation':>14}  result")
     bad = 0
     for key, entry in manifest["functions"].items():
         compared = result.compared.get(key, 0)
@@ -120,13 +106,24 @@ def _print_verification(folder: Path, urdf: Path, manifest: dict, result, tolera
         ok = compared > 0 and failed == 0 and error is not None and error <= tolerance
         bad += not ok
         shown = "-" if error is None else f"{error:.2e}"
+        at_generation = entry.get("error_at_generation")
+        recorded = "-" if at_generation is None else f"{at_generation:.1e}"
         verdict = "ok" if ok else ("not compared" if compared == 0 else "FAIL")
-        print(f"  {entry['symbol']:<28} {entry['ops']:>6} {compared:>9} {failed:>7} {shown:>15}  {verdict}")
+        print(f"  {entry['symbol']:<28} {entry['ops']:>6} {compared:>9} {failed:>7} {shown:>15} {recorded:>14}  "
+              f"{verdict}")
     if bad:
         print(f"{bad} of {len(manifest['functions'])} functions outside {tolerance:g}", file=sys.stderr)
         return 1
     print(f"all {len(manifest['functions'])} functions within {tolerance:g}")
     return 0
+
+
+def _spread(name: str, values: list[float]) -> str:
+    """``name`` median M, largest L (over the samples)."""
+    if not values:
+        return f"{name} -"
+    ordered = sorted(values)
+    return f"{name} median {ordered[len(ordered) // 2]:.1e}, largest {ordered[-1]:.1e}"
 
 
 def demo(argv: list[str]) -> int:

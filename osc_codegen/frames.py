@@ -19,42 +19,53 @@ original numbers; nothing is rounded beyond that.
 from __future__ import annotations
 
 import math
+import random
 from dataclasses import replace
 
-import numpy as np
-
-from .model import Chain, Placement
+from . import arith
+from .arith import Vector3
+from .model import Chain, Placement, exact_rotation, exact_tensor, exact_vector
 
 #: Axes whose angle has a sine below this are treated as parallel (the common
 #: normal's foot is then ill-conditioned; the slide stays 0).
 PARALLEL = 1e-6
 
+#: A common normal whose foot lies farther along the axis than this many times the body's
+#: size (the larger of its centre of mass's and the next joint's distance from its origin) is
+#: not used: the slide would re-express the body's inertia, and everything beyond it, about a
+#: point far from any mass, where ``m d²`` swamps small inertias and cancels in the sweeps.
+#: The error grows as (|d| / size)²: two axes 1.4e-4 rad apart and 0.12 m off meet 836 m
+#: away, 7,000 sizes, and Λ loses seven digits (tests/urdfs.py, ``ginger_like``); at 10 sizes
+#: it loses one or two, at 3 none. The frame is then laid out as for nearly parallel axes
+#: (d = 0, the same operations). Every serial example's foot is within one size.
+FAR_FOOT = 4.0
 
-def _rz(phi: float) -> np.ndarray:
-    c, s = math.cos(phi), math.sin(phi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+_Z = (0.0, 0.0, 1.0)
 
 
-def _slide_and_turn(axis_point: np.ndarray, axis: np.ndarray) -> tuple[float, float, bool]:
+def _slide_and_turn(axis_point: Vector3, axis: Vector3, size: float) -> tuple[float, float, bool]:
     """``(φ, d, parallel)`` for body ``i`` from the next joint axis (a point on it and
     its direction, in body ``i``'s frame): the common normal's foot on ``z`` is at
-    ``d e_z`` and its direction at angle ``φ`` from ``x``."""
+    ``d e_z`` and its direction at angle ``φ`` from ``x``. ``size``: the body's size
+    (see FAR_FOOT); a foot farther than FAR_FOOT times it is not used (d = 0)."""
     p, u = axis_point, axis
-    w = np.cross([0.0, 0.0, 1.0], u)
-    sine = float(np.linalg.norm(w))
+    w = arith.cross(_Z, u)
+    sine = arith.norm(w)
     if sine > PARALLEL:
-        sigma = (p[2] * u[2] - p @ u) / (sine * sine)
-        return _nearest_turn(w), _rounded(float(p[2] + sigma * u[2]), p), False
-    if sine > 0.0:  # nearly parallel: x on the (well-defined) direction of z × u
+        sigma = (p[2] * u[2] - arith.dot(p, u)) / (sine * sine)
+        d = _rounded(p[2] + sigma * u[2], p)
+        if abs(d) <= FAR_FOOT * size:
+            return _nearest_turn(w), d, False
+    if sine > 0.0:  # nearly parallel, or a far foot: x on the (well-defined) direction of z × u
         return _nearest_turn(w), 0.0, True
     # Exactly parallel: x towards the next axis, if it is off this one.
     return (_nearest_turn(p) if math.hypot(p[0], p[1]) > 0.0 else 0.0), 0.0, True
 
 
-def _nearest_turn(direction: np.ndarray) -> float:
+def _nearest_turn(direction: Vector3) -> float:
     """The turn about z that puts x on ``±direction`` (projected on the x-y plane), the
     sign that turns least: frames a URDF already lays out this way stay as they are."""
-    phi = math.atan2(direction[1], direction[0])
+    phi = arith.atan2(direction[1], direction[0])
     if phi > math.pi / 2:
         phi -= math.pi
     elif phi <= -math.pi / 2:
@@ -62,36 +73,39 @@ def _nearest_turn(direction: np.ndarray) -> float:
     return 0.0 if abs(phi) < 1e-15 else phi
 
 
-def _rounded(value: float, scale_of: np.ndarray) -> float:
+def _rounded(value: float, scale_of: Vector3) -> float:
     """0 where ``value`` is rounding noise next to the lengths it came from."""
-    return 0.0 if abs(value) <= 1e-15 * (1.0 + float(np.abs(scale_of).max())) else value
+    return 0.0 if abs(value) <= 1e-15 * (1.0 + arith.largest(scale_of)) else value
 
 
-def _rotation_x_from(u: np.ndarray) -> np.ndarray:
+def _rotation_x_from(u: Vector3) -> arith.Matrix3:
     """``R_x(α)`` with ``R_x(α) e_z = u`` for a unit ``u`` with ``u_x = 0``: exact zeros off the x block."""
-    c, s = float(u[2]), float(-u[1])
+    c, s = u[2], -u[1]
     norm = math.hypot(c, s)
     c, s = c / norm, s / norm
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return ((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c))
 
 
 def reframe(chain: Chain) -> Chain:
     """The same chain in DH-like internal frames (see the module's docstring); a tree
-    (free branches) keeps its frames: a body with two children has no one next axis."""
+    (free branches) keeps its frames: a body with two children has no one next axis.
+    The new constants follow the chain's residue rule (model.RESIDUE)."""
     if not chain.serial:
         return chain
+    residues = chain.exact_residues
     links = chain.links
     n = len(links)
     turns: list[tuple[float, float]] = []  # (φ_i, d_i) of C_i
     exact_normal: list[bool] = []
     for i in range(n):
         if i + 1 < n:
-            R, p = links[i + 1].placement.arrays()
-            phi, d, parallel = _slide_and_turn(p, R[:, 2])
+            placement = links[i + 1].placement
+            size = max(arith.norm(placement.translation), arith.norm(links[i].com))
+            phi, d, parallel = _slide_and_turn(placement.translation, arith.column(placement.rotation, 2), size)
         else:  # the last body: put the tip's origin on the x axis
-            _, p = chain.tip_placement.arrays()
-            phi = math.atan2(p[1], p[0]) if math.hypot(p[0], p[1]) > 0.0 else 0.0
-            d, parallel = float(p[2]), True
+            p = chain.tip_placement.translation
+            phi = arith.atan2(p[1], p[0]) if math.hypot(p[0], p[1]) > 0.0 else 0.0
+            d, parallel = p[2], True
         turns.append((phi, d))
         exact_normal.append(not parallel)
 
@@ -99,80 +113,82 @@ def reframe(chain: Chain) -> Chain:
     previous = (0.0, 0.0)  # the root frame is not turned
     for i, link in enumerate(links):
         phi, d = turns[i]
-        R, p = link.placement.arrays()
+        R, p = link.placement.rotation, link.placement.translation
         # The joint frame in the re-turned parent frame: C_{i−1}⁻¹ (R, p).
-        Rp = _rz(-previous[0])
-        rotation = Rp @ R
-        translation = Rp @ (p - np.array([0.0, 0.0, previous[1]]))
-        u = rotation[:, 2]
+        Rp = arith.rotation_z(-previous[0])
+        rotation = arith.product(Rp, R)
+        translation = arith.apply(Rp, arith.sub(p, (0.0, 0.0, previous[1])))
+        u = arith.column(rotation, 2)
         if i > 0:
             # rotation = R_x(α) R_z(β) exactly in real arithmetic (x' ⟂ u); rebuild R_x(α)
             # with its zeros, and take β from what is left.
-            Rx = _rotation_x_from(u)
-            rest = Rx.T @ rotation
-            beta = math.atan2(rest[1, 0], rest[0, 0])
-            along = float(translation @ u)
-            offset = translation - along * u
-            if exact_normal[i - 1] and np.abs(offset[1:]).max() <= 1e-12 * (1.0 + abs(offset[0])):
-                offset = np.array([float(offset[0]), 0.0, 0.0])  # on the common normal
-            fixed = Placement.from_arrays(Rx, offset)
+            Rx = exact_rotation(_rotation_x_from(u), residues)
+            rest = arith.product(arith.transpose(Rx), rotation)
+            beta = arith.atan2(rest[1][0], rest[0][0])
+            along = arith.dot(translation, u)
+            offset = arith.sub(translation, arith.scale(along, u))
+            if exact_normal[i - 1] and max(abs(offset[1]), abs(offset[2])) <= 1e-12 * (1.0 + abs(offset[0])):
+                offset = (offset[0], 0.0, 0.0)  # on the common normal
+            fixed = Placement(Rx, exact_vector(offset, residues))
         else:
             # The first joint frame stays where the root puts it; only its screw changes.
             beta, along = 0.0, 0.0
-            fixed = Placement.from_arrays(R, p)
+            fixed = Placement(R, p)
         theta = beta + phi
         slide = _rounded(along + d, translation)
-        C_rot = _rz(phi)
-        com = C_rot.T @ (np.array(link.com) - np.array([0.0, 0.0, d]))
-        inertia = C_rot.T @ np.array(link.inertia_com) @ C_rot
+        C_rot = arith.rotation_z(phi)
+        com = arith.apply_transposed(C_rot, arith.sub(link.com, (0.0, 0.0, d)))
+        inertia = arith.congruence(C_rot, link.inertia_com)
         new_links.append(replace(
             link, placement=fixed, theta=_wrap(theta), slide=slide,
-            com=tuple(float(v) for v in com), inertia_com=tuple(tuple(float(v) for v in row) for row in inertia),
+            com=exact_vector(com, residues), inertia_com=exact_tensor(inertia, residues),
         ))
         previous = (phi, d)
 
-    R, p = chain.tip_placement.arrays()
+    R, p = chain.tip_placement.rotation, chain.tip_placement.translation
     phi, d = turns[-1]
-    tip_translation = _rz(-phi) @ (p - np.array([0.0, 0.0, d]))
-    tip_translation[2] = 0.0  # d is the tip's height on the last axis
-    if abs(tip_translation[1]) <= 1e-12 * (1.0 + abs(tip_translation[0])):
-        tip_translation[1] = 0.0  # φ points x at the tip
-    tip = Placement.from_arrays(_rz(-phi) @ R, tip_translation)
+    x, y, _ = arith.apply(arith.rotation_z(-phi), arith.sub(p, (0.0, 0.0, d)))
+    # d is the tip's height on the last axis; φ points x at the tip
+    tip_translation = (x, 0.0 if abs(y) <= 1e-12 * (1.0 + abs(x)) else y, 0.0)
+    tip = Placement(exact_rotation(arith.product(arith.rotation_z(-phi), R), residues),
+                    exact_vector(tip_translation, residues))
     reframed = replace(chain, links=tuple(new_links), tip_placement=tip)
     return reframed if same_kinematics(chain, reframed) else chain
 
 
-def tip_pose(chain: Chain, q: np.ndarray) -> np.ndarray:
-    """The tip's homogeneous pose in the root frame, in numpy (for the check below)."""
-    T = np.eye(4)
+def _tip_placement_at(chain: Chain, q: list[float]) -> tuple[arith.Matrix3, arith.Vector3]:
+    """The tip's pose ``(R, p)`` in the root frame at ``q`` (for the check below)."""
+    R, p = arith.IDENTITY, (0.0, 0.0, 0.0)
+
+    def then(rotation: arith.Matrix3, translation: arith.Vector3) -> None:
+        nonlocal R, p
+        R, p = arith.product(R, rotation), arith.add(p, arith.apply(R, translation))
+
     for link, angle in zip(chain.links, q):
-        R, p = link.placement.arrays()
-        T = T @ _homogeneous(R, p) @ _homogeneous(_rz(link.theta), np.array([0.0, 0.0, link.slide]))
-        motion = _homogeneous(np.eye(3), np.array([0.0, 0.0, angle])) if link.prismatic \
-            else _homogeneous(_rz(angle), np.zeros(3))
-        T = T @ motion
-    R, p = chain.tip_placement.arrays()
-    return T @ _homogeneous(R, p)
-
-
-def _homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, p
-    return T
+        then(link.placement.rotation, link.placement.translation)
+        then(arith.rotation_z(link.theta), (0.0, 0.0, link.slide))
+        if link.prismatic:
+            then(arith.IDENTITY, (0.0, 0.0, angle))
+        else:
+            then(arith.rotation_z(angle), (0.0, 0.0, 0.0))
+    then(chain.tip_placement.rotation, chain.tip_placement.translation)
+    return R, p
 
 
 def same_kinematics(a: Chain, b: Chain, samples: int = 4) -> bool:
     """Whether two chains put the tip at the same pose (to 1e-12 relative) at a few poses."""
-    rng = np.random.default_rng(1)
-    scale = 1.0 + sum(float(np.linalg.norm(link.placement.arrays()[1])) + abs(link.slide) for link in a.links)
+    rng = random.Random(1)
+    scale = 1.0 + sum(arith.norm(link.placement.translation) + abs(link.slide) for link in a.links)
     for _ in range(samples):
-        q = rng.uniform(-np.pi, np.pi, len(a.links))
-        if np.abs(tip_pose(a, q) - tip_pose(b, q)).max() > 1e-12 * scale:
+        q = [rng.uniform(-math.pi, math.pi) for _ in a.links]
+        (Ra, pa), (Rb, pb) = _tip_placement_at(a, q), _tip_placement_at(b, q)
+        differences = [x - y for x, y in zip(arith.entries(Ra) + pa, arith.entries(Rb) + pb)]
+        if arith.largest(differences) > 1e-12 * scale:
             return False
     return True
 
 
 def _wrap(angle: float) -> float:
     """``angle`` in (−π, π]; exactly 0 where it is 0 to rounding (no ``q + θ`` then)."""
-    wrapped = math.atan2(math.sin(angle), math.cos(angle))
+    wrapped = arith.atan2(arith.sin(angle), arith.cos(angle))
     return 0.0 if abs(wrapped) < 1e-15 else wrapped

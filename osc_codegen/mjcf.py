@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import arith
 from .errors import ModelError
 
 #: MuJoCo's joint types (mjtJoint).
@@ -128,27 +129,28 @@ def _joint(m, j: int, body: int, name: str, path: Path, parent_joint: int, free_
     if kind == _BALL:
         return pin.JointModelSpherical(), pin.SE3(np.eye(3), position), pin.SE3(np.eye(3), -position)
     # About (along) z of a joint frame turned onto the axis: R(a, θ) = A R(z, θ) Aᵀ.
-    A = _onto_z(axis / np.linalg.norm(axis))
+    A = _onto_z(arith.scale(1.0 / arith.norm(arith.vector(axis)), arith.vector(axis)))
     ref = float(m.qpos0[m.jnt_qposadr[j]])
-    back = pin.SE3(A.T, -A.T @ position)  # Aᵀ T(−pos): the body's frame in the joint's
+    At = arith.transpose(A)
+    back = pin.SE3(np.array(At), -np.array(arith.apply(At, arith.vector(position))))  # Aᵀ T(−pos): the body's frame in the joint's
     if kind == _HINGE:
         joint = pin.JointModelRZ() if m.jnt_limited[j] else pin.JointModelRUBZ()
-        return joint, pin.SE3(A, position) * pin.SE3(pin.AngleAxis(-ref, np.array([0.0, 0.0, 1.0])).matrix(),
-                                                      np.zeros(3)), back
-    return pin.JointModelPZ(), pin.SE3(A, position) * pin.SE3(np.eye(3), np.array([0.0, 0.0, -ref])), back
+        return joint, pin.SE3(np.array(A), position) * pin.SE3(np.array(arith.rotation_z(-ref)), np.zeros(3)), back
+    return pin.JointModelPZ(), pin.SE3(np.array(A), position) * pin.SE3(np.eye(3), np.array([0.0, 0.0, -ref])), back
 
 
-def _onto_z(axis: np.ndarray) -> np.ndarray:
+def _onto_z(axis: arith.Vector3) -> arith.Matrix3:
     """A rotation whose third column is the unit vector ``axis`` (the shortest turn from z)."""
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(axis @ z)
+    c = axis[2]
     if c > 1.0 - 1e-15:
-        return np.eye(3)
+        return arith.IDENTITY
     if c < -1.0 + 1e-15:
-        return np.diag([1.0, -1.0, -1.0])
-    v = np.cross(z, axis)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
+        return ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))
+    v = arith.cross((0.0, 0.0, 1.0), axis)
+    K = ((0.0, -v[2], v[1]), (v[2], 0.0, -v[0]), (-v[1], v[0], 0.0))
+    KK = arith.product(K, K)
+    r0, r1, r2 = (tuple(arith.IDENTITY[i][j] + K[i][j] + KK[i][j] / (1.0 + c) for j in range(3)) for i in range(3))
+    return (r0, r1, r2)  # type: ignore[return-value]
 
 
 def _set_limits(model, joint: int, m, j: int) -> None:

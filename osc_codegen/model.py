@@ -26,12 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
+from . import arith
 from . import mjcf as mjcf_model
 from . import validate
 from .errors import ModelError
 
-Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
-Vector3 = tuple[float, float, float]
+Matrix3 = arith.Matrix3
+Vector3 = arith.Vector3
 
 #: Pinocchio joint models this version can put on the chain, by what they are in URDF:
 #: one coordinate each (an angle, or a displacement for a prismatic joint).
@@ -68,8 +69,8 @@ class Placement:
     translation: Vector3
 
     @staticmethod
-    def from_arrays(rotation: np.ndarray, translation: np.ndarray) -> "Placement":
-        return Placement(_mat3(rotation), _vec3(translation))
+    def from_arrays(rotation, translation) -> "Placement":
+        return Placement(arith.matrix(rotation), arith.vector(translation))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self.rotation, dtype=float), np.array(self.translation, dtype=float)
@@ -154,6 +155,7 @@ class Chain:
     base: FloatingBase | None = None
     tips: tuple[TipFrame, ...] = ()  # several task frames, in task order; () for one
     path_indices: tuple[int, ...] = ()  # the links from the root to the tip; () for a serial chain: all of them
+    exact_residues: bool = True  # constants within RESIDUE·ε made exact (False: --snap-angles 0)
 
     @property
     def n(self) -> int:
@@ -204,12 +206,21 @@ class Chain:
         return tuple(link.joint for link in self.links)
 
 
-#: Constant rotation entries and translations within this of an exact value are taken as
-#: exact by default: about 4.5 units in the last place of 1, the round-off of evaluating a
-#: URDF's angle (Pinocchio turns ``1.5707963267948966``, the double nearest π/2, into entries
-#: of 6e-17 and, composed, 2.2e-16) — far below any truncated π a URDF writes (UR5's
-#: ``1.57079632679`` is 4.9e-12 short), which only ``--snap-angles`` snaps.
-ROUND_OFF = 1e-15
+#: The residue rule: an entry of a constant placement, centre of mass or rotational inertia
+#: within RESIDUE·ε (ε = 2⁻⁵², so 1.4e-14) of the largest entry of the same object (1 for a
+#: rotation) is an exact zero, and a rotation entry that near ±1 is ±1. Such entries are
+#: round-off, not geometry: Pinocchio turns ``1.5707963267948966``, the double nearest π/2,
+#: into entries of 6e-17 and, composed, 2.2e-16; exporters write their own (SO-101's file has
+#: ``rpy="4.02456e-15 8.67362e-16 -1.5708"``, 18ε and 4ε). Each would cost a multiplication and
+#: an addition wherever it enters the trace. The bound stays far below any truncated π a
+#: file writes (UR5's ``1.57079632679`` is 4.9e-12 short, 22,000ε), which is geometry and only
+#: ``--snap-angles`` snaps (docs/conventions.md).
+RESIDUE = 64
+
+#: The default ``--snap-angles`` tolerance, the same bound in absolute terms: a constant
+#: rotation whose entries are all this near 0, ±1/2, ±√2/2, ±√3/2 or ±1 is that exact
+#: rotation (snap_rotation), and a translation entry below it (in metres) is 0.
+ROUND_OFF = RESIDUE * arith.EPSILON
 
 
 @dataclass(frozen=True)
@@ -586,7 +597,7 @@ def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...], index: int = 0
     if len(offset) != 6 or not all(math.isfinite(v) for v in offset):
         raise ModelError(f"--tip-offset needs six finite numbers (x y z roll pitch yaw), got {list(offset)}")
     frame = reduced.frames[frame_id(reduced, tip)]
-    local = pin.SE3(pin.rpy.rpyToMatrix(*offset[3:]), np.array(offset[:3], dtype=float))
+    local = pin.SE3(np.array(arith.rotation_rpy(*offset[3:])), np.array(offset[:3], dtype=float))
     name = TIP_FRAME if index == 0 else f"{TIP_FRAME}_{index}"
     reduced.addFrame(pin.Frame(name, frame.parentJoint, frame_id(reduced, tip), frame.placement * local,
                                pin.FrameType.OP_FRAME))
@@ -614,7 +625,7 @@ def _locked_configuration(model, locked_ids: list[int], locks: dict[int, float])
                     stacklevel=3,
                 )
         elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
-            q[iq], q[iq + 1] = math.cos(value), math.sin(value)
+            q[iq], q[iq + 1] = arith.cos(value), arith.sin(value)
         elif value != 0.0:
             raise ModelError(
                 f"joint '{model.names[j]}' has {joint.nq} coordinates: it can only be locked at its "
@@ -666,6 +677,7 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
     import pinocchio as pin
 
     base_id = 1 if floating else 0
+    residues = snap_tolerance > 0.0  # exact_vector, exact_tensor
     tip_frames = [reduced.frames[frame_id(reduced, tip)] for tip in tips]
     paths = [[j for j in reduced.supports[f.parentJoint].tolist() if j not in (0, base_id)] for f in tip_frames]
     tip_frame, path = tip_frames[0], paths[0]
@@ -676,15 +688,16 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
     data = reduced.createData()
     pin.forwardKinematics(reduced, data, pin.neutral(reduced))
     bodies = _merged_links(reduced)
-    alignments: list[np.ndarray] = []
+    alignments: list[Matrix3] = []
     links = []
     for k, j in enumerate(order):
         kind = JOINT_KINDS[reduced.joints[j].shortname()]
         motion = np.asarray(data.joints[j].S).reshape(6)  # Pinocchio's motion subspace is [linear; angular]
         alignment = axis_alignment(motion[:3] if kind == "prismatic" else motion[3:])
-        parent_alignment = alignments[parents[k]] if parents[k] >= 0 else np.eye(3)
+        parent_alignment = alignments[parents[k]] if parents[k] >= 0 else arith.IDENTITY
         placement = reduced.jointPlacements[j]
         inertia = reduced.inertias[j]
+        rotation, translation = arith.matrix(placement.rotation), arith.vector(placement.translation)
         lo, hi = -math.inf, math.inf
         if kind != "continuous":
             lo = float(reduced.lowerPositionLimit[reduced.joints[j].idx_q])
@@ -695,31 +708,29 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
                 kind=kind,
                 armature=float(reduced.armature[reduced.joints[j].idx_v]),
                 placement=_placement(
-                    parent_alignment.T @ placement.rotation @ alignment,
-                    parent_alignment.T @ placement.translation,
+                    arith.chain(arith.transpose(parent_alignment), rotation, alignment),
+                    arith.apply_transposed(parent_alignment, translation),
                     snap_tolerance,
                 ),
                 mass=float(inertia.mass),
-                com=_vec3(alignment.T @ inertia.lever),
-                inertia_com=_mat3(alignment.T @ inertia.inertia @ alignment),
+                com=exact_vector(arith.apply_transposed(alignment, arith.vector(inertia.lever)), residues),
+                inertia_com=exact_tensor(arith.congruence(alignment, arith.matrix(inertia.inertia)), residues),
                 lower=lo,
                 upper=hi,
                 urdf_links=bodies.get(j, ()),
             )
         )
         alignments.append(alignment)
-    tip_alignment = alignments[index[path[-1]]]
-    tip_placement = _placement(
-        tip_alignment.T @ tip_frame.placement.rotation,
-        tip_alignment.T @ tip_frame.placement.translation,
-        snap_tolerance,
-    )
+    def in_internal_frame(frame) -> Placement:
+        turn = arith.transpose(alignments[index[frame.parentJoint]])
+        return _placement(arith.product(turn, arith.matrix(frame.placement.rotation)),
+                          arith.apply(turn, arith.vector(frame.placement.translation)), snap_tolerance)
+
+    tip_placement = in_internal_frame(tip_frame)
     serial = parents == list(range(-1, len(order) - 1)) and len(path) == len(order)
     several = ()
     if len(tips) > 1:
-        several = tuple(TipFrame(tip, _placement(alignments[index[f.parentJoint]].T @ f.placement.rotation,
-                                                 alignments[index[f.parentJoint]].T @ f.placement.translation,
-                                                 snap_tolerance), tuple(index[j] for j in p))
+        several = tuple(TipFrame(tip, in_internal_frame(f), tuple(index[j] for j in p))
                         for tip, f, p in zip(tips, tip_frames, paths))
     return Chain(
         name=reduced.name,
@@ -732,6 +743,7 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
         base=_floating_base(reduced, snap_tolerance) if floating else None,
         tips=several,
         path_indices=_path_indices(several, serial, len(path)),
+        exact_residues=residues,
     )
 
 
@@ -754,16 +766,50 @@ def _floating_base(reduced, snap_tolerance: float) -> FloatingBase:
         joint=reduced.names[1],
         placement=_placement(placement.rotation, placement.translation, snap_tolerance),
         mass=float(inertia.mass),
-        com=_vec3(inertia.lever),
-        inertia_com=_mat3(inertia.inertia),
+        com=exact_vector(arith.vector(inertia.lever), snap_tolerance > 0.0),
+        inertia_com=exact_tensor(arith.matrix(inertia.inertia), snap_tolerance > 0.0),
     )
 
 
-def _placement(rotation: np.ndarray, translation: np.ndarray, snap_tolerance: float) -> Placement:
+def _placement(rotation, translation, snap_tolerance: float) -> Placement:
+    """A constant placement with its residues exact (see RESIDUE) and, with ``snap_tolerance``,
+    its rotation snapped (snap_rotation) and its translation entries below it zero."""
+    rotation, translation = arith.matrix(rotation), exact_vector(arith.vector(translation), snap_tolerance > 0.0)
     if snap_tolerance > 0.0:
-        rotation = snap_rotation(rotation, snap_tolerance)
-        translation = np.where(np.abs(translation) < snap_tolerance, 0.0, translation)
-    return Placement.from_arrays(rotation, translation)
+        rotation = snap_rotation(exact_rotation(rotation), snap_tolerance)
+        translation = arith.vector(0.0 if abs(t) < snap_tolerance else t for t in translation)
+    return Placement(rotation, translation)
+
+
+def residue_bound(on: bool = True) -> float:
+    """Relative size below which an entry is a residue: RESIDUE·ε, 0 when off (``--snap-angles 0``)."""
+    return RESIDUE * arith.EPSILON if on else 0.0
+
+
+def exact_rotation(rotation: Matrix3, on: bool = True) -> Matrix3:
+    """Rotation entries within RESIDUE·ε of 0 or ±1 made exact."""
+    bound = residue_bound(on)
+
+    def exact(x: float) -> float:
+        if abs(x) <= bound:
+            return 0.0
+        return math.copysign(1.0, x) if abs(abs(x) - 1.0) <= bound else x
+
+    r0, r1, r2 = (arith.vector(exact(x) for x in row) for row in rotation)
+    return (r0, r1, r2)
+
+
+def exact_vector(v: Vector3, on: bool = True) -> Vector3:
+    """Entries within RESIDUE·ε of the vector's largest made exact zeros (a translation, a centre of mass)."""
+    bound = residue_bound(on) * arith.largest(v)
+    return arith.vector(0.0 if abs(x) <= bound else x for x in v)
+
+
+def exact_tensor(m: Matrix3, on: bool = True) -> Matrix3:
+    """Entries within RESIDUE·ε of the matrix's largest made exact zeros (a rotational inertia)."""
+    bound = residue_bound(on) * arith.largest(arith.entries(m))
+    r0, r1, r2 = (arith.vector(0.0 if abs(x) <= bound else x for x in row) for row in m)
+    return (r0, r1, r2)
 
 
 def _exact_candidates():
@@ -773,7 +819,7 @@ def _exact_candidates():
     return [(float(v), v) for v in values] + [(-float(v), -v) for v in values[1:]]
 
 
-def snap_rotation(rotation: np.ndarray, tolerance: float) -> np.ndarray:
+def snap_rotation(rotation: Matrix3, tolerance: float) -> Matrix3:
     """A constant rotation with every entry within ``tolerance`` of 0, ±1/2, ±√2/2, ±√3/2
     or ±1 (a multiple of 30° or 45° about the axes, as URDFs write it with a
     truncated π) replaced by that exact rotation.
@@ -789,7 +835,7 @@ def snap_rotation(rotation: np.ndarray, tolerance: float) -> np.ndarray:
 
     candidates = _exact_candidates()
     exact = []
-    for value in np.asarray(rotation, dtype=float).ravel():
+    for value in arith.entries(arith.matrix(rotation)):
         match = [e for f, e in candidates if abs(value - f) <= tolerance]
         if not match:
             return rotation
@@ -797,43 +843,33 @@ def snap_rotation(rotation: np.ndarray, tolerance: float) -> np.ndarray:
     R = sympy.Matrix(3, 3, exact)
     if sympy.simplify(R * R.T - sympy.eye(3)) != sympy.zeros(3, 3) or sympy.simplify(R.det() - 1) != 0:
         return rotation
-    return np.array([[float(R[i, j]) for j in range(3)] for i in range(3)])
+    return arith.matrix([[float(R[i, j]) for j in range(3)] for i in range(3)])
 
 
-def axis_alignment(axis: np.ndarray) -> np.ndarray:
+def axis_alignment(axis) -> Matrix3:
     """A rotation ``R`` with ``R @ e_z = axis``; exact (entries 0, ±1) for the coordinate axes."""
-    a = np.asarray(axis, dtype=float)
-    norm = np.linalg.norm(a)
-    if not np.isfinite(norm) or norm == 0.0:
-        raise ModelError(f"joint axis {a.tolist()} is zero or not finite")
-    a = a / norm
+    a = arith.vector(axis)
+    norm = arith.norm(a)
+    if not math.isfinite(norm) or norm == 0.0:
+        raise ModelError(f"joint axis {list(a)} is zero or not finite")
+    a = arith.scale(1.0 / norm, a)
     for k in range(3):
         for sign in (1.0, -1.0):
             if a[k] == sign:
                 return _signed_axis_rotation(k, sign)
     # Rodrigues' rotation taking e_z onto a, about e_z × a.
-    z = np.array([0.0, 0.0, 1.0])
-    v = np.cross(z, a)
-    s, c = np.linalg.norm(v), float(a @ z)
-    k = v / s
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * K + (1 - c) * (K @ K)
+    v = arith.cross((0.0, 0.0, 1.0), a)
+    s, c = arith.norm(v), a[2]
+    k = arith.scale(1.0 / s, v)
+    K = ((0.0, -k[2], k[1]), (k[2], 0.0, -k[0]), (-k[1], k[0], 0.0))
+    KK = arith.product(K, K)
+    r0, r1, r2 = (tuple(arith.IDENTITY[i][j] + s * K[i][j] + (1.0 - c) * KK[i][j] for j in range(3))
+                  for i in range(3))
+    return (r0, r1, r2)  # type: ignore[return-value]
 
 
-def _signed_axis_rotation(k: int, sign: float) -> np.ndarray:
+def _signed_axis_rotation(k: int, sign: float) -> Matrix3:
     """Columns (x', y', z') of a right-handed frame whose z' is ``sign * e_k``."""
-    e = np.eye(3)
-    z = sign * e[k]
-    x = e[(k + 1) % 3]
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z])
-
-
-def _mat3(m) -> Matrix3:
-    a = np.asarray(m, dtype=float)
-    return tuple(tuple(float(v) for v in row) for row in a)  # type: ignore[return-value]
-
-
-def _vec3(v) -> Vector3:
-    a = np.asarray(v, dtype=float).reshape(3)
-    return (float(a[0]), float(a[1]), float(a[2]))
+    z = arith.scale(sign, arith.IDENTITY[k])
+    x = arith.IDENTITY[(k + 1) % 3]
+    return arith.column_stack(x, arith.cross(z, x), z)

@@ -8,10 +8,12 @@ then the formulas of docs/design.md, "Λ, μ and p from the factor of Ω (eqs. 1
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import arith
 from .model import frame_id
 
 _FRAMES = {"world": "LOCAL_WORLD_ALIGNED", "local": "LOCAL"}
@@ -32,6 +34,10 @@ class ReferenceValues:
     bias_acceleration: np.ndarray  # J̇ q̇
     position: np.ndarray  # the tip's position in the root frame
     rotation: np.ndarray  # root ← tip
+
+    def jtf(self, f: np.ndarray) -> np.ndarray:
+        """``Jᵀ F``."""
+        return matvec(self.jacobian.T, f)
 
     def damped(self, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(Ω + damping·1)⁻¹`` and the μ and p it gives."""
@@ -58,13 +64,15 @@ class Reference:
     """Pinocchio evaluated on the reduced model of a :class:`~osc_codegen.model.LoadedRobot`."""
 
     def __init__(self, model, tip: "str | tuple[str, ...]", frame: str, task_rows: list | None = None,
-                 joint_order: tuple[str, ...] | None = None):
+                 joint_order: tuple[str, ...] | None = None, precise: bool = False):
         """``tip``: the task frame, or several (a tuple, with ``task_rows`` one list each), stacked
         in that order. ``joint_order``: the names of the moving joints in osc-codegen's q (the
-        chain's, then free branches'; a floating base is always first); Pinocchio's order if None."""
+        chain's, then free branches'; a floating base is always first); Pinocchio's order if None.
+        ``precise``: the operational-space quantities solved at PRECISE_DIGITS (PreciseValues)."""
         import pinocchio as pin
 
         self._pin = pin
+        self.precise = precise
         self.model = model
         self.data = model.createData()
         self.several = not isinstance(tip, str)
@@ -98,13 +106,13 @@ class Reference:
         return layout
 
     @staticmethod
-    def of(robot, options) -> "Reference":
+    def of(robot, options, precise: bool = False) -> "Reference":
         """The reference for a :class:`~osc_codegen.model.LoadedRobot` generated with ``options``."""
         if robot.reference_frames:
             return Reference(robot.reference, robot.reference_frames, options.frame, options.rows_per_tip,
-                             robot.chain.joints)
+                             robot.chain.joints, precise)
         return Reference(robot.reference, robot.reference_frame, options.frame, options.task_indices,
-                         robot.chain.joints)
+                         robot.chain.joints, precise)
 
     def pinocchio_q(self, q: np.ndarray) -> np.ndarray:
         """osc-codegen's q (one coordinate per joint, a floating base's 7 first) →
@@ -114,8 +122,8 @@ class Reference:
             joint = self.model.joints[j]
             if joint.nq == 7:
                 out[joint.idx_q:joint.idx_q + 7] = q[iq:iq + 7]
-            elif joint.nq == 2:
-                out[joint.idx_q], out[joint.idx_q + 1] = np.cos(q[iq]), np.sin(q[iq])
+            elif joint.nq == 2:  # libm's, as the traced and compiled functions' (numpy's dispatch on the CPU)
+                out[joint.idx_q], out[joint.idx_q + 1] = math.cos(q[iq]), math.sin(q[iq])
             else:
                 out[joint.idx_q] = q[iq]
         return out
@@ -158,7 +166,7 @@ class Reference:
                 self.model.inertias[joint] = inertia
 
     def _values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
-        return assemble(*self.joint_space(q, qd))
+        return (assemble_precise if self.precise else assemble)(*self.joint_space(q, qd))
 
     def joint_space(self, q: np.ndarray, qd: np.ndarray):
         """``(J, M, J̇ q̇, h, g, position, rotation)`` at ``(q, q̇)`` in osc-codegen's order: the
@@ -179,11 +187,11 @@ class Reference:
         pin.updateFramePlacements(model, data)
         if not self.several:
             placement = data.oMf[self.frame_id]
-            return J, M, dJ @ qd, h, g, placement.translation.copy(), placement.rotation.copy()
+            return J, M, matvec(dJ, qd), h, g, placement.translation.copy(), placement.rotation.copy()
         # Several frames: positions (3, k) and rotations (3, 3, k), as the generated pose lays them out.
         positions = np.stack([data.oMf[f].translation for f in self.frame_ids], axis=-1)
         rotations = np.stack([data.oMf[f].rotation for f in self.frame_ids], axis=-1)
-        return J, M, dJ @ qd, h, g, positions, rotations
+        return J, M, matvec(dJ, qd), h, g, positions, rotations
 
     def random_payload(self, rng: np.random.Generator) -> np.ndarray:
         """A physical payload per task frame (ten numbers each, frame after frame): see
@@ -195,11 +203,12 @@ class Reference:
         """A physical payload: a box of 0.5–3 kg and 2–15 cm sides, turned at random, its
         centre within 10 cm of the tip."""
         mass = rng.uniform(0.5, 3.0)
-        a, b, c = rng.uniform(0.02, 0.15, 3)
-        principal = mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
-        R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        I = R @ np.diag(principal) @ R.T
-        return np.array([mass, *rng.uniform(-0.1, 0.1, 3), I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]])
+        a, b, c = (float(v) for v in rng.uniform(0.02, 0.15, 3))
+        principal = tuple(mass / 12.0 * v for v in (b * b + c * c, a * a + c * c, a * a + b * b))
+        R = _rotation(unit(rng.normal(size=4)))
+        diagonal = arith.matrix([[principal[i] if i == j else 0.0 for j in range(3)] for i in range(3)])
+        I = arith.congruence(arith.transpose(R), diagonal)  # R diag Rᵀ
+        return np.array([mass, *rng.uniform(-0.1, 0.1, 3), I[0][0], I[0][1], I[0][2], I[1][1], I[1][2], I[2][2]])
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """osc-codegen's q, uniform within the joint limits (clipped to ±π where a limit is
@@ -214,9 +223,29 @@ class Reference:
                 lo[iq], hi[iq] = max(low, -np.pi), min(high, np.pi)
         q = rng.uniform(lo, hi)
         if self.floating:
-            quaternion = rng.normal(size=4)
-            q[0:3], q[3:7] = rng.uniform(-1.0, 1.0, 3), quaternion / np.linalg.norm(quaternion)
+            q[0:3], q[3:7] = rng.uniform(-1.0, 1.0, 3), unit(rng.normal(size=4))
         return q
+
+
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``A x``, each entry a correctly rounded sum (math.fsum): the same on every processor,
+    where numpy's would follow the BLAS kernel (docs/conventions.md, "Reproducible output")."""
+    x = np.asarray(x, dtype=float)
+    return np.array([math.fsum(row * x) for row in np.atleast_2d(np.asarray(A, dtype=float))])
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """``v / |v|``, the norm a correctly rounded sum."""
+    v = np.asarray(v, dtype=float)
+    return v / math.sqrt(math.fsum(v * v))
+
+
+def _rotation(quaternion: np.ndarray) -> arith.Matrix3:
+    """The rotation of a unit quaternion ``(x, y, z, w)``."""
+    x, y, z, w = (float(v) for v in quaternion)
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
 def assemble(J: np.ndarray, M: np.ndarray, bias_acceleration: np.ndarray, h: np.ndarray, g: np.ndarray,
@@ -233,3 +262,89 @@ def assemble(J: np.ndarray, M: np.ndarray, bias_acceleration: np.ndarray, h: np.
     gravity_bias = JMinv @ g
     return ReferenceValues(omega, lam, lam @ velocity_bias, lam @ gravity_bias, J, velocity_bias, gravity_bias,
                            M, h, g, bias_acceleration, position, rotation)
+
+
+#: Decimal digits of the high-precision reference: far beyond what double loses at any
+#: cond(Ω) a double-precision route can be asked about.
+PRECISE_DIGITS = 40
+
+
+@dataclass(frozen=True)
+class PreciseValues(ReferenceValues):
+    """The reference quantities solved at PRECISE_DIGITS from the very double-precision J, M,
+    h, g and J̇ q̇ Pinocchio computes: what any double route should give for those inputs,
+    so that where two double routes disagree (an ill-conditioned robot) it says which is right.
+    The damped quantities, the law and Jᵀ F are solved the same way. Every step is mpmath's
+    (integers underneath), so the numbers are the same on every processor."""
+
+    exact: dict = field(default_factory=dict, compare=False, repr=False)  # mpmath J, J M⁻¹, Ω, biases
+
+    def jtf(self, f: np.ndarray) -> np.ndarray:
+        mp = _mpmath()
+        with mp.workdps(PRECISE_DIGITS):
+            return _floats(self.exact["J"].T * _column(f)).reshape(-1)
+
+    def damped(self, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        mp = _mpmath()
+        with mp.workdps(PRECISE_DIGITS):
+            lam, mu, p = self._solved(damping)
+            return _floats(lam), _floats(mu).reshape(-1), _floats(p).reshape(-1)
+
+    def osc(self, a_des: np.ndarray, tau0: np.ndarray, damping: float | None = None) -> np.ndarray:
+        mp = _mpmath()
+        with mp.workdps(PRECISE_DIGITS):
+            J, JMinv = self.exact["J"], self.exact["JMinv"]
+            lam, mu, p = self._solved(damping)
+            t0 = _column(tau0)
+            tau = J.T * (lam * _column(a_des) + mu + p)
+            if J.rows != J.cols:  # 1 − Jᵀ J̄ᵀ, J̄ᵀ = Λ J M⁻¹
+                tau += t0 - J.T * (lam * (JMinv * t0))
+            return _floats(tau).reshape(-1)
+
+    def _solved(self, damping: float | None):
+        """``(Λ, μ, p)`` in mpmath, Λ = (Ω + damping·1)⁻¹ where damping is given; each
+        damping's once (kept in ``exact``: the catalogue asks for them function by function)."""
+        mp, e = _mpmath(), self.exact
+        if damping not in e["solved"]:
+            omega = e["omega"] if damping is None else e["omega"] + damping * mp.eye(e["omega"].rows)
+            lam = mp.inverse(omega)
+            e["solved"][damping] = (lam, lam * e["velocity_bias"], lam * e["gravity_bias"])
+        return e["solved"][damping]
+
+
+def _mpmath():
+    import mpmath
+
+    return mpmath
+
+
+def _floats(m) -> np.ndarray:
+    return np.array([[float(m[i, j]) for j in range(m.cols)] for i in range(m.rows)])
+
+
+def _column(v):
+    return _mpmath().matrix([float(x) for x in np.ravel(v)])
+
+
+def assemble_precise(J: np.ndarray, M: np.ndarray, bias_acceleration: np.ndarray, h: np.ndarray, g: np.ndarray,
+                     position: np.ndarray, rotation: np.ndarray) -> PreciseValues:
+    """:func:`assemble`'s quantities solved at PRECISE_DIGITS (see PreciseValues): M factored
+    once (mpmath's LU, kept with the matrix), one solve per task row."""
+    mp = _mpmath()
+    with mp.workdps(PRECISE_DIGITS):
+        Jm, Mm = mp.matrix(J.tolist()), mp.matrix(M.tolist())
+        factor, pivots = mp.mp.LU_decomp(Mm.copy())
+        rows = [mp.mp.U_solve(factor, mp.mp.L_solve(factor, Jm[i, :].T, pivots)) for i in range(Jm.rows)]  # M⁻¹ Jᵀ
+        JMinv = mp.matrix([[r[k] for k in range(Mm.rows)] for r in rows])
+        omega = JMinv * Jm.T
+        hm, gm = _column(h), _column(g)
+        e = {"J": Jm, "JMinv": JMinv, "omega": omega, "solved": {},
+             "velocity_bias": JMinv * (hm - gm) - _column(bias_acceleration), "gravity_bias": JMinv * gm}
+        values = PreciseValues(omega=np.zeros(0), lambda_=np.zeros(0), mu=np.zeros(0), p=np.zeros(0), jacobian=J,
+                               velocity_bias=np.zeros(0), gravity_bias=np.zeros(0), mass_matrix=M, nonlinear=h,
+                               joint_gravity=g, bias_acceleration=bias_acceleration, position=position,
+                               rotation=rotation, exact=e)
+        lam, mu, p = values._solved(None)
+        return PreciseValues(_floats(omega), _floats(lam), _floats(mu).reshape(-1), _floats(p).reshape(-1), J,
+                             _floats(e["velocity_bias"]).reshape(-1), _floats(e["gravity_bias"]).reshape(-1), M, h,
+                             g, bias_acceleration, position, rotation, exact=e)

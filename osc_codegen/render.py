@@ -22,7 +22,8 @@ from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel, transpose_stages, vectors
 from .split import stage_starts
-from .model import ROUND_OFF, LoadedRobot
+from .model import RESIDUE, ROUND_OFF, LoadedRobot, residue_bound
+from .verify import Accuracy, check_at_generation
 
 TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
 
@@ -59,12 +60,13 @@ def _load_template(name: str) -> str:
 
 def render_package(
     robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str,
-    report: bool = False,
+    report: bool = False, accuracy: Accuracy | None = None,
 ) -> Package:
     """The C header, the C source, the manifest and a CMakeLists.txt for one robot
-    (and, with ``report``, a Markdown summary ``REPORT.md``)."""
+    (and, with ``report``, a Markdown summary ``REPORT.md``); ``accuracy``: what generation
+    measured (verify.check_at_generation), recorded in the manifest (None: not checked)."""
     chain = robot.chain
-    manifest = build_manifest(robot, built, options, name)
+    manifest = build_manifest(robot, built, options, name, accuracy)
     factoring = any(b.spec.factored for b in built)
     context = {
         "name": name,
@@ -209,9 +211,13 @@ def _kind_label(chain, k: int) -> str:
     return chain.links[k].kind + ("" if k in chain.carrying else ", free branch")
 
 
-def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, report: bool = False) -> Package:
-    """Stages 3 and 4 in one call: trace and build the functions, render the folder."""
-    return render_package(robot, build_functions(robot.chain, options, name), options, name, report)
+def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, report: bool = False,
+                     allow_inaccurate: bool = False) -> Package:
+    """Stages 3 and 4 in one call: trace and build the functions, check them against the
+    reference (refused where inaccurate, unless ``allow_inaccurate``), render the folder."""
+    built = build_functions(robot.chain, options, name)
+    accuracy = check_at_generation(robot, built, options, allow_inaccurate)
+    return render_package(robot, built, options, name, report, accuracy)
 
 
 def _internals(b: BuiltFunction) -> str:
@@ -257,13 +263,14 @@ def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manife
 
 
 def _constants_line(tolerance: float) -> str:
-    """How the robot's constant rotations and offsets were read (model.snap_rotation)."""
+    """How the robot's constants were read (model.RESIDUE, model.snap_rotation)."""
     if tolerance == 0.0:
-        return "constant rotations and offsets as Pinocchio computes them (`--snap-angles 0`)."
+        return "constant rotations, offsets and inertias as Pinocchio computes them (`--snap-angles 0`)."
+    residues = (f"entries within {RESIDUE}·ε ({residue_bound():.2g}) of their object's largest taken as exact "
+                "zeros (and rotation entries that near ±1 as ±1)")
     if tolerance == ROUND_OFF:
-        return (f"constant rotations and offsets within round-off ({ROUND_OFF:g}) of exact values taken as exact "
-                "(the default).")
-    return f"constant rotations snapped to exact values within {tolerance!r} (`--snap-angles`)."
+        return f"{residues}; the default."
+    return f"{residues}; constant rotations snapped to exact values within {tolerance!r} (`--snap-angles`)."
 
 
 def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "double") -> str:
@@ -311,7 +318,8 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
     }
 
 
-def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str) -> dict:
+def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str,
+                   accuracy: Accuracy | None = None) -> dict:
     """What the folder holds, derived from the function list; deterministic."""
     import pinocchio as pin
 
@@ -334,6 +342,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "pivot_threshold": options.pivot_threshold,
         "real": options.real,
         "snap_tolerance": robot.spec.snap_tolerance,
+        "residue_bound": residue_bound(robot.spec.snap_tolerance > 0.0),
         "tip_offset": list(robot.spec.tip_offset),
         "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
         "joint_kinds": [link.kind for link in chain.links],
@@ -361,9 +370,11 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
                 "equations": b.spec.equations,
                 "frames": b.frames,
                 "compliance_columns": b.compliance_columns,
+                **({"error_at_generation": accuracy.errors[b.spec.key]} if accuracy is not None else {}),
             }
             for b in built
         },
+        "generation_check": accuracy.summary() if accuracy is not None else None,
         "urdf": {"file": robot.urdf_name, "sha256": robot.urdf_sha256},
         "versions": {"osc-codegen": __version__, "casadi": ca.__version__, "pinocchio": pin.__version__},
     }

@@ -10,13 +10,16 @@ there even two ways of computing Λ in Pinocchio disagree at that level.
 
 from __future__ import annotations
 
+import math
 import subprocess
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .catalog import BY_KEY, FUNCTIONS, casadi_name, lane_kernel_name
+from .errors import ModelError
 from .reference import Reference
 from .runtime import GeneratedLibrary
 
@@ -36,29 +39,57 @@ class Comparison:
     max_error: dict[str, float] = field(default_factory=dict)
     failed_calls: dict[str, int] = field(default_factory=dict)
     compared: dict[str, int] = field(default_factory=dict)  # calls compared, per function
+    conditioning: list[tuple[float, float]] = field(default_factory=list)  # (cond(M), cond(Ω)) per sample
 
     def record(self, key: str, error: float) -> None:
-        self.max_error[key] = max(self.max_error.get(key, 0.0), error)
+        self.max_error[key] = max(self.max_error.get(key, 0.0), error if error == error else np.inf)  # NaN: inf
 
     def fail(self, key: str) -> None:
         self.failed_calls[key] = self.failed_calls.get(key, 0) + 1
 
 
 def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
-    """``‖value − reference‖ / ‖reference‖``; the absolute error where the reference is 0."""
-    scale = float(np.linalg.norm(reference))
-    return float(np.linalg.norm(value - reference)) / (scale if scale > 0.0 else 1.0)
+    """``‖value − reference‖ / ‖reference‖``; the absolute error where the reference is 0. The
+    norms are correctly rounded sums (math.fsum), so the measure is the same on every processor."""
+    reference = np.asarray(reference, dtype=float)
+    difference = np.asarray(value, dtype=float) - reference
+    scale = math.sqrt(math.fsum(np.ravel(reference * reference)))
+    return math.sqrt(math.fsum(np.ravel(difference * difference))) / (scale if scale > 0.0 else 1.0)
 
 
-def compare_with_reference(lib: GeneratedLibrary, reference: Reference, samples: int, seed: int = 0,
-                           cond_max: float = 1e6, damping: float = 1e-4) -> Comparison:
+class TracedFunctions:
+    """The built CasADi functions, called as a compiled folder is (GeneratedLibrary.call): what
+    generation checks before it writes anything. A call's return code is 1 where an output is
+    not finite, as the C's factor check would say (the trace has no return code)."""
+
+    def __init__(self, built, nv: int, task_dim: int):
+        self.nv, self.task_dim = nv, task_dim
+        self._built = {b.spec.key: b for b in built}
+        self.inputs = {b.spec.key: [a.name for a in b.spec.inputs] for b in built}
+
+    def call(self, key: str, *args) -> tuple[int, list[np.ndarray]]:
+        outputs = [np.array(value) for value in self._built[key].function.call([*args, 1.0])]
+        return (0 if all(np.all(np.isfinite(v)) for v in outputs) else 1), outputs
+
+
+def _inputs(lib) -> dict[str, list[str]]:
+    """Each function's input names, in call order."""
+    if isinstance(lib, TracedFunctions):
+        return lib.inputs
+    return {key: [a["name"] for a in entry["arguments"] if a["direction"] == "in"]
+            for key, entry in lib.manifest["functions"].items()}
+
+
+def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference: Reference, samples: int,
+                           seed: int = 0, cond_max: float = 1e6, damping: float = 1e-4) -> Comparison:
     """Every function of ``lib`` against the reference (Pinocchio; MuJoCo for an MJCF file)
     at ``samples`` random configurations, velocities and tip forces. The undamped factoring functions are compared where
     cond(Ω) ≤ ``cond_max``, the damped ones where cond(Ω + damping·1) ≤ ``cond_max``,
     the others everywhere."""
     rng = np.random.default_rng(seed)
     result = Comparison()
-    with_payload = any(a["name"] == "payload" for e in lib.manifest["functions"].values() for a in e["arguments"])
+    inputs_of = _inputs(lib)
+    with_payload = any("payload" in names for names in inputs_of.values())
     for _ in range(samples):
         inputs = {
             "q": reference.random_configuration(rng),
@@ -76,21 +107,102 @@ def compare_with_reference(lib: GeneratedLibrary, reference: Reference, samples:
         well_conditioned = np.linalg.cond(ref.omega) <= cond_max
         damped_well_conditioned = np.linalg.cond(ref.omega + damping * eye) <= cond_max
         result.ill_conditioned += not well_conditioned
+        result.conditioning.append((float(np.linalg.cond(ref.mass_matrix)), float(np.linalg.cond(ref.omega))))
         compare = {"always": True, "well_conditioned": well_conditioned,
                    "damped_well_conditioned": damped_well_conditioned}
-        for key, entry in lib.manifest["functions"].items():
+        for key, names in inputs_of.items():
             spec = BY_KEY[key]
             if not compare[spec.compared_where]:
                 continue
-            rc, outputs = lib.call(key, *[inputs[a["name"]] for a in entry["arguments"] if a["direction"] == "in"])
+            rc, outputs = lib.call(key, *[inputs[name] for name in names])
             result.compared[key] = result.compared.get(key, 0) + 1
             if rc != 0:
                 result.fail(key)
                 result.record(key, np.inf)
                 continue
             for value, target in zip(outputs, spec.reference(ref, inputs)):
-                result.record(key, relative_error(value, target))
+                target = np.asarray(target)
+                result.record(key, relative_error(np.reshape(value, target.shape, order="F"), target))
     return result
+
+
+def reference_for(robot, options, payload: bool = False) -> tuple[Reference, str]:
+    """The reference a robot's functions are checked against, and its name: MuJoCo's own
+    dynamics for an MJCF file (what a MuJoCo user simulates), Pinocchio's for a URDF, for a
+    run-time payload, and for a floating base the file does not have (``--floating-base``)."""
+    if robot.mujoco is not None and not payload:
+        import mujoco
+
+        from .reference_mujoco import MujocoReference
+
+        return MujocoReference(robot, options), f"MuJoCo {mujoco.__version__} (its compiled model)"
+    import pinocchio as pin
+
+    return Reference.of(robot, options), f"Pinocchio {pin.__version__}"
+
+
+#: Generation checks its own traced functions at this many random states (seeded) before it
+#: writes anything: a few are enough, since lost digits show at every state.
+GENERATION_SAMPLES = 6
+GENERATION_SEED = 2026
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """What generation measured: each function's largest relative error against the
+    reference (None where no state let it be compared), to two significant digits (their
+    last bits would follow numpy's BLAS kernel, and the manifest's bytes must not)."""
+
+    errors: dict[str, float | None]
+    reference: str
+    tolerance: float = TOLERANCE["double"]
+    samples: int = GENERATION_SAMPLES
+    seed: int = GENERATION_SEED
+
+    def __post_init__(self) -> None:
+        if any(e is not None and not e >= 0.0 for e in self.errors.values()):
+            raise ValueError(f"errors must be None or >= 0: {self.errors}")
+
+    @property
+    def inaccurate(self) -> dict[str, float]:
+        """The functions beyond the tolerance, with their errors."""
+        return {key: e for key, e in self.errors.items() if e is not None and e > self.tolerance}
+
+    def summary(self) -> dict:
+        """The manifest's record of the check (the errors are per function)."""
+        return {"reference": self.reference, "samples": self.samples, "seed": self.seed, "tolerance": self.tolerance,
+                "cond_max": COND_MAX["double"], "within_tolerance": not self.inaccurate}
+
+
+def check_at_generation(robot, built, options, allow_inaccurate: bool = False) -> Accuracy:
+    """Each built function at GENERATION_SAMPLES states against Pinocchio's joint-space
+    quantities of the model solved at 40 digits (reference.PreciseValues: the errors are the
+    functions' own, and the same on every processor, so the manifest can hold them; for an
+    MJCF file, Pinocchio's model of MuJoCo's compiled one, which ``verify`` compares with
+    MuJoCo itself). The traced CasADi functions are evaluated in double whatever the C's real
+    type: nothing is compiled. Beyond the tolerance it refuses, naming the functions, unless
+    ``allow_inaccurate``, which only warns: the C would be wrong without a word otherwise."""
+    import pinocchio as pin
+
+    reference, against = Reference.of(robot, options, precise=True), f"Pinocchio {pin.__version__}, at 40 digits"
+    result = compare_with_reference(TracedFunctions(built, robot.chain.nv, options.task_dim), reference,
+                                    GENERATION_SAMPLES, GENERATION_SEED, COND_MAX["double"])
+    errors = {b.spec.key: result.max_error.get(b.spec.key) for b in built}
+    accuracy = Accuracy({key: None if e is None else _two_digits(e) for key, e in errors.items()}, against)
+    if accuracy.inaccurate:
+        listed = ", ".join(f"{key} ({e:.1e})" for key, e in accuracy.inaccurate.items())
+        what = (f"{robot.urdf_name}: {listed} off {against} by more than {accuracy.tolerance:g} (relative) at "
+                f"{GENERATION_SAMPLES} random states")
+        if not allow_inaccurate:
+            raise ModelError(f"{what}; nothing written. Where the robot itself defeats double precision "
+                             "(osc-codegen verify prints cond(M) and cond(Omega)), --allow-inaccurate writes the "
+                             "folder anyway, with the errors in its manifest")
+        warnings.warn(f"{what}; written anyway (--allow-inaccurate), the errors are in the manifest", stacklevel=2)
+    return accuracy
+
+
+def _two_digits(error: float) -> float:
+    return float(f"{error:.1e}") if math.isfinite(error) else math.inf
 
 
 def harness_source(manifest: dict) -> str:

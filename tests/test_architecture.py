@@ -126,3 +126,24 @@ def test_the_code_cites_only_files_inside_the_repository():
         assert OUTSIDE not in text and "design note" not in text, path
         for cited in re.findall(r"docs/[\w.-]+\.md", text):
             assert (REPO / cited).is_file(), f"{path.name} cites {cited}, which does not exist"
+
+
+#: The modules that compute the model's constants (docs/conventions.md, "Reproducible output").
+_CONSTANT_MODULES = ("model.py", "frames.py", "mjcf.py")
+#: What dispatches on the processor: numpy's BLAS calls and vectorised maths, and the C library's
+#: transcendental functions (math.sqrt, math.hypot and arithmetic are correctly rounded everywhere).
+_DISPATCHED = {"np": {"dot", "matmul", "linalg", "cross", "inner", "outer", "einsum", "tensordot", "sum", "sin",
+                      "cos", "tan", "arctan2", "exp", "log", "vdot", "trace", "prod", "mean"},
+               "math": {"sin", "cos", "tan", "atan", "atan2", "asin", "acos", "exp", "log"}}
+
+
+def test_model_constants_use_no_blas_and_no_libm():
+    found = []
+    for name in _CONSTANT_MODULES:
+        for node in ast.walk(ast.parse((PACKAGE / name).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.MatMult):
+                found.append(f"{name}:{node.lineno}: @")
+            elif (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                  and node.attr in _DISPATCHED.get(node.value.id, ())):
+                found.append(f"{name}:{node.lineno}: {node.value.id}.{node.attr}")
+    assert not found, "use osc_codegen/arith.py instead: " + ", ".join(found)

@@ -21,7 +21,7 @@ from osc_codegen.examples import EXAMPLES
 from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
 from osc_codegen.reference import Reference
-from osc_codegen.verify import relative_error
+from osc_codegen.verify import TracedFunctions, compare_with_reference, relative_error
 from urdfs import random_tree
 
 ALL = parse_task("all")
@@ -97,25 +97,10 @@ def _casadi_comparison(spec: RobotSpec, tasks: list[tuple[str, ...]], frame: str
     """Every CasADi function of the package against Pinocchio: the largest relative error each."""
     robot = load_robot(spec)
     options = GenerationOptions(frame=frame, task=tasks[0], extra_tasks=tuple(tasks[1:]))
-    built = build_functions(robot.chain, options, "x")
-    reference = Reference.of(robot, options)
-    rng = np.random.default_rng(7)
-    worst: dict[str, float] = {}
-    m, nv = options.task_dim, robot.chain.nv
-    for _ in range(samples):
-        x = {"q": reference.random_configuration(rng), "qd": rng.uniform(-2.0, 2.0, nv),
-             "f": rng.normal(size=m) * 10.0, "a_des": rng.normal(size=m), "tau0": rng.normal(size=nv) * 5.0,
-             "damping": 1e-4}
-        ref = reference.values(x["q"], x["qd"])
-        for b in built:
-            if b.spec.check == "factor" and np.linalg.cond(ref.omega) > 1e6:
-                continue
-            outputs = b.function.call([x[a.name] for a in b.spec.inputs] + [1.0])
-            for value, target in zip(outputs, b.spec.reference(ref, x)):
-                target = np.asarray(target)
-                value = np.array(value).reshape(target.shape, order="F")
-                worst[b.spec.key] = max(worst.get(b.spec.key, 0.0), relative_error(value, target))
-    return worst
+    traced = TracedFunctions(build_functions(robot.chain, options, "x"), robot.chain.nv, options.task_dim)
+    result = compare_with_reference(traced, Reference.of(robot, options), samples, seed=7)
+    assert not result.failed_calls, result.failed_calls
+    return result.max_error
 
 
 @pytest.mark.parametrize("frame", ["world", pytest.param("local", marks=pytest.mark.full)])

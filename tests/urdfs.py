@@ -133,3 +133,101 @@ FLOATING_MJCF = """<mujoco model="floating_arm">
   </worldbody>
 </mujoco>
 """
+
+
+# ---------------------------------------------------------------------------
+# Ill-conditioned robots: masses and inertias spread over many orders of magnitude, where a
+# careless choice of frames or order of operations loses digits that Pinocchio keeps. They
+# are checked against a 40-digit reference (osc_codegen.reference.assemble_precise).
+
+
+def serial_urdf(name: str, bodies: list[dict], tip_xyz: tuple[float, float, float]) -> str:
+    """A serial chain ``base → link1 … linkN → tip`` from ``bodies``: each a dict with the
+    joint's ``xyz`` (and ``rpy``), ``axis`` and ``kind``, and the link's ``mass``, ``com``
+    and principal ``inertia`` (zero allowed: a point mass); ``tip`` is a massless frame."""
+    parts = [f'<?xml version="1.0"?>\n<robot name="{name}">\n  <link name="base"/>\n']
+    for i, b in enumerate(bodies, start=1):
+        ixx, iyy, izz = b.get("inertia", (0.0, 0.0, 0.0))
+        inertial = _INERTIAL.format(c=_fmt(b.get("com", (0.0, 0.0, 0.0))), m=repr(float(b["mass"])),
+                                    ixx=repr(ixx), ixy="0", ixz="0", iyy=repr(iyy), iyz="0", izz=repr(izz))
+        kind = b.get("kind", "revolute")
+        limit = '    <limit lower="-2.5" upper="2.5" effort="100" velocity="2"/>\n' if kind == "revolute" else ""
+        parts.append(
+            f'  <link name="link{i}">\n{inertial}  </link>\n'
+            f'  <joint name="joint{i}" type="{kind}">\n'
+            f'    <parent link="{"base" if i == 1 else f"link{i - 1}"}"/>\n    <child link="link{i}"/>\n'
+            f'    <origin xyz="{_fmt(b["xyz"])}" rpy="{_fmt(b.get("rpy", (0.0, 0.0, 0.0)))}"/>\n'
+            f'    <axis xyz="{_fmt(b["axis"])}"/>\n{limit}  </joint>\n')
+    parts.append(f'  <link name="tip"/>\n  <joint name="tip_joint" type="fixed">\n'
+                 f'    <parent link="link{len(bodies)}"/>\n    <child link="tip"/>\n'
+                 f'    <origin xyz="{_fmt(tip_xyz)}" rpy="0 0 0"/>\n  </joint>\n</robot>\n')
+    return "".join(parts)
+
+
+_Y, _Z, _X = (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)
+
+#: name → (bodies, tip position in the last link, task): see serial_urdf.
+ILL_CONDITIONED: dict[str, tuple[list[dict], tuple[float, float, float], str]] = {
+    # Every link a point mass (no rotational inertia at all), off its joint's axis.
+    "point_masses": ([{"xyz": (0.0, 0.0, 0.1), "axis": _Z, "mass": 3.0, "com": (0.05, 0.02, 0.1)},
+                      {"xyz": (0.0, 0.0, 0.2), "axis": _Y, "mass": 2.0, "com": (0.25, 0.0, 0.03)},
+                      {"xyz": (0.3, 0.0, 0.0), "axis": _Y, "mass": 1.5, "com": (0.2, 0.01, 0.0)},
+                      {"xyz": (0.3, 0.0, 0.0), "axis": _X, "mass": 0.8, "com": (0.05, 0.04, 0.02)},
+                      {"xyz": (0.1, 0.0, 0.0), "axis": _Y, "mass": 0.5, "com": (0.06, 0.0, 0.03)},
+                      {"xyz": (0.08, 0.0, 0.0), "axis": _X, "mass": 0.2, "com": (0.03, 0.02, 0.01)}],
+                     (0.05, 0.01, 0.0), "all"),
+    # A 40 kg base link beside 2 g distal links with inertias of 1e-9 kg m^2 (mass ratio 2e4).
+    "heavy_base_tiny_tip": ([{"xyz": (0.0, 0.0, 0.3), "axis": _Z, "mass": 40.0, "com": (0.05, 0.0, 0.2),
+                              "inertia": (0.8, 0.9, 0.5)},
+                             {"xyz": (0.1, 0.0, 0.5), "axis": _Y, "mass": 1.0, "com": (0.15, 0.0, 0.0),
+                              "inertia": (1e-3, 4e-3, 4e-3)},
+                             {"xyz": (0.3, 0.0, 0.0), "axis": _Y, "mass": 0.002, "com": (0.01, 0.0, 0.0),
+                              "inertia": (1e-9, 2e-9, 2e-9)},
+                             {"xyz": (0.02, 0.0, 0.0), "axis": _X, "mass": 0.002, "com": (0.008, 0.002, 0.0),
+                              "inertia": (1e-9, 1.5e-9, 2e-9)},
+                             {"xyz": (0.015, 0.0, 0.0), "axis": _Z, "mass": 0.002, "com": (0.006, 0.0, 0.001),
+                              "inertia": (1e-9, 1e-9, 1.5e-9)}],
+                            (0.012, 0.0, 0.0), "position"),
+    # A 2.4 m arm of 5 kg links ending in a 1 g, 1 mm fingertip.
+    "millimetre_fingertip": ([{"xyz": (0.0, 0.0, 0.2), "axis": _Z, "mass": 5.0, "com": (0.0, 0.0, 0.1),
+                               "inertia": (0.05, 0.05, 0.01)},
+                              {"xyz": (0.0, 0.0, 0.2), "axis": _Y, "mass": 5.0, "com": (0.5, 0.0, 0.0),
+                               "inertia": (0.01, 0.4, 0.4)},
+                              {"xyz": (1.0, 0.0, 0.0), "axis": _Y, "mass": 4.0, "com": (0.5, 0.0, 0.0),
+                               "inertia": (0.01, 0.35, 0.35)},
+                              {"xyz": (1.0, 0.0, 0.0), "axis": _X, "mass": 1.0, "com": (0.1, 0.0, 0.0),
+                               "inertia": (2e-3, 3e-3, 3e-3)},
+                              {"xyz": (0.2, 0.0, 0.0), "axis": _Y, "mass": 0.001, "com": (0.0005, 0.0, 0.0),
+                               "inertia": (1e-10, 1e-10, 1e-10)}],
+                             (0.001, 0.0, 0.0), "position"),
+    # Ginger's structure: a heavy trunk, point-mass arm links, and a 4 g finger whose axis is
+    # 1.4e-4 rad off the wrist's and 0.12 m from it (their common normal lies 836 m away).
+    "ginger_like": ([{"xyz": (0.0, 0.0, 0.4), "axis": _Y, "mass": 37.5, "com": (0.0, 0.05, 0.27),
+                      "inertia": (1.7e-5, 0.21, 0.21), "kind": "continuous"},
+                     {"xyz": (0.0, 0.0, 0.46), "axis": _Z, "mass": 0.36, "com": (0.0, 0.02, 0.01),
+                      "inertia": (0.0, 8e-4, 8e-4), "kind": "continuous"},
+                     {"xyz": (0.0, 0.0, 0.05), "axis": _Y, "mass": 18.0, "com": (0.0, 0.0, 0.18),
+                      "inertia": (0.058, 0.2, 0.24), "kind": "continuous"},
+                     {"xyz": (0.0, 0.2, 0.25), "axis": _X, "mass": 0.27, "com": (0.0, 0.05, -0.02),
+                      "kind": "continuous"},
+                     {"xyz": (0.0, 0.05, -0.22), "axis": _Z, "mass": 0.18, "com": (0.02, 0.0, -0.1),
+                      "kind": "continuous"},
+                     {"xyz": (0.0, 0.0, -0.21), "axis": _X, "mass": 0.034, "com": (0.01, 0.0, -0.05),
+                      "kind": "continuous"},
+                     {"xyz": (0.0, 0.0, -0.05), "axis": _Z, "mass": 0.082, "com": (-0.0048, -0.0999, 0.0029),
+                      "inertia": (4.9e-5, 1.4e-4, 1.8e-4), "kind": "continuous"},
+                     {"xyz": (0.00327, -0.1164, 0.0255), "axis": (0.0, 0.000139239466279231, -0.999999990306185),
+                      "mass": 0.0042, "com": (0.006, -0.003, 0.0), "inertia": (5e-9, 1.2e-8, 1.65e-8),
+                      "kind": "continuous"},
+                     {"xyz": (0.02, 0.0, 0.0), "axis": _Z, "mass": 0.004, "com": (0.008, 0.0, 0.0),
+                      "inertia": (1e-9, 5.9e-9, 5.9e-9), "kind": "continuous"},
+                     {"xyz": (0.018, 0.0, 0.0), "axis": _Z, "mass": 0.0023, "com": (0.007, 0.0, 0.0),
+                      "kind": "continuous"}],
+                    (0.015, 0.0, 0.0), "position"),
+}
+
+
+def ill_conditioned(name: str) -> tuple[str, str]:
+    """The URDF text of ``ILL_CONDITIONED[name]`` and its task."""
+    bodies, tip, task = ILL_CONDITIONED[name]
+    return serial_urdf(name, bodies, tip), task
