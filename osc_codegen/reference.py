@@ -277,74 +277,127 @@ class PreciseValues(ReferenceValues):
     The damped quantities, the law and Jᵀ F are solved the same way. Every step is mpmath's
     (integers underneath), so the numbers are the same on every processor."""
 
-    exact: dict = field(default_factory=dict, compare=False, repr=False)  # mpmath J, J M⁻¹, Ω, biases
+    exact: dict = field(default_factory=dict, compare=False, repr=False)  # J, J M⁻¹, Ω, biases as mpf rows
 
     def jtf(self, f: np.ndarray) -> np.ndarray:
-        mp = _mpmath()
-        with mp.workdps(PRECISE_DIGITS):
-            return _floats(self.exact["J"].T * _column(f)).reshape(-1)
+        with _digits():
+            return _floats(_product(_transpose(self.exact["J"]), _rows(np.reshape(f, (-1, 1))))).reshape(-1)
 
     def damped(self, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        mp = _mpmath()
-        with mp.workdps(PRECISE_DIGITS):
+        with _digits():
             lam, mu, p = self._solved(damping)
             return _floats(lam), _floats(mu).reshape(-1), _floats(p).reshape(-1)
 
     def osc(self, a_des: np.ndarray, tau0: np.ndarray, damping: float | None = None) -> np.ndarray:
-        mp = _mpmath()
-        with mp.workdps(PRECISE_DIGITS):
+        with _digits():
             J, JMinv = self.exact["J"], self.exact["JMinv"]
             lam, mu, p = self._solved(damping)
-            t0 = _column(tau0)
-            tau = J.T * (lam * _column(a_des) + mu + p)
-            if J.rows != J.cols:  # 1 − Jᵀ J̄ᵀ, J̄ᵀ = Λ J M⁻¹
-                tau += t0 - J.T * (lam * (JMinv * t0))
+            JT, t0 = _transpose(J), _rows(np.reshape(tau0, (-1, 1)))
+            force = _sum(_product(lam, _rows(np.reshape(a_des, (-1, 1)))), mu, p)
+            tau = _product(JT, force)
+            if len(J) != len(JT):  # 1 − Jᵀ J̄ᵀ, J̄ᵀ = Λ J M⁻¹
+                tau = _sum(tau, t0, _negated(_product(JT, _product(lam, _product(JMinv, t0)))))
             return _floats(tau).reshape(-1)
 
     def _solved(self, damping: float | None):
-        """``(Λ, μ, p)`` in mpmath, Λ = (Ω + damping·1)⁻¹ where damping is given; each
+        """``(Λ, μ, p)`` as mpf rows, Λ = (Ω + damping·1)⁻¹ where damping is given; each
         damping's once (kept in ``exact``: the catalogue asks for them function by function)."""
-        mp, e = _mpmath(), self.exact
+        e = self.exact
         if damping not in e["solved"]:
-            omega = e["omega"] if damping is None else e["omega"] + damping * mp.eye(e["omega"].rows)
-            lam = mp.inverse(omega)
-            e["solved"][damping] = (lam, lam * e["velocity_bias"], lam * e["gravity_bias"])
+            omega = [list(row) for row in e["omega"]]
+            if damping is not None:
+                for i, row in enumerate(omega):
+                    row[i] += damping
+            lam = _solve(omega, _identity(len(omega)))
+            e["solved"][damping] = (lam, _product(lam, e["velocity_bias"]), _product(lam, e["gravity_bias"]))
         return e["solved"][damping]
 
 
-def _mpmath():
+# Linear algebra on lists of mpmath numbers (mpmath's matrices spend their time indexing).
+
+
+def _digits():
     import mpmath
 
-    return mpmath
+    return mpmath.workdps(PRECISE_DIGITS)
 
 
-def _floats(m) -> np.ndarray:
-    return np.array([[float(m[i, j]) for j in range(m.cols)] for i in range(m.rows)])
+def _rows(a: np.ndarray) -> list[list]:
+    import mpmath
+
+    return [[mpmath.mpf(float(x)) for x in row] for row in np.atleast_2d(np.asarray(a, dtype=float))]
 
 
-def _column(v):
-    return _mpmath().matrix([float(x) for x in np.ravel(v)])
+def _floats(m: list[list]) -> np.ndarray:
+    return np.array([[float(x) for x in row] for row in m])
+
+
+def _transpose(m: list[list]) -> list[list]:
+    return [list(column) for column in zip(*m)]
+
+
+def _product(a: list[list], b: list[list]) -> list[list]:
+    import mpmath
+
+    columns = _transpose(b)
+    return [[mpmath.fdot(row, column) for column in columns] for row in a]
+
+
+def _sum(*terms: list[list]) -> list[list]:
+    return [[sum(values) for values in zip(*rows)] for rows in zip(*terms)]
+
+
+def _negated(m: list[list]) -> list[list]:
+    return [[-x for x in row] for row in m]
+
+
+def _identity(n: int) -> list[list]:
+    import mpmath
+
+    return [[mpmath.mpf(1 if i == j else 0) for j in range(n)] for i in range(n)]
+
+
+def _solve(a: list[list], b: list[list]) -> list[list]:
+    """``a⁻¹ b`` by Gaussian elimination with partial pivoting (the first largest pivot)."""
+    import mpmath
+
+    n, k = len(a), len(b[0])
+    m = [list(a[i]) + list(b[i]) for i in range(n)]
+    for c in range(n):
+        pivot = max(range(c, n), key=lambda i: abs(m[i][c]))
+        m[c], m[pivot] = m[pivot], m[c]
+        top = m[c]
+        if not top[c]:  # singular (an exactly singular Ω): no solution, as NaN
+            return [[mpmath.mpf("nan")] * k for _ in range(n)]
+        for row in m[c + 1:]:
+            factor = row[c] / top[c]
+            if factor:
+                for j in range(c + 1, n + k):
+                    row[j] -= factor * top[j]
+    x = [[mpmath.mpf(0)] * k for _ in range(n)]
+    for i in reversed(range(n)):
+        for j in range(k):
+            x[i][j] = (m[i][n + j] - mpmath.fdot(m[i][i + 1:n], [x[r][j] for r in range(i + 1, n)])) / m[i][i]
+    return x
 
 
 def assemble_precise(J: np.ndarray, M: np.ndarray, bias_acceleration: np.ndarray, h: np.ndarray, g: np.ndarray,
                      position: np.ndarray, rotation: np.ndarray) -> PreciseValues:
-    """:func:`assemble`'s quantities solved at PRECISE_DIGITS (see PreciseValues): M factored
-    once (mpmath's LU, kept with the matrix), one solve per task row."""
-    mp = _mpmath()
-    with mp.workdps(PRECISE_DIGITS):
-        Jm, Mm = mp.matrix(J.tolist()), mp.matrix(M.tolist())
-        factor, pivots = mp.mp.LU_decomp(Mm.copy())
-        rows = [mp.mp.U_solve(factor, mp.mp.L_solve(factor, Jm[i, :].T, pivots)) for i in range(Jm.rows)]  # M⁻¹ Jᵀ
-        JMinv = mp.matrix([[r[k] for k in range(Mm.rows)] for r in rows])
-        omega = JMinv * Jm.T
-        hm, gm = _column(h), _column(g)
-        e = {"J": Jm, "JMinv": JMinv, "omega": omega, "solved": {},
-             "velocity_bias": JMinv * (hm - gm) - _column(bias_acceleration), "gravity_bias": JMinv * gm}
+    """:func:`assemble`'s quantities solved at PRECISE_DIGITS (see PreciseValues)."""
+    with _digits():
+        Jm = _rows(J)
+        JMinv = _transpose(_solve(_rows(M), _transpose(Jm)))  # J M⁻¹ = (M⁻¹ Jᵀ)ᵀ, M symmetric
+        omega = _product(JMinv, _transpose(Jm))
+        h_, g_ = _rows(np.reshape(h, (-1, 1))), _rows(np.reshape(g, (-1, 1)))
+        velocity_bias = _sum(_product(JMinv, _sum(h_, _negated(g_))), _negated(_rows(np.reshape(bias_acceleration,
+                                                                                             (-1, 1)))))
+        e = {"J": Jm, "JMinv": JMinv, "omega": omega, "solved": {}, "velocity_bias": velocity_bias,
+             "gravity_bias": _product(JMinv, g_)}
         values = PreciseValues(omega=np.zeros(0), lambda_=np.zeros(0), mu=np.zeros(0), p=np.zeros(0), jacobian=J,
                                velocity_bias=np.zeros(0), gravity_bias=np.zeros(0), mass_matrix=M, nonlinear=h,
                                joint_gravity=g, bias_acceleration=bias_acceleration, position=position,
                                rotation=rotation, exact=e)
         lam, mu, p = values._solved(None)
         return PreciseValues(_floats(omega), _floats(lam), _floats(mu).reshape(-1), _floats(p).reshape(-1), J,
-                             _floats(e["velocity_bias"]).reshape(-1), _floats(e["gravity_bias"]).reshape(-1), M, h,
-                             g, bias_acceleration, position, rotation, exact=e)
+                             _floats(velocity_bias).reshape(-1), _floats(e["gravity_bias"]).reshape(-1), M, h, g,
+                             bias_acceleration, position, rotation, exact=e)

@@ -1,8 +1,9 @@
 """The same bytes on every x86-64 machine: the golden folders regenerate unchanged where the
-processor makes OpenBLAS, or glibc's libm, take other code paths (docs/conventions.md,
-"Reproducible output"). Each run is ``python tests/update_golden.py --check`` in a
-subprocess, which is what ``--check`` in a user's CI does; the manifests hold each
-function's operation count, so the same bytes are the same counts."""
+processor makes OpenBLAS take another kernel, and their code where glibc's libm takes its
+variant without fused multiply-adds (docs/conventions.md, "Reproducible output"). The BLAS
+run is ``python tests/update_golden.py --check`` in a subprocess, which is what ``--check``
+in a user's CI does; the manifests hold each function's operation count, so the same bytes
+are the same counts."""
 
 from __future__ import annotations
 
@@ -59,8 +60,29 @@ def test_golden_folders_regenerate_unchanged_under_another_blas_kernel(core):
 _SPLIT_SINE = -0.41110625721535854
 
 
+_REGENERATE = """
+import sys
+from pathlib import Path
+sys.path.insert(0, {tests!r})
+from update_golden import golden_commands
+from osc_codegen.cli import main
+out = Path(sys.argv[1])
+for folder, args in golden_commands().items():
+    args[args.index("--out") + 1] = str(out / folder)
+    assert main(args) == 0, folder
+"""
+
+
+def _without_measurements(text: str) -> dict:
+    """A manifest without the errors generation measured (they follow libm's sin and cos)."""
+    manifest = json.loads(text)
+    for entry in manifest["functions"].values():
+        entry.pop("error_at_generation", None)
+    return manifest
+
+
 @pytest.mark.full
-def test_golden_folders_regenerate_unchanged_with_libm_without_fused_multiply_adds():
+def test_golden_code_regenerates_unchanged_with_libm_without_fused_multiply_adds(tmp_path):
     import math
 
     if math.sin(_SPLIT_SINE) != arith.sin(_SPLIT_SINE):
@@ -69,7 +91,15 @@ def test_golden_folders_regenerate_unchanged_with_libm_without_fused_multiply_ad
     probe = subprocess.run([sys.executable, "-c", f"import math; print(repr(math.sin({_SPLIT_SINE!r})))"], env=env,
                            check=True, capture_output=True, text=True).stdout.strip()
     assert float(probe) != arith.sin(_SPLIT_SINE), "glibc ignored the tunable: its sin is still the FMA variant"
-    _regenerates_unchanged(env)
+    subprocess.run([sys.executable, "-c", _REGENERATE.format(tests=str(REPO / "tests")), str(tmp_path)], env=env,
+                   check=True, capture_output=True, text=True)
+    for folder in sorted(tmp_path.iterdir()):
+        for made in sorted(folder.iterdir()):
+            golden = REPO / "generated" / folder.name / made.name
+            if made.suffix == ".json":  # the code's description the same; the measured errors may differ
+                assert _without_measurements(made.read_text()) == _without_measurements(golden.read_text()), made
+            else:
+                assert made.read_bytes() == golden.read_bytes(), made
 
 
 def test_model_trigonometry_is_correctly_rounded():

@@ -14,8 +14,10 @@ def test_verify_prints_a_row_per_function_and_passes(generator, capsys):
     g = generator.example("ur5")
     assert main(["verify", str(g.folder), "--urdf", str(UR5), "--samples", "40"]) == 0
     printed = capsys.readouterr().out
-    for key in g.package.manifest["functions"]:
-        assert re.search(rf"ur5_{key}\s+\d+\s+\d+\s+0\s+\S+\s+ok$", printed, re.M), key
+    for key, entry in g.package.manifest["functions"].items():
+        recorded = f"{entry['error_at_generation']:.1e}"  # what generation measured, beside verify's own
+        assert re.search(rf"ur5_{key}\s+\d+\s+\d+\s+0\s+\S+\s+{re.escape(recorded)}\s+ok$", printed, re.M), key
+    assert re.search(r"cond\(M\) median \S+, largest \S+, cond\(Omega\) median \S+, largest \S+", printed)
     assert "all 14 functions within 1e-09" in printed
 
 
