@@ -25,14 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
-import run as common
-
 from osc_codegen.catalog import GenerationOptions
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
 from osc_codegen.render import generate_package
+
+import run as common
 
 #: (package name, example, real type)
 PACKAGES = (("panda", "panda", "double"), ("ur5", "ur5", "double"), ("kinova", "kinova", "double"),

@@ -22,7 +22,7 @@ ns per call. Pinocchio's contenders are the ones a user would write:
 - ``pin_delassus``: Pinocchio's own O(n) route to Ω, ``computeDelassusMatrix`` with a
   6-D constraint on the tip frame (LOCAL), then the LLT for Λ.
 
-``--tips`` (several task frames, issue 19) counts the operations of ``omega``, ``lambda``
+``--tips`` (several task frames) counts the operations of ``omega``, ``lambda``
 and ``dynamics`` for k = 1 ... 8 task frames on Talos and on random trees (TALOS_TIPS,
 TREES), then times Talos hands and feet (4 frames, 24 rows, world frame) against
 Pinocchio: ``computeDelassusMatrix`` (4 CONTACT_6D constraints, LOCAL), the same with an
@@ -51,8 +51,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from osc_codegen.examples import EXAMPLES  # noqa: E402
 from osc_codegen.catalog import GenerationOptions  # noqa: E402
+from osc_codegen.examples import EXAMPLES  # noqa: E402
 from osc_codegen.functions import build_functions  # noqa: E402
 from osc_codegen.model import ROUND_OFF, load_robot  # noqa: E402
 from osc_codegen.output import write_folder  # noqa: E402
@@ -382,10 +382,11 @@ def _compile_seconds(folder: Path, package, name: str) -> float:
 
 def scaling(sizes=SCALING) -> list[dict]:
     sys.path.insert(0, str(REPO / "tests"))
-    from urdfs import random_chain  # the test suite's random chains
+    import tempfile
 
     from osc_codegen.model import RobotSpec
-    import tempfile
+
+    from urdfs import random_chain  # the test suite's random chains
 
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
@@ -853,7 +854,7 @@ def build_and_run_tips(build: Path, program: str, label: str, flags: tuple[str, 
     return [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")], seconds
 
 
-#: (generated function, Pinocchio's contender, target ratio from issue 19, what Pinocchio computes)
+#: (generated function, Pinocchio's contender, the ratio aimed at, what Pinocchio computes)
 TIPS_PAIRS = (("gen_omega", "pin_delassus", 5.0, "`computeDelassusMatrix`, 4 × CONTACT_6D, LOCAL"),
               ("gen_lambda", "pin_delassus_llt", 2.0, "`computeDelassusMatrix` + `LLT` solve of the identity"),
               ("gen_dynamics", "pin_minv_dynamics", 3.0, "the stacked Minv route (see below)"),

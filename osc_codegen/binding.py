@@ -19,11 +19,19 @@ from .errors import OscError, UsageError
 from .runtime import BUILD_FLAGS, NATIVE_FLAGS, GeneratedLibrary, build_library, read_manifest
 
 
-def _failure(key: str, functions: dict) -> str:
+def _failure(key: str, functions: dict, finite: bool = True) -> str:
+    """Why a call returned non-zero; ``finite``: whether every input was finite (the wrapper
+    has them in hand, so it says which of the two causes it was)."""
+    if not finite:
+        return "an input is not finite (NaN or infinite), so every output is NaN; give finite q, qd and the rest"
     if BY_KEY[key].check == "damped":
-        return "the damping must be finite and > 0, and q finite"
+        return "the damping must be finite and > 0"
     hint = f"; {key}_damped stays finite there" if f"{key}_damped" in functions else ""
-    return f"Omega = J M^-1 J^T is not safely positive definite at this q (a singular pose, or q not finite){hint}"
+    return f"Omega = J M^-1 J^T is not safely positive definite at this q (a singular pose){hint}"
+
+
+def _finite(inputs) -> bool:
+    return all(np.all(np.isfinite(np.asarray(x, dtype=float))) for x in inputs)
 
 
 class Robot:
@@ -48,7 +56,7 @@ class Robot:
         self.task: tuple[str, ...] = tuple(self.manifest["task"])
         self.frame: str = self.manifest["frame"]
         #: With ``--payload``: the tip payload every call passes (the manifest's
-        #: ``payload`` layout, in the task frame); zero until :meth:`set_payload`.
+        #: ``payload`` layout, in the tip frame whatever the task frame); zero until :meth:`set_payload`.
         self.payload: np.ndarray | None = np.zeros(self._payload_shape()) if self.manifest.get("payload") else None
 
     def set_payload(self, payload) -> None:
@@ -82,12 +90,12 @@ class Robot:
                 shown = ", ".join(str(k) for k in failed[:20])
                 shown += f" and {failed.size - 20} more" if failed.size > 20 else ""
                 raise OscError(f"{entry['batch_symbol']}: robot(s) {shown} of {codes.size} returned non-zero codes: "
-                               f"{_failure(key, self.manifest['functions'])}")
+                               f"{_failure(key, self.manifest['functions'], _finite(inputs))}")
             return outputs
         checked = [self._checked(key, a, value) for a, value in zip(arguments, inputs)]
         rc, outputs = self._library.call(key, *checked)
         if rc != 0:
-            raise OscError(f"{entry['symbol']} returned {rc}: {_failure(key, self.manifest['functions'])}")
+            raise OscError(f"{entry['symbol']} returned {rc}: {_failure(key, self.manifest['functions'], _finite(checked))}")
         return tuple(outputs)
 
     def batch(self, key: str, *inputs) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:

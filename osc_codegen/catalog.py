@@ -157,8 +157,8 @@ _P = Argument("p", "task_dim", "gravity force (the paper's g(0))")
 _MU_BESIDE_LAMBDA = replace(_MU, source="mu_beside_lambda")
 _P_BESIDE_LAMBDA = replace(_P, source="p_beside_lambda")
 _TAU = Argument("tau", "nv", "joint torques [N m] (forces [N] for prismatic joints)")
-PAYLOAD = Argument("payload", "10", "tip payload: mass [kg], centre of mass (3) [m] in the task frame, "
-                   "inertia about it Ixx Ixy Ixz Iyy Iyz Izz [kg m^2]")
+PAYLOAD = Argument("payload", "10", "tip payload: mass [kg], centre of mass (3) [m] in the tip frame, "
+                   "inertia about it Ixx Ixy Ixz Iyy Iyz Izz [kg m^2] in tip axes (whatever --frame)")
 _A_DES = Argument("a_des", "task_dim", "commanded task acceleration [m/s^2; rad/s^2] in the task frame")
 _TAU0 = Argument("tau0", "nv", "posture torque, applied in the task's dynamically consistent null space "
                  "(none where TASK_DIM = NV: then it has no effect)", default="zeros")

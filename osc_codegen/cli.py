@@ -53,7 +53,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--payload", action="store_true",
                    help="make a tip payload a runtime input of every function, right after q: 10 numbers, "
                    "mass [kg], centre of mass x y z [m] and inertia about it Ixx Ixy Ixz Iyy Iyz Izz "
-                   "[kg m^2], in the task frame (zero gives the numbers of a build without it)")
+                   "[kg m^2], in the tip frame whatever --frame (zero gives the numbers of a build without it)")
     p.add_argument("--algorithm", choices=ALGORITHMS, default="recursive",
                    help="recursive: the paper's O(n) recursions (default, the product); naive: the usual "
                    "route (M by CRBA, its Cholesky factor, J M^-1 J^T), as a baseline and cross-check")

@@ -161,8 +161,8 @@ def plot(result: DemoResult, title: str, path: Path) -> None:
 def prepare(example: str, workdir: Path):
     """Generate the example's package into ``workdir`` and load it: ``(robot, plant, reference)``."""
     from .binding import load
-    from .examples import EXAMPLES
     from .catalog import GenerationOptions
+    from .examples import EXAMPLES
     from .model import c_identifier, load_robot
     from .output import write_folder
     from .reference import Reference

@@ -28,7 +28,7 @@ from . import arith
 from .errors import ModelError
 
 #: MuJoCo's joint types (mjtJoint).
-_FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
+FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -94,8 +94,8 @@ def pinocchio_model(path: Path, free_flyer: bool = False) -> CompiledMjcf:
             model.addJointFrame(parent_joint, parent_frame)
             parent_frame = len(model.frames) - 1
             placement = offset
-            for dof in range(m.jnt_dofadr[j], m.jnt_dofadr[j] + _dofs(int(m.jnt_type[j]))):
-                if m.dof_armature[dof] != 0.0 and int(m.jnt_type[j]) in (_HINGE, _SLIDE):
+            for dof in range(m.jnt_dofadr[j], m.jnt_dofadr[j] + dofs(int(m.jnt_type[j]))):
+                if m.dof_armature[dof] != 0.0 and int(m.jnt_type[j]) in (HINGE, SLIDE):
                     armature.append((joint_name, float(m.dof_armature[dof])))
         inertial = placement * _se3(m.body_ipos[body], m.body_iquat[body])
         inertia = pin.Inertia(float(m.body_mass[body]), np.zeros(3), np.diag(m.body_inertia[body]))
@@ -120,20 +120,20 @@ def _joint(m, j: int, body: int, name: str, path: Path, parent_joint: int, free_
 
     kind = int(m.jnt_type[j])
     position, axis = np.array(m.jnt_pos[j], dtype=float), np.array(m.jnt_axis[j], dtype=float)
-    if kind == _FREE:
+    if kind == FREE:
         if int(m.body_parentid[body]) != 0 or free_flyer:
             raise ModelError(f"{path}: joint '{name}' is a free joint below the root: only a top-level body's "
                              "<freejoint> (the floating base) is supported")
         # MuJoCo's qpos0 of a free joint is the body's pose in the world: q is that pose itself.
         return pin.JointModelFreeFlyer(), _se3(m.body_pos[body], m.body_quat[body]).inverse(), pin.SE3.Identity()
-    if kind == _BALL:
+    if kind == BALL:
         return pin.JointModelSpherical(), pin.SE3(np.eye(3), position), pin.SE3(np.eye(3), -position)
     # About (along) z of a joint frame turned onto the axis: R(a, θ) = A R(z, θ) Aᵀ.
     A = _onto_z(arith.scale(1.0 / arith.norm(arith.vector(axis)), arith.vector(axis)))
     ref = float(m.qpos0[m.jnt_qposadr[j]])
     At = arith.transpose(A)
     back = pin.SE3(np.array(At), -np.array(arith.apply(At, arith.vector(position))))  # Aᵀ T(−pos): the body's frame in the joint's
-    if kind == _HINGE:
+    if kind == HINGE:
         joint = pin.JointModelRZ() if m.jnt_limited[j] else pin.JointModelRUBZ()
         return joint, pin.SE3(np.array(A), position) * pin.SE3(np.array(arith.rotation_z(-ref)), np.zeros(3)), back
     return pin.JointModelPZ(), pin.SE3(np.array(A), position) * pin.SE3(np.eye(3), np.array([0.0, 0.0, -ref])), back
@@ -155,14 +155,15 @@ def _onto_z(axis: arith.Vector3) -> arith.Matrix3:
 
 def _set_limits(model, joint: int, m, j: int) -> None:
     """A limited hinge or slide keeps MuJoCo's range (the samples of the checks stay inside it)."""
-    if int(m.jnt_type[j]) in (_HINGE, _SLIDE) and m.jnt_limited[j]:
+    if int(m.jnt_type[j]) in (HINGE, SLIDE) and m.jnt_limited[j]:
         index = model.joints[joint].idx_q
         model.lowerPositionLimit[index] = float(m.jnt_range[j][0])
         model.upperPositionLimit[index] = float(m.jnt_range[j][1])
 
 
-def _dofs(kind: int) -> int:
-    return {_FREE: 6, _BALL: 3, _SLIDE: 1, _HINGE: 1}[kind]
+def dofs(kind: int) -> int:
+    """The velocities of a MuJoCo joint of type ``kind``."""
+    return {FREE: 6, BALL: 3, SLIDE: 1, HINGE: 1}[kind]
 
 
 def _say_what_is_ignored(m, path: Path) -> None:
@@ -176,8 +177,8 @@ def _say_what_is_ignored(m, path: Path) -> None:
     ignored = {
         "tendons": names(mujoco.mjtObj.mjOBJ_TENDON, m.ntendon, lambda i: True),
         "actuators (their gear and transmission)": names(mujoco.mjtObj.mjOBJ_ACTUATOR, m.nu, lambda i: True),
-        "joint damping": names(joint, m.njnt, lambda i: np.any(m.dof_damping[m.jnt_dofadr[i]:m.jnt_dofadr[i] + _dofs(int(m.jnt_type[i]))] != 0)),
-        "joint friction loss": names(joint, m.njnt, lambda i: np.any(m.dof_frictionloss[m.jnt_dofadr[i]:m.jnt_dofadr[i] + _dofs(int(m.jnt_type[i]))] != 0)),
+        "joint damping": names(joint, m.njnt, lambda i: np.any(m.dof_damping[m.jnt_dofadr[i]:m.jnt_dofadr[i] + dofs(int(m.jnt_type[i]))] != 0)),
+        "joint friction loss": names(joint, m.njnt, lambda i: np.any(m.dof_frictionloss[m.jnt_dofadr[i]:m.jnt_dofadr[i] + dofs(int(m.jnt_type[i]))] != 0)),
         "joint springs (stiffness)": names(joint, m.njnt, lambda i: m.jnt_stiffness[i] != 0),
     }
     for what, which in ignored.items():

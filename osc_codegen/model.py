@@ -26,9 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import arith
+from . import arith, validate
 from . import mjcf as mjcf_model
-from . import validate
 from .errors import ModelError
 
 Matrix3 = arith.Matrix3
@@ -281,7 +280,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     validate.check_structure(root, spec.urdf)
     coupled = validate.coupled_joints(root)
     mjcf = validate.is_mjcf(root)
-    model, compiled = _read_model(text, spec.urdf, root, mjcf)
+    model, compiled = _read_model(validate.parser_text(text, root), spec.urdf, root, mjcf)
     gravity, gravity_source = _gravity(spec, compiled)
     floating = _floating_root(model)
     if spec.floating_base and not floating:
@@ -291,7 +290,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         # A free joint the file does not have: MuJoCo's model of the file is then not this robot.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once, on the first reading
-            model, _ = _read_model(text, spec.urdf, root, mjcf, free_flyer=True)
+            model, _ = _read_model(validate.parser_text(text, root), spec.urdf, root, mjcf, free_flyer=True)
         compiled, floating = None, True
     base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
     model.gravity.linear = np.array(gravity, dtype=float)
@@ -326,7 +325,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     _set_armature(reduced, spec.armature)
     reference_frames = tuple(_add_tip_offset(reduced, tip, offset, k) for k, (tip, (_, offset))
                              in enumerate(zip(tips, spec.tips)))
-    locked = tuple((model.names[j], _locked_value(model, j, locks)) for j in locked_ids)
+    locked = tuple((model.names[j], locks.get(j, 0.0)) for j in locked_ids)
     chain = _chain_from_reduced(reduced, reference_frames, gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
     if chain.tips:
@@ -383,7 +382,7 @@ def list_frames(urdf: Path) -> list[str]:
     text = validate.read_urdf(urdf)
     root = validate.parse_xml(text, urdf)
     validate.check_structure(root, urdf)
-    model, _ = _read_model(text, urdf, root, validate.is_mjcf(root))
+    model, _ = _read_model(validate.parser_text(text, root), urdf, root, validate.is_mjcf(root))
     return [f.name for f in model.frames if f.name != "universe"]
 
 
@@ -418,7 +417,7 @@ def _parse(text: str, path: Path, free_flyer: bool = False, root=None):
         reader = "urdfdom, Pinocchio's URDF reader,"
         raise ModelError(f"{where}: {reader} refuses it: {errors[0]}") from failure
     first = str(failure).strip().splitlines()[0] if str(failure).strip() else type(failure).__name__
-    raise ModelError(f"{where}: Pinocchio cannot parse it ({validate._shown(first, 200)})") from failure
+    raise ModelError(f"{where}: Pinocchio cannot parse it ({validate.shown(first, 200)})") from failure
 
 
 class _Printed:
@@ -473,7 +472,7 @@ def _parser_errors(printed: str) -> list[str]:
     for line in printed.splitlines():
         match = _PARSER_ERROR.match(line)
         if match and match.group(1):
-            found.append(validate._shown(match.group(1), 200))
+            found.append(validate.shown(match.group(1), 200))
     return found
 
 
@@ -485,7 +484,7 @@ def _culprit_line(errors: list[str], root, path: Path) -> str:
     lines = {}
     for node in root.children:
         if node.tag in ("link", "joint") and node.attrib.get("name"):
-            lines.setdefault(validate._shown(node.attrib["name"], 200), (node.tag, node.line))
+            lines.setdefault(validate.shown(node.attrib["name"], 200), (node.tag, node.line))
     for message in errors:
         for name in re.findall(r"\[([^\]]*)\]", message):
             if name in lines:
@@ -550,10 +549,6 @@ def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...], base_id: 
         if not math.isfinite(resolved[j]):
             raise ModelError(f"locked value of joint '{name}' is not finite")
     return resolved
-
-
-def _locked_value(model, j: int, locks: dict[int, float]) -> float:
-    return locks.get(j, 0.0)
 
 
 def _check_free_joint(model, j: int, coupled: dict[str, str], on_chain: bool = True) -> None:

@@ -21,32 +21,33 @@ import numpy as np
 from .model import Chain, FloatingBase, Link, Placement
 from .spatial import (
     AnyTransform,
-    constant_values,
+    Composite,
     Sym6,
-    quaternion_rotation,
-    sym6,
     Transform,
     Turn,
-    axis_turn,
     Vec6,
+    axis_turn,
     compliance_congruence,
-    Composite,
     compose,
+    constant_values,
     cross_motion,
     inertia_congruence,
+    quaternion_rotation,
     rigid_body_inertia,
     rotate_sym6,
     rotation_z_transpose,
+    sym6,
     symmetric,
     transform_force,
     transform_force_back,
-    transform_point_back,
     transform_motion,
+    transform_point_back,
     unit_z_angular,
     unit_z_linear,
     vec6,
     zero6,
 )
+
 
 def motion_subspace(link: Link) -> Vec6:
     """``S_i``: internal frames put every joint axis on ``+z``, so ``S_i = [e_z; 0]`` for a

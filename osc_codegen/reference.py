@@ -46,7 +46,7 @@ class ReferenceValues:
         return lam, lam @ self.velocity_bias, lam @ self.gravity_bias
 
     def osc(self, a_des: np.ndarray, tau0: np.ndarray, damping: float | None = None) -> np.ndarray:
-        """The law as the issue writes it, ``Jᵀ (Λ a + μ + p) + (1 − Jᵀ J̄ᵀ) τ₀`` with
+        """The law as README.md writes it, ``Jᵀ (Λ a + μ + p) + (1 − Jᵀ J̄ᵀ) τ₀`` with
         ``J̄ᵀ = Λ J M⁻¹`` (Λ damped where ``damping`` is given)."""
         lam, mu, p = (self.lambda_, self.mu, self.p) if damping is None else self.damped(damping)
         J = self.jacobian
@@ -84,13 +84,11 @@ class Reference:
             [list(r) for r in (task_rows if self.several else [task_rows])]
         self.rows_per_frame = rows
         self.rows = rows[0]
-        self._tip_joint = model.frames[self.frame_id].parentJoint
-        self._tip_placement = model.frames[self.frame_id].placement
         self.floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
         self._layout = self._coordinates(joint_order)
         # perm[k]: Pinocchio's velocity index of osc-codegen's velocity k
         self.perm = np.empty(model.nv, dtype=int)
-        for j, (iq, iv) in self._layout.items():
+        for j, (_, iv) in self._layout.items():
             joint = model.joints[j]
             self.perm[iv:iv + joint.nv] = np.arange(joint.idx_v, joint.idx_v + joint.nv)
 

@@ -18,9 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .mjcf import BALL, FREE, dofs
 from .reference import Reference
-
-_FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
 
 
 class MujocoReference(Reference):
@@ -41,7 +40,8 @@ class MujocoReference(Reference):
             self.m.dof_armature[self.m.jnt_dofadr[joint_id[name]]] = value
         moving = ((robot.chain.base.joint,) if robot.chain.base is not None else ()) + tuple(robot.chain.joints)
         self._free = [joint_id[name] for name in moving]
-        self._dofs = np.concatenate([np.arange(self.m.jnt_dofadr[j], self.m.jnt_dofadr[j] + _dofs(self.m, j))
+        self._dofs = np.concatenate([np.arange(self.m.jnt_dofadr[j],
+                                               self.m.jnt_dofadr[j] + dofs(int(self.m.jnt_type[j])))
                                      for j in self._free]).astype(int)
         self._qpos0 = self._locked_qpos(dict(robot.chain.locked), joint_id)
         self._body, self._offset = self._task_point(robot, mujoco)
@@ -51,8 +51,8 @@ class MujocoReference(Reference):
         qpos = np.zeros(self.m.nq)
         for name, j in joint_id.items():
             adr, kind = self.m.jnt_qposadr[j], int(self.m.jnt_type[j])
-            if kind in (_FREE, _BALL):
-                qpos[adr + (3 if kind == _FREE else 0)] = 1.0  # w of an identity quaternion
+            if kind in (FREE, BALL):
+                qpos[adr + (3 if kind == FREE else 0)] = 1.0  # w of an identity quaternion
             else:
                 qpos[adr] = locked.get(name, 0.0)
         return qpos
@@ -82,7 +82,7 @@ class MujocoReference(Reference):
         k = v = 0
         for j in self._free:
             adr, kind = self.m.jnt_qposadr[j], int(self.m.jnt_type[j])
-            if kind == _FREE:
+            if kind == FREE:
                 x, y, z, qx, qy, qz, qw = q[k:k + 7]
                 qpos[adr:adr + 7] = [x, y, z, qw, qx, qy, qz]
                 quaternion = np.array([qw, qx, qy, qz]) / np.linalg.norm([qw, qx, qy, qz])
@@ -144,6 +144,3 @@ class MujocoReference(Reference):
             raise ValueError("the MuJoCo reference has no runtime payload: verify a --payload build against Pinocchio")
         return self._values(q, qd)
 
-
-def _dofs(m, j: int) -> int:
-    return {_FREE: 6, _BALL: 3, _SLIDE: 1, _HINGE: 1}[int(m.jnt_type[j])]

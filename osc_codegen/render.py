@@ -17,15 +17,23 @@ import casadi as ca
 import jinja2
 
 from . import __version__
-from .catalog import (FACTOR_OUTPUTS, PAYLOAD_LAYOUT, RETURNS, GenerationOptions, argument_shape, batch_signature,
-                      c_signature, casadi_name, lane_kernel_name, size_words)
+from .catalog import (
+    FACTOR_OUTPUTS,
+    PAYLOAD_LAYOUT,
+    RETURNS,
+    GenerationOptions,
+    argument_shape,
+    batch_signature,
+    c_signature,
+    casadi_name,
+    lane_kernel_name,
+    size_words,
+)
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel, transpose_stages, vectors
-from .split import stage_starts
 from .model import RESIDUE, ROUND_OFF, LoadedRobot, residue_bound
+from .split import stage_starts
 from .verify import Accuracy, check_at_generation
-
-TEMPLATES = ("robot.h.jinja", "robot.c.jinja", "CMakeLists.txt.jinja", "REPORT.md.jinja")
 
 
 @dataclass(frozen=True)
@@ -412,4 +420,4 @@ def c_comment(text: str) -> str:
     return safe.replace("*/", "*?").replace("/*", "?*").replace("\\", "?").replace('"', "?")
 
 
-__all__ = ["FACTOR_OUTPUTS", "Package", "generate_package", "render_package", "TEMPLATES"]
+__all__ = ["FACTOR_OUTPUTS", "Package", "generate_package", "render_package"]

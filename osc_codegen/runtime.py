@@ -174,10 +174,6 @@ class GeneratedLibrary:
         shaped = [r.astype(np.float64).reshape(a["shape"], order="F") for r, a in zip(results, outs)]
         return rc, shaped
 
-    def has_batch(self, key: str) -> bool:
-        """Whether the folder was generated with ``--batch`` (``NAME_<key>_batch`` exists)."""
-        return key in self._twins
-
     def call_batch(self, key: str, count: int, *inputs: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
         """Call ``NAME_<key>_batch`` on ``count`` robots: each input of shape ``(count, *shape)``
         (``(count,)`` for a scalar argument). Returns the ``count`` return codes and the outputs,

@@ -25,7 +25,6 @@ import casadi as ca
 
 from .catalog import STAGE_OPERATIONS
 
-
 _NOT_OPERATIONS = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
 
 
@@ -148,7 +147,7 @@ def _compose(function: ca.Function, ops: list[int], sources: list[list[int]], st
         if index < len(stages) - 1:
             outputs = [ca.vertcat(*[expression[v] for v in stage.exports])]
         else:
-            outputs = _outputs(function, ops, sources, lambda v: expression[v] if v in expression else leaf(v))
+            outputs = _outputs(function, ops, sources, lambda v, known=expression: known[v] if v in known else leaf(v))
         stage_function = ca.Function(f"{name}_stage{index}", [*inputs_sx, *earlier.values()], outputs)
         called = stage_function.call([*inputs_mx, *[results[p] for p in sources_of]])
         results.append(called[0])

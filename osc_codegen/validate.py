@@ -43,13 +43,15 @@ MAX_AXIS = 1e3  # |x|, |y|, |z| of a joint <axis xyz> (a direction: Pinocchio no
 MAX_MASS = 1e6  # <mass value>, in kg (and at least 0)
 MAX_INERTIA = 1e6  # |ixx| ... |izz| of an <inertia>, in kg m²
 
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
 #: (element, attribute) → (bound, unit, what it is) for the checks above.
 _BOUNDS = {
     ("origin", "xyz"): (MAX_LENGTH, "m", "a position"),
     ("origin", "rpy"): (MAX_ANGLE, "rad", "an angle"),
     ("axis", "xyz"): (MAX_AXIS, "", "an axis entry"),
     ("mass", "value"): (MAX_MASS, "kg", "a mass"),
-    **{("inertia", k): (MAX_INERTIA, "kg m^2", "an inertia entry") for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
+    **{("inertia", k): (MAX_INERTIA, "kg m^2", "an inertia entry") for k in INERTIA_KEYS},
     # MJCF (its <body>, <joint> and <inertial> attributes; URDF's elements have other names)
     ("body", "pos"): (MAX_LENGTH, "m", "a position"),
     ("joint", "pos"): (MAX_LENGTH, "m", "a position"),
@@ -65,8 +67,6 @@ _BOUNDS = {
     ("inertial", "fullinertia"): (MAX_INERTIA, "kg m^2", "an inertia entry"),
 }
 
-INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-
 JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 MOVING_KINDS = ("revolute", "continuous", "prismatic")
 
@@ -75,7 +75,7 @@ _NUMERIC = {
     "origin": {"xyz": 3, "rpy": 3},
     "axis": {"xyz": 3},
     "mass": {"value": 1},
-    "inertia": {k: 1 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
+    "inertia": {k: 1 for k in INERTIA_KEYS},
     "limit": {k: 1 for k in ("lower", "upper", "effort", "velocity")},
     "dynamics": {"damping": 1, "friction": 1},
     "mimic": {"multiplier": 1, "offset": 1},
@@ -88,10 +88,6 @@ _NUMERIC = {
     "mesh": {"scale": 3},
     "color": {"rgba": 4},
 }
-
-
-def _error(message: str) -> Exception:
-    return ModelError(message)
 
 
 @dataclass
@@ -131,14 +127,14 @@ class Node:
 def read_urdf(path: Path) -> str:
     """The file's text, refused if missing, unreadable or over :data:`MAX_FILE_BYTES`."""
     if not path.is_file():
-        raise _error(f"{path}: no such file")
+        raise ModelError(f"{path}: no such file")
     size = path.stat().st_size
     if size > MAX_FILE_BYTES:
-        raise _error(f"{path}: {size} bytes, over the limit of {MAX_FILE_BYTES} for a robot file")
+        raise ModelError(f"{path}: {size} bytes, over the limit of {MAX_FILE_BYTES} for a robot file")
     try:
         return path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
-        raise _error(f"{path}: cannot be read ({err})") from err
+        raise ModelError(f"{path}: cannot be read ({err})") from err
 
 
 #: A start tag's attributes as written, to see the whitespace XML normalises away.
@@ -165,8 +161,8 @@ def parse_xml(text: str, path: Path) -> Node:
 
     def refuse(what):
         def handler(*args):
-            raise _error(f"{path}:{parser.CurrentLineNumber}: {what} is refused "
-                         "(no entity expansion, no external entities)")
+            raise ModelError(f"{path}:{parser.CurrentLineNumber}: {what} is refused "
+                             "(no entity expansion, no external entities)")
         return handler
 
     parser.StartElementHandler = start
@@ -177,10 +173,10 @@ def parse_xml(text: str, path: Path) -> Node:
     try:
         parser.Parse(text, True)
     except xml.parsers.expat.ExpatError as err:
-        raise _error(f"{path}:{err.lineno}: not well-formed XML ({xml.parsers.expat.errors.messages[err.code]})") from err
+        raise ModelError(f"{path}:{err.lineno}: not well-formed XML ({xml.parsers.expat.errors.messages[err.code]})") from err
     if not root or root[0].tag not in ("robot", "mujoco"):
-        raise _error(f"{path}: the top element is <{_shown(root[0].tag) if root else ''}>, not <robot> (URDF) "
-                     "or <mujoco> (MJCF)")
+        raise ModelError(f"{path}: the top element is <{shown(root[0].tag) if root else ''}>, not <robot> (URDF) "
+                         "or <mujoco> (MJCF)")
     return root[0]
 
 
@@ -198,11 +194,11 @@ def _raw_space(data: bytes, offset: int) -> dict[str, str]:
     return found
 
 
-def _shown(text: str, limit: int = 60) -> str:
+def shown(text: str, limit: int = 60) -> str:
     """``text`` safe for a terminal line: control and invisible characters escaped, cut at ``limit``."""
-    shown = "".join(c if c.isprintable() and c not in "\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
+    visible = "".join(c if c.isprintable() and c not in "\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
                     else f"\\x{ord(c):02x}" if ord(c) < 0x100 else f"\\u{ord(c):04x}" for c in text)
-    return shown if len(shown) <= limit else shown[:limit] + "..."
+    return visible if len(visible) <= limit else visible[:limit] + "..."
 
 
 def is_mjcf(root: Node) -> bool:
@@ -216,14 +212,14 @@ def check_structure(root: Node, path: Path) -> None:
         _check_mjcf(root, path)
         return
     if not root.attrib.get("name"):
-        raise _error(f"{path}:{root.line}: <robot> has no name attribute (URDF requires one)")
+        raise ModelError(f"{path}:{root.line}: <robot> has no name attribute (URDF requires one)")
     _check_xacro(root, path)
     _check_numbers(root, path)
     links = root.findall("link")
     joints = root.findall("joint")
     if len(joints) > MAX_JOINTS:
-        raise _error(f"{path}: {len(joints)} joints, over the limit of {MAX_JOINTS}")
-    link_names = _unique_names(links, "link", path)
+        raise ModelError(f"{path}: {len(joints)} joints, over the limit of {MAX_JOINTS}")
+    link_names = _unique_names(links, "link", path) | ({"world"} if _needs_world(root) else set())  # parser_text
     _unique_names(joints, "joint", path)
     for link in links:
         _check_inertial(link, path)
@@ -233,34 +229,34 @@ def check_structure(root: Node, path: Path) -> None:
         name = joint.attrib["name"]
         kind = joint.attrib.get("type", "")
         if name == "universe" and kind != "fixed":
-            raise _error(f"{path}:{joint.line}: a {_shown(kind)} joint named 'universe': Pinocchio gives that name to "
-                         "the world's joint, so the two would be confused; rename the joint")
+            raise ModelError(f"{path}:{joint.line}: a {shown(kind)} joint named 'universe': Pinocchio gives that name to "
+                             "the world's joint, so the two would be confused; rename the joint")
         if kind not in JOINT_KINDS:
-            raise _error(f"{path}:{joint.line}: joint '{_shown(name)}' has unknown type '{_shown(kind)}' "
-                         f"(URDF types: {', '.join(JOINT_KINDS)})")
+            raise ModelError(f"{path}:{joint.line}: joint '{shown(name)}' has unknown type '{shown(kind)}' "
+                             f"(URDF types: {', '.join(JOINT_KINDS)})")
         _check_joint_elements(joint, path)
         ends = {}
         for end in ("parent", "child"):
             node = joint.find(end)
             link = node.attrib.get("link") if node is not None else None
             if link is None:
-                raise _error(f"{path}:{(node or joint).line}: joint '{_shown(name)}' has no <{end} link=...>: "
-                             f"a joint names its {end} link")
+                raise ModelError(f"{path}:{(node or joint).line}: joint '{shown(name)}' has no <{end} link=...>: "
+                                 f"a joint names its {end} link")
             if link not in link_names:
-                raise _error(f"{path}:{node.line}: joint '{_shown(name)}' names unknown {end} link '{_shown(link)}'"
-                             + _look_alike(link, link_names))
+                raise ModelError(f"{path}:{node.line}: joint '{shown(name)}' names unknown {end} link '{shown(link)}'"
+                                 + _look_alike(link, link_names))
             ends[end] = link
         if ends["child"] in parent_of:
             first = parent_of[ends["child"]].attrib["name"]
-            raise _error(f"{path}:{joint.line}: link '{ends['child']}' has two parent joints, "
-                         f"'{first}' and '{name}'")
+            raise ModelError(f"{path}:{joint.line}: link '{ends['child']}' has two parent joints, "
+                             f"'{first}' and '{name}'")
         parent_of[ends["child"]] = joint
         children[ends["parent"]].append(ends["child"])
     roots = [name for name in link_names if name not in parent_of]
     if len(roots) != 1:
         if not roots:
-            raise _error(f"{path}: no root link: the joints form a cycle")
-        raise _error(f"{path}: several root links ({', '.join(roots)}); a URDF has exactly one")
+            raise ModelError(f"{path}: no root link: the joints form a cycle")
+        raise ModelError(f"{path}: several root links ({', '.join(roots)}); a URDF has exactly one")
     reached, todo = set(), [roots[0]]
     while todo:
         link = todo.pop()
@@ -268,8 +264,8 @@ def check_structure(root: Node, path: Path) -> None:
         todo.extend(c for c in children[link] if c not in reached)
     unreached = [name for name in link_names if name not in reached]
     if unreached:
-        raise _error(f"{path}: links {', '.join(unreached)} are not reachable from the root "
-                     f"'{roots[0]}': the joints form a cycle")
+        raise ModelError(f"{path}: links {', '.join(unreached)} are not reachable from the root "
+                         f"'{roots[0]}': the joints form a cycle")
 
 
 def coupled_joints(root: Node) -> dict[str, str]:
@@ -299,22 +295,22 @@ def _check_mjcf(root: Node, path: Path) -> None:
     joints = [node for node in root.iter() if node.tag in ("joint", "freejoint") and node.parent is not None
               and node.parent.tag == "body"]
     if len(joints) > MAX_JOINTS:
-        raise _error(f"{path}: {len(joints)} joints, over the limit of {MAX_JOINTS}")
+        raise ModelError(f"{path}: {len(joints)} joints, over the limit of {MAX_JOINTS}")
     for node in root.iter():
         if node.parent is None or (node.tag == "joint" and node.parent.tag != "body"):
             continue
         for key, count in _MJCF_NUMERIC.get(node.tag, {}).items():
             if key in node.attrib:
                 _check_number_list(node, key, count, path,
-                                   f"of <{node.parent.tag} name='{_shown(node.parent.attrib.get('name', '?'))}'>"
-                                   if node.tag == "inertial" else f"'{_shown(node.attrib.get('name', '?'))}'",
+                                   f"of <{node.parent.tag} name='{shown(node.parent.attrib.get('name', '?'))}'>"
+                                   if node.tag == "inertial" else f"'{shown(node.attrib.get('name', '?'))}'",
                                    any_space=True)
     for node in joints:
         if node.tag == "joint" and node.attrib.get("type", "hinge") in ("hinge", "slide") and "axis" in node.attrib:
             axis = np.array([float(v) for v in node.attrib["axis"].split()])
             if not np.linalg.norm(axis) > 1e-12:
-                raise _error(f"{path}:{node.line}: joint '{node.attrib.get('name', '?')}' has a zero axis "
-                             f"'{node.attrib['axis']}'")
+                raise ModelError(f"{path}:{node.line}: joint '{node.attrib.get('name', '?')}' has a zero axis "
+                                 f"'{node.attrib['axis']}'")
 
 
 def _check_number_list(node: Node, key: str, count: int, path: Path, owner: str,
@@ -323,16 +319,16 @@ def _check_number_list(node: Node, key: str, count: int, path: Path, owner: str,
     :data:`NUMBER` and is finite, and (unless ``any_space``, for MJCF) they are separated
     by spaces alone; then within :data:`_BOUNDS` where the attribute has a bound."""
     raw = node.attrib[key]
-    where = f"{path}:{node.line}: <{node.tag}> {key}='{_shown(raw)}' {owner}"
+    where = f"{path}:{node.line}: <{node.tag}> {key}='{shown(raw)}' {owner}"
     if not any_space:
         odd = node.raw_space.get(key) or next((c for c in raw if c.isspace() and c != " "), None)
         if odd is not None:
-            raise _error(f"{where}: holds {_character(odd)}: separate numbers with spaces")
+            raise ModelError(f"{where}: holds {_character(odd)}: separate numbers with spaces")
     words = raw.split() if any_space else [w for w in raw.split(" ") if w]
     if not any_space and count == 1 and len(words) == 1 and raw.endswith(" "):
-        raise _error(f"{where}: a space after the number, which urdfdom does not read: remove it")
+        raise ModelError(f"{where}: a space after the number, which urdfdom does not read: remove it")
     if len(words) != count:
-        raise _error(f"{where} needs {count} number{'s' if count > 1 else ''}")
+        raise ModelError(f"{where} needs {count} number{'s' if count > 1 else ''}")
     values = []
     for word in words:
         values.append(_number(word, where))
@@ -346,20 +342,20 @@ def _number(word: str, where: str) -> float:
     if NUMBER.fullmatch(word):
         value = float(word)
         if not math.isfinite(value):
-            raise _error(f"{where}: '{word}' is not finite (beyond the range of a double)")
+            raise ModelError(f"{where}: '{word}' is not finite (beyond the range of a double)")
         return value
     try:
         value = float(word)
     except ValueError:
         odd = next((c for c in word if not (c.isascii() and c.isprintable())), None)
         why = f" ({_character(odd)} has no place in one)" if odd is not None else ""
-        raise _error(f"{where}: '{_shown(word)}' is not a number{why}") from None
+        raise ModelError(f"{where}: '{shown(word)}' is not a number{why}") from None
     if not math.isfinite(value):
-        raise _error(f"{where}: '{_shown(word)}' is not finite")
+        raise ModelError(f"{where}: '{shown(word)}' is not finite")
     odd = next((c for c in word if c not in "0123456789+-.eE"), None)
     why = f"{_character(odd)} has no place in one" if odd is not None else "the parts are out of order"
-    raise _error(f"{where}: '{_shown(word)}' is not a number as URDF writes them: {why} "
-                 "([+-]digits[.digits][e[+-]digits], in ASCII digits)")
+    raise ModelError(f"{where}: '{shown(word)}' is not a number as URDF writes them: {why} "
+                     "([+-]digits[.digits][e[+-]digits], in ASCII digits)")
 
 
 def _character(c: str) -> str:
@@ -381,14 +377,14 @@ def _check_bound(node: Node, key: str, words: list[str], values: list[float], bo
     limit, unit, what = bound
     units = f" {unit}" if unit else ""
     if what == "a mass" and values[0] < 0.0:
-        raise _error(f"{where}: negative mass; a mass is at least 0 (and at most {_amount(limit)} kg)")
+        raise ModelError(f"{where}: negative mass; a mass is at least 0 (and at most {_amount(limit)} kg)")
     if what == "a mass" and values[0] > limit:
-        raise _error(f"{where}: {words[0]} is out of range: a mass must be within 0 and {_amount(limit)} kg "
-                     "(see docs/validation.md)")
+        raise ModelError(f"{where}: {words[0]} is out of range: a mass must be within 0 and {_amount(limit)} kg "
+                         "(see docs/validation.md)")
     for word, value in zip(words, values):
         if abs(value) > limit:
-            raise _error(f"{where}: {word} is out of range: {what} must be within ±{_amount(limit)}{units} "
-                         "(see docs/validation.md)")
+            raise ModelError(f"{where}: {word} is out of range: {what} must be within ±{_amount(limit)}{units} "
+                             "(see docs/validation.md)")
 
 
 def check_axes(root: Node, path: Path, names: set[str]) -> None:
@@ -403,8 +399,8 @@ def check_axes(root: Node, path: Path, names: set[str]) -> None:
             continue  # URDF's default axis, 1 0 0
         axis = np.array([float(v) for v in axis_node.attrib.get("xyz", "1 0 0").split()])
         if not np.linalg.norm(axis) > 1e-12:
-            raise _error(f"{path}:{axis_node.line}: joint '{name}' has a zero axis "
-                         f"'{axis_node.attrib.get('xyz')}'")
+            raise ModelError(f"{path}:{axis_node.line}: joint '{name}' has a zero axis "
+                             f"'{axis_node.attrib.get('xyz')}'")
 
 
 def check_bodies(chain, path: Path, root: Node | None = None) -> None:
@@ -412,31 +408,91 @@ def check_bodies(chain, path: Path, root: Node | None = None) -> None:
     inertia (errors); zero mass and a broken triangle inequality (warnings). Each message
     names the URDF links (or MJCF bodies) of the body, with their lines, where ``root`` is
     given and the chain records them (``Link.urdf_links``)."""
+    _check_some_inertia(chain, path)
     lines = _body_lines(root)
     for link in chain.links:
         names = tuple(getattr(link, "urdf_links", ()) or ())
         where = _body_words(link.joint, names, lines, path)
         subject = f"{where}:" if len(names) > 1 else where  # "links a, b, merged into ...: it has"
         if not link.mass >= 0.0:
-            raise _error(f"{subject} has negative mass {link.mass}")
+            raise ModelError(f"{subject} has negative mass {link.mass}")
         inertia = np.array(link.inertia_com)
         moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
-        scale = max(1e-12, float(np.abs(moments).max()))
-        if moments.min() < -1e-9 * scale:
+        if _not_positive_semi_definite(moments):
             culprit = _non_physical_link(root, names, path)
             if culprit:
-                raise _error(f"{culprit}, so the body moved by joint '{_shown(link.joint)}' is not either")
-            raise _error(f"{subject} has an inertia that is not positive semi-definite "
-                         f"(principal moments {', '.join(f'{m:.6g}' for m in moments)})")
+                raise ModelError(f"{culprit}, so the body moved by joint '{shown(link.joint)}' is not either")
+            raise ModelError(f"{subject} has an inertia that is not positive semi-definite "
+                             f"(principal moments {', '.join(f'{m:.6g}' for m in moments)})")
         if link.mass == 0.0:
             if len(names) > 1:
                 warnings.warn(f"{where}, all have zero mass (no <inertial>, or mass 0)", stacklevel=3)
             else:
                 warnings.warn(f"{where} has zero mass (no <inertial>, or mass 0)", stacklevel=3)
         a, b, c = sorted(moments)
-        if c > a + b + 1e-9 * scale:
+        if _breaks_triangle(moments) and (root is None or is_mjcf(root)):  # a URDF's: each link's own, below
             warnings.warn(f"{where}: its principal moments {a:.6g}, {b:.6g}, {c:.6g} break the "
                           "triangle inequality (no rigid body has such an inertia)", stacklevel=3)
+    if root is not None and not is_mjcf(root):
+        _warn_impossible_link_inertias(chain, root, path)
+
+
+def _breaks_triangle(moments) -> bool:
+    """Whether principal moments break ``a + b ≥ c`` beyond round-off."""
+    a, b, c = sorted(float(m) for m in moments)
+    return c > a + b + 1e-9 * max(1e-12, abs(c))
+
+
+def _warn_impossible_link_inertias(chain, root: Node, path: Path) -> None:
+    """One warning per URDF link, on the chain or off it, whose own ``<inertia>`` breaks the
+    triangle inequality: no rigid body has such moments (Drake rewrites them, MuJoCo's
+    compiler refuses them), but Pinocchio takes them as written and so does the generator."""
+    moved_by = {name: link.joint for link in chain.links for name in (getattr(link, "urdf_links", ()) or ())}
+    for link in root.findall("link"):
+        inertia, moments = _own_inertia(link)
+        if inertia is not None and moments.min() >= 0.0 and _breaks_triangle(moments):
+            name = link.attrib.get("name", "")
+            joint = moved_by.get(name)
+            where = f"moved by joint '{shown(joint)}'" if joint else "not moved by the chain"
+            a, b, c = sorted(moments)
+            warnings.warn(f"{path}:{inertia.line}: the <inertia> of link '{shown(name)}' ({where}) has principal "
+                          f"moments {a:.6g}, {b:.6g}, {c:.6g}, which break the triangle inequality (no rigid body "
+                          "has them); used as written", stacklevel=4)
+
+
+def _own_inertia(link: Node | None) -> tuple[Node | None, np.ndarray]:
+    """A URDF link's ``<inertia>`` element and its principal moments (None where it has none
+    that reads)."""
+    inertial = link.find("inertial") if link is not None else None
+    inertia = inertial.find("inertia") if inertial is not None else None
+    if inertia is None:
+        return None, np.zeros(3)
+    try:
+        e = {k: float(inertia.attrib[k]) for k in INERTIA_KEYS}
+    except (KeyError, ValueError):
+        return None, np.zeros(3)
+    matrix = np.array([[e["ixx"], e["ixy"], e["ixz"]], [e["ixy"], e["iyy"], e["iyz"]], [e["ixz"], e["iyz"], e["izz"]]])
+    return inertia, np.linalg.eigvalsh(matrix)
+
+
+def _not_positive_semi_definite(moments: np.ndarray) -> bool:
+    """Principal moments below zero beyond round-off."""
+    return bool(moments.min() < -1e-9 * max(1e-12, float(np.abs(moments).max())))
+
+
+def _check_some_inertia(chain, path: Path) -> None:
+    """A file whose moving links have no mass at all describes kinematics only (ROS-Industrial's
+    support packages, older franka_description): said first, rather than the first joint
+    whose D is zero, which sends the user looking for one bad link."""
+    bodies = [(link.mass, link.inertia_com) for link in chain.links]
+    if chain.base is not None:
+        bodies.append((chain.base.mass, chain.base.inertia_com))
+    if all(mass == 0.0 and not any(any(row) for row in inertia) for mass, inertia in bodies):
+        raise ModelError(
+            f"{path}: no moving link has a mass or an inertia (no <inertial>): the file describes the robot's "
+            "kinematics only, and operational-space dynamics need each link's mass, centre of mass and inertia. "
+            "They usually come with the robot's simulation description (a *_description or *_gazebo package "
+            "with <inertial> elements, the maker's MuJoCo or Drake model), or from its CAD model")
 
 
 #: At most this many links are named in one message about a merged body.
@@ -455,16 +511,16 @@ def _body_words(joint: str, names: tuple[str, ...], lines: dict[str, int], path:
     """``robot.urdf:166: link 'wrist_2_link' (moved by joint 'wrist_2_joint')`` or, for a
     merged body, ``robot.urdf:191: links 'a' (line 191), 'b' (line 213), merged into the body
     moved by joint 'j'``."""
-    joint_words = f"joint '{_shown(joint)}'"
+    joint_words = f"joint '{shown(joint)}'"
     if not names:
         return f"{path}: the body moved by {joint_words} (merged with what it carries)"
     first = lines.get(names[0])
     head = f"{path}:{first}" if first is not None else f"{path}"
     if len(names) == 1:
-        return f"{head}: link '{_shown(names[0])}' (moved by {joint_words})"
-    shown = [f"'{_shown(n)}'" + (f" (line {lines[n]})" if n in lines else "") for n in names[:_NAMED_LINKS]]
+        return f"{head}: link '{shown(names[0])}' (moved by {joint_words})"
+    listed = [f"'{shown(n)}'" + (f" (line {lines[n]})" if n in lines else "") for n in names[:_NAMED_LINKS]]
     more = f" and {len(names) - _NAMED_LINKS} more" if len(names) > _NAMED_LINKS else ""
-    return f"{head}: links {', '.join(shown)}{more}, merged into the body moved by {joint_words}"
+    return f"{head}: links {', '.join(listed)}{more}, merged into the body moved by {joint_words}"
 
 
 def _non_physical_link(root: Node | None, names: tuple[str, ...], path: Path) -> str:
@@ -474,19 +530,9 @@ def _non_physical_link(root: Node | None, names: tuple[str, ...], path: Path) ->
         return ""
     by_name = {n.attrib.get("name"): n for n in root.findall("link")}
     for name in names:
-        node = by_name.get(name)
-        inertial = node.find("inertial") if node is not None else None
-        inertia = inertial.find("inertia") if inertial is not None else None
-        if inertia is None:
-            continue
-        try:
-            e = {k: float(inertia.attrib[k]) for k in INERTIA_KEYS}
-        except (KeyError, ValueError):
-            continue
-        matrix = np.array([[e["ixx"], e["ixy"], e["ixz"]], [e["ixy"], e["iyy"], e["iyz"]], [e["ixz"], e["iyz"], e["izz"]]])
-        moments = np.linalg.eigvalsh(matrix)
-        if moments.min() < -1e-9 * max(1e-12, float(np.abs(moments).max())):
-            return (f"{path}:{inertia.line}: the <inertia> of link '{_shown(name)}' is not positive semi-definite "
+        inertia, moments = _own_inertia(by_name.get(name))
+        if inertia is not None and _not_positive_semi_definite(moments):
+            return (f"{path}:{inertia.line}: the <inertia> of link '{shown(name)}' is not positive semi-definite "
                     f"(principal moments {', '.join(f'{m:.6g}' for m in moments)}; a rigid body's are all >= 0)")
     return ""
 
@@ -497,69 +543,71 @@ def _check_inertial(link: Node, path: Path) -> None:
     inertial = link.find("inertial")
     if inertial is None:
         return
-    name = _shown(link.attrib["name"])
+    name = shown(link.attrib["name"])
     mass = inertial.find("mass")
     if mass is None or "value" not in mass.attrib:
         line = (mass if mass is not None else inertial).line
-        raise _error(f"{path}:{line}: the <inertial> of link '{name}' has no <mass value=...>: give the mass in kg, "
-                     "or remove the <inertial> for a massless link")
+        raise ModelError(f"{path}:{line}: the <inertial> of link '{name}' has no <mass value=...>: give the mass in kg, "
+                         "or remove the <inertial> for a massless link")
     inertia = inertial.find("inertia")
     if inertia is None:
-        raise _error(f"{path}:{inertial.line}: the <inertial> of link '{name}' has no <inertia>: give "
-                     "<inertia ixx= ixy= ixz= iyy= iyz= izz=> in kg m^2 about the centre of mass, or remove the "
-                     "<inertial> for a massless link")
+        raise ModelError(f"{path}:{inertial.line}: the <inertial> of link '{name}' has no <inertia>: give "
+                         "<inertia ixx= ixy= ixz= iyy= iyz= izz=> in kg m^2 about the centre of mass, or remove the "
+                         "<inertial> for a massless link")
     missing = [k for k in INERTIA_KEYS if k not in inertia.attrib]
     if missing:
-        raise _error(f"{path}:{inertia.line}: the <inertia> of link '{name}' has no {', '.join(missing)}: "
-                     "URDF needs all six of ixx ixy ixz iyy iyz izz")
+        raise ModelError(f"{path}:{inertia.line}: the <inertia> of link '{name}' has no {', '.join(missing)}: "
+                         "URDF needs all six of ixx ixy ixz iyy iyz izz")
 
 
 def _check_joint_elements(joint: Node, path: Path) -> None:
     """What urdfdom requires of a joint's elements: a <limit> (with effort and velocity) on a
     revolute or prismatic joint, lower ≤ upper; <mimic joint>; <dynamics> with damping or
     friction; <safety_controller k_velocity>."""
-    name = _shown(joint.attrib["name"])
+    name = shown(joint.attrib["name"])
     kind = joint.attrib.get("type", "")
     limit = joint.find("limit")
     if limit is None and kind in ("revolute", "prismatic"):
-        raise _error(f"{path}:{joint.line}: {kind} joint '{name}' has no <limit>: URDF requires "
-                     "<limit lower= upper= effort= velocity=> on it (a revolute joint without limits is 'continuous')")
+        raise ModelError(f"{path}:{joint.line}: {kind} joint '{name}' has no <limit>: URDF requires "
+                         "<limit lower= upper= effort= velocity=> on it (a revolute joint without limits is 'continuous')")
     if limit is not None:
         missing = [k for k in ("effort", "velocity") if k not in limit.attrib]
         if missing:
-            raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has no {' and no '.join(missing)}: "
-                         "URDF requires both (the generated code does not use them; any finite value will do)")
-        for key in ("effort", "velocity"):
-            if float(limit.attrib[key]) < 0.0:
-                raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has a negative {key} "
-                             f"{limit.attrib[key]}: it is a bound on |{key}|, at least 0")
+            raise ModelError(f"{path}:{limit.line}: the <limit> of joint '{name}' has no {' and no '.join(missing)}: "
+                             "URDF requires both (the generated code does not use them; any finite value will do)")
+        if float(limit.attrib["effort"]) < 0.0:  # an exporter's "no limit" (Halodi's EVE writes -1)
+            warnings.warn(f"{path}:{limit.line}: the <limit> of joint '{name}' has effort {limit.attrib['effort']}: "
+                          "taken as no limit (effort does not enter these dynamics)", stacklevel=4)
+        if float(limit.attrib["velocity"]) < 0.0:
+            raise ModelError(f"{path}:{limit.line}: the <limit> of joint '{name}' has a negative velocity "
+                             f"{limit.attrib['velocity']}: it is a bound on |velocity|, at least 0")
         if kind in ("revolute", "prismatic"):
             lower, upper = (float(limit.attrib.get(k, "0")) for k in ("lower", "upper"))
             if lower > upper:
-                shown = {k: limit.attrib.get(k, "0 (the default)") for k in ("lower", "upper")}
-                raise _error(f"{path}:{limit.line}: the <limit> of joint '{name}' has lower {shown['lower']} "
-                             f"above upper {shown['upper']}")
+                bounds = {k: limit.attrib.get(k, "0 (the default)") for k in ("lower", "upper")}
+                raise ModelError(f"{path}:{limit.line}: the <limit> of joint '{name}' has lower {bounds['lower']} "
+                                 f"above upper {bounds['upper']}")
     mimic = joint.find("mimic")
     if mimic is not None and "joint" not in mimic.attrib:
-        raise _error(f"{path}:{mimic.line}: the <mimic> of joint '{name}' names no joint=...")
+        raise ModelError(f"{path}:{mimic.line}: the <mimic> of joint '{name}' names no joint=...")
     dynamics = joint.find("dynamics")
     if dynamics is not None and "damping" not in dynamics.attrib and "friction" not in dynamics.attrib:
-        raise _error(f"{path}:{dynamics.line}: the <dynamics> of joint '{name}' has neither damping nor friction: "
-                     "give one, or remove the element")
+        raise ModelError(f"{path}:{dynamics.line}: the <dynamics> of joint '{name}' has neither damping nor friction: "
+                         "give one, or remove the element")
     safety = joint.find("safety_controller")
     if safety is not None and "k_velocity" not in safety.attrib:
-        raise _error(f"{path}:{safety.line}: the <safety_controller> of joint '{name}' has no k_velocity "
-                     "(URDF requires it)")
+        raise ModelError(f"{path}:{safety.line}: the <safety_controller> of joint '{name}' has no k_velocity "
+                         "(URDF requires it)")
 
 
 def _check_xacro(root: Node, path: Path) -> None:
     for node in root.iter():
         if node.tag.startswith("xacro:"):
-            raise _error(f"{path}:{node.line}: <{node.tag}> is xacro, not URDF: run xacro first")
+            raise ModelError(f"{path}:{node.line}: <{node.tag}> is xacro, not URDF: run xacro first")
         for key, value in node.attrib.items():
             if "${" in value or "$(" in value:
-                raise _error(f"{path}:{node.line}: {key}='{value}' of {node.owner()} is an unexpanded "
-                             "xacro expression: run xacro first")
+                raise ModelError(f"{path}:{node.line}: {key}='{value}' of {node.owner()} is an unexpanded "
+                                 "xacro expression: run xacro first")
 
 
 def _check_numbers(root: Node, path: Path) -> None:
@@ -576,7 +624,7 @@ def _look_alike(name: str, names: set[str]) -> str:
         return "".join(c for c in text if c.isprintable() and not c.isspace() and c != "\u200b").casefold()
 
     alike = sorted(n for n in names if n != name and key(n) == key(name))
-    return f"; a link is named '{_shown(alike[0])}' (case, spaces or invisible characters differ)" if alike else ""
+    return f"; a link is named '{shown(alike[0])}' (case, spaces or invisible characters differ)" if alike else ""
 
 
 def _unique_names(nodes: list[Node], kind: str, path: Path) -> set[str]:
@@ -584,8 +632,36 @@ def _unique_names(nodes: list[Node], kind: str, path: Path) -> set[str]:
     for node in nodes:
         name = node.attrib.get("name")
         if not name:
-            raise _error(f"{path}:{node.line}: a <{kind}> without a name")
+            raise ModelError(f"{path}:{node.line}: a <{kind}> without a name")
         if name in seen:
-            raise _error(f"{path}:{node.line}: duplicate {kind} name '{name}' (first at line {seen[name].line})")
+            raise ModelError(f"{path}:{node.line}: duplicate {kind} name '{name}' (first at line {seen[name].line})")
         seen[name] = node
     return set(seen)
+
+
+#: A ``<limit>``'s negative effort (and the quote around it): rewritten for Pinocchio's parser,
+#: which refuses it ("min_effort greater than max_effort").
+_NEGATIVE_EFFORT = re.compile(r"(<limit\b[^>]*?\beffort\s*=\s*)([\"'])\s*-[^\"']*\2")
+
+
+def parser_text(text: str, root: Node) -> str:
+    """The URDF text as Pinocchio's parser is given it, with what osc-codegen reads more
+    kindly than urdfdom made explicit, on the same lines (every message's line stays the
+    file's): a negative ``effort`` (no limit; it never enters these dynamics) becomes 0, and
+    a joint whose parent is an undeclared link ``world`` (Drake's and Gazebo's convention)
+    gets that link, so that its child is welded to the world as Drake does."""
+    if is_mjcf(root):
+        return text
+    text = _NEGATIVE_EFFORT.sub(lambda m: f"{m.group(1)}{m.group(2)}0{m.group(2)}", text)
+    if _needs_world(root):
+        end = text.rindex("</robot>")
+        text = text[:end] + '<link name="world"/>' + text[end:]
+    return text
+
+
+def _needs_world(root: Node) -> bool:
+    """Whether a joint's parent is a link named ``world`` that the file does not declare."""
+    links = {link.attrib.get("name") for link in root.findall("link")}
+    parents = {(j.find("parent").attrib.get("link") if j.find("parent") is not None else None)
+               for j in root.findall("joint")}
+    return "world" in parents and "world" not in links

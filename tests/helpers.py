@@ -22,7 +22,7 @@ from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
 from osc_codegen.verify import TOLERANCE as TOLERANCES
 
 REPO = Path(__file__).resolve().parent.parent
-ROBOTS = ("panda", "ur5")  # the core issue's pair: every check runs on them
+ROBOTS = ("panda", "ur5")  # the first pair: every check runs on them
 STAGED = "panda_staged"  # Panda cut into stages of 1000 operations: the C checks run on it too
 FRAMES = ("world", "local")
 

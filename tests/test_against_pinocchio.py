@@ -12,9 +12,10 @@ import functools
 import numpy as np
 import pytest
 
-from helpers import FRAMES, ROBOTS, TOLERANCE
 from osc_codegen.catalog import FUNCTIONS
 from osc_codegen.verify import compare_with_reference, relative_error
+
+from helpers import FRAMES, ROBOTS, TOLERANCE
 
 SAMPLES = 500
 EPS = np.finfo(float).eps
@@ -59,6 +60,7 @@ def test_ill_conditioned_poses_stay_within_cond_times_eps(generator, robot):
 
 def test_unaligned_and_negative_axes_match_pinocchio(generator, tmp_path):
     from osc_codegen.model import RobotSpec
+
     from urdfs import random_chain
 
     urdf = tmp_path / "chain.urdf"
@@ -89,6 +91,7 @@ def test_branch_off_the_chain_is_locked_and_its_mass_carried(generator, tmp_path
     import pinocchio as pin
 
     from osc_codegen.model import RobotSpec
+
     from urdfs import random_chain, with_branch
 
     urdf = tmp_path / "branched.urdf"
@@ -127,8 +130,8 @@ def test_zero_gravity_gives_zero_gravity_force(generator):
 def test_snapped_angles_save_operations_and_stay_within_tolerance(generator, robot):
     from dataclasses import replace
 
-    from osc_codegen.examples import EXAMPLES
     from osc_codegen.catalog import GenerationOptions
+    from osc_codegen.examples import EXAMPLES
     from osc_codegen.functions import build_functions
     from osc_codegen.model import load_robot
 

@@ -16,6 +16,7 @@ from osc_codegen import catalog, errors
 from osc_codegen.binding import Robot
 from osc_codegen.catalog import FUNCTIONS, GenerationOptions
 from osc_codegen.errors import OscCodegenError, UsageError
+
 from helpers import REPO
 
 PACKAGE = REPO / "osc_codegen"

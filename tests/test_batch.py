@@ -312,7 +312,7 @@ def _twin_harness(manifest: dict, counts: tuple[int, ...]) -> str:
              "  long count, i, failed = 0;", f"  static const long counts[] = {{{', '.join(map(str, counts))}}};",
              "  int c;", f"  for (c = 0; c < {len(counts)}; ++c) {{", "    count = counts[c];"]
     real = "float" if manifest.get("real") == "float" else "double"
-    for key, entry in sorted(manifest["functions"].items()):
+    for _, entry in sorted(manifest["functions"].items()):
         names = []
         lines.append("    {")
         for a in entry["arguments"]:

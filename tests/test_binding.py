@@ -108,6 +108,13 @@ def test_binding_raises_on_a_singular_pose_and_names_the_damped_twin(generator):
     assert np.all(np.isfinite(r.lambda_damped(np.zeros(6), 1e-3)))
 
 
+def test_binding_says_a_non_finite_q_is_not_a_singular_pose(generator):
+    r = osc_codegen.load(generator.example("ur5").folder)
+    with pytest.raises(OscError, match="ur5_lambda returned 1: an input is not finite") as raised:
+        r.lambda_(np.full(6, np.nan))
+    assert "singular" not in str(raised.value) and "damped" not in str(raised.value)
+
+
 def test_load_refuses_a_folder_without_a_manifest(tmp_path):
     with pytest.raises(FileNotFoundError, match="expected one osc-codegen manifest"):
         osc_codegen.load(tmp_path)

@@ -9,9 +9,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from helpers import ROBOTS, STAGED
 from osc_codegen.catalog import FUNCTIONS
 from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
+
+from helpers import REPO, ROBOTS, STAGED
 
 COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
 C_ROBOTS = (*ROBOTS, STAGED)  # the C's own checks also run on functions cut into stages
@@ -170,7 +171,7 @@ def test_compiles_cleanly_under_conversion_and_shadow_warnings(generator, robot,
 
 @pytest.mark.parametrize("robot", C_ROBOTS)
 def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(generator, robot, tmp_path):
-    from osc_codegen.verify import harness_input, harness_source, parse_harness_output
+    from harness import harness_input, harness_source, parse_harness_output
 
     g = generator.example(robot)
     manifest = g.package.manifest
@@ -209,3 +210,22 @@ def test_stack_use_is_static_and_small(generator, robot, tmp_path):
     # the README's table: about 2 KiB at most in one block; cut into stages, the values carried
     # between them sit in a work array on the stack too (Panda cut at 1000 operations: 10 KiB)
     assert max(usage.values()) <= (16 if robot == STAGED else 8) * 1024, usage
+
+
+#: What the generated C may import from the C library (README.md, "Why"): per folder kind.
+_IMPORTS = {"scalar": {"sin", "cos", "sincos", "sqrt", "fabs", "sinf", "cosf", "sincosf", "sqrtf", "fabsf"},
+            "batch": {"memcpy"}}
+
+
+@pytest.mark.parametrize("folder,optimisation", [("panda", "-O0"), ("panda", "-O2"), ("kinova", "-O2"),
+                                                 ("panda_batch", "-O2")])
+def test_the_c_imports_only_what_the_readme_says(tmp_path, folder, optimisation):
+    source = next((REPO / "generated" / folder).glob("*.c"))
+    obj = tmp_path / "robot.o"
+    subprocess.run(["gcc", "-std=c99", optimisation, "-c", str(source), "-o", str(obj)], check=True)
+    imported = set(subprocess.run(["nm", "-u", str(obj)], check=True, capture_output=True, text=True).stdout.split())
+    imported -= {"U"}
+    allowed = _IMPORTS["scalar"] | (_IMPORTS["batch"] if folder.endswith("_batch") else set())
+    vector_maths = {s for s in imported if s.startswith("_ZGV") and s.endswith(("_sin", "_cos", "_sinf", "_cosf"))}
+    assert imported - vector_maths <= allowed, imported - allowed
+    assert folder.endswith("_batch") or not vector_maths

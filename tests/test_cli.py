@@ -8,6 +8,7 @@ import pytest
 
 from osc_codegen.cli import main
 from osc_codegen.examples import EXAMPLES, example_urdf
+
 from urdfs import random_chain
 
 PANDA = str(example_urdf(EXAMPLES["panda"].urdf))

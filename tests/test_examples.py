@@ -7,9 +7,10 @@ import subprocess
 
 import pytest
 
-from helpers import REPO
 from osc_codegen.examples import EXAMPLES, example_urdf
 from osc_codegen.runtime import STRICT_FLAGS
+
+from helpers import REPO
 
 PANDA_DIR = REPO / "generated" / "panda"
 PANDA_OPTIONS = ["--tip", "panda_hand_tcp", "--lock", "panda_finger_joint1", "panda_finger_joint2"]

@@ -11,8 +11,8 @@ import subprocess
 
 import numpy as np
 import pytest
+from test_c_code import COMPILERS, EXTRA_STRICT
 
-from helpers import ROBOTS
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
@@ -20,7 +20,8 @@ from osc_codegen.reference import Reference
 from osc_codegen.render import generate_package
 from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
 from osc_codegen.verify import relative_error
-from test_c_code import COMPILERS, EXTRA_STRICT
+
+from helpers import ROBOTS
 
 FLOAT_MATH = {"sinf", "cosf", "sqrtf", "sincosf"}
 

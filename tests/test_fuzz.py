@@ -1,4 +1,4 @@
-"""Random mutations of the shipped robots (issue 16): each must either generate a complete
+"""Random mutations of the shipped robots: each must either generate a complete
 package whose numbers match Pinocchio's model of the same file, or be refused with a short
 message of ours and nothing written; never a traceback, a leak of the C++ parsers' output,
 a signal, a hang or a partial folder.

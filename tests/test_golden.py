@@ -13,9 +13,10 @@ import sys
 
 import pytest
 
-from helpers import REPO
 from osc_codegen.cli import main
 from osc_codegen.examples import GOLDEN, GOLDEN_VARIANTS
+
+from helpers import REPO
 
 UPDATE = "python tests/update_golden.py"
 

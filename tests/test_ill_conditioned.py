@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import TOLERANCE
 from osc_codegen import frames
 from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
@@ -19,6 +18,8 @@ from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
 from osc_codegen.reference import Reference
 from osc_codegen.verify import TracedFunctions, compare_with_reference
+
+from helpers import TOLERANCE
 from urdfs import ILL_CONDITIONED, ill_conditioned
 
 

@@ -15,12 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import TOLERANCE, assert_matches_pinocchio
 from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
 from osc_codegen.errors import ModelError
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import RobotSpec, list_frames, load_robot
+
+from helpers import TOLERANCE, assert_matches_pinocchio
 from urdfs import FLOATING_MJCF, mjcf_from_urdf
 
 PANDA_LOCKS = (("panda_finger_joint1", None), ("panda_finger_joint2", None))

@@ -36,6 +36,7 @@ def test_panda_chain_is_seven_links_with_merged_hand(generator):
     assert chain.joints == tuple(f"panda_joint{i}" for i in range(1, 8))
     # Link 7 carries the hand and both fingers (example-robot-data's masses).
     import pinocchio as pin
+
     from osc_codegen.examples import EXAMPLES, example_urdf
 
     full = pin.buildModelFromUrdf(str(example_urdf(EXAMPLES["panda"].urdf)))

@@ -7,13 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import ROBOTS
+from osc_codegen.catalog import GenerationOptions
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.frames import reframe, same_kinematics
-from osc_codegen.catalog import GenerationOptions
 from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
 from osc_codegen.verify import compare_with_reference
+
+from helpers import ROBOTS
 from urdfs import random_chain
 
 
@@ -111,8 +112,8 @@ def test_mu_and_p_beside_lambda_go_through_its_rotated_factor(robot, monkeypatch
     # World frame: where Λ = Nᵀ D⁻¹ N is computed too, R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v costs less than
     # solving in the last body's axes and rotating (Panda's `dynamics` 24 fewer); alone, the
     # rotation after the solve costs less (`coriolis`, `gravity` keep it).
-    from osc_codegen.taskspace import TipBasis
     from osc_codegen.recursions import solve
+    from osc_codegen.taskspace import TipBasis
 
     chain = load_robot(EXAMPLES[robot].spec()).chain
     keys = ("coriolis", "dynamics")
@@ -159,7 +160,7 @@ def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joint
 def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(chains):
     recursive = {n: _ops(c, functions=("dynamics", "jtf")) for n, c in chains.items()}
     full = {n: r["dynamics"] + r["jtf"] for n, r in recursive.items()}
-    # The issue's bound, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
+    # The bound aimed at, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
     # 4.24 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
     assert full[48] / full[12] <= 4.5
     naive = {n: _ops(c, algorithm="naive", frames="urdf", functions=("lambda",)) for n, c in chains.items()}

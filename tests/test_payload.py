@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import FRAMES, ROBOTS, TOLERANCE
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.verify import compare_with_reference
 
+from helpers import FRAMES, ROBOTS, TOLERANCE
 
 
 def _with_payload(generator, robot, frame="world"):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from osc_codegen.model import RobotSpec
+
 from urdfs import random_chain
 
 CHAINS = [(6, 31), (8, 33)]

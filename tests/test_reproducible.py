@@ -14,8 +14,9 @@ import sys
 
 import pytest
 
-from helpers import REPO
 from osc_codegen import arith
+
+from helpers import REPO
 
 _BLAS_PROBE = ("import json, numpy, threadpoolctl; print(json.dumps([i.get('architecture') for i in "
                "threadpoolctl.threadpool_info() if i.get('internal_api') == 'openblas']))")

@@ -12,10 +12,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from helpers import ROBOTS, assert_matches_pinocchio
-from osc_codegen.examples import EXAMPLES
 from osc_codegen.catalog import parse_task
+from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import RobotSpec
+
+from helpers import ROBOTS, assert_matches_pinocchio
 from urdfs import random_chain
 
 SAMPLES = 200

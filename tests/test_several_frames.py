@@ -14,7 +14,6 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from helpers import TOLERANCE, assert_law_gives_commanded_acceleration, assert_matches_pinocchio
 from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
 from osc_codegen.examples import EXAMPLES
@@ -22,6 +21,8 @@ from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
 from osc_codegen.reference import Reference
 from osc_codegen.verify import TracedFunctions, compare_with_reference, relative_error
+
+from helpers import TOLERANCE, assert_law_gives_commanded_acceleration, assert_matches_pinocchio
 from urdfs import random_tree
 
 ALL = parse_task("all")

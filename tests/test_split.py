@@ -6,11 +6,12 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from helpers import STAGED, assert_matches_pinocchio
-from osc_codegen.examples import EXAMPLES
 from osc_codegen.catalog import GenerationOptions
+from osc_codegen.examples import EXAMPLES
 from osc_codegen.functions import build_functions
 from osc_codegen.model import load_robot
+
+from helpers import STAGED, assert_matches_pinocchio
 
 
 def _panda(stage_operations: int):

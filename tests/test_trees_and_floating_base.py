@@ -12,14 +12,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from helpers import assert_matches_pinocchio
-from osc_codegen.cli import main
-from osc_codegen.examples import EXAMPLES
 from osc_codegen.catalog import parse_task
+from osc_codegen.cli import main
 from osc_codegen.errors import ModelError
+from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import RobotSpec, load_robot
-from urdfs import random_tree, with_branch, random_chain
 
+from helpers import assert_matches_pinocchio
+from urdfs import random_chain, random_tree, with_branch
 
 
 def _assert_matches(g, samples=100, seed=0):

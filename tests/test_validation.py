@@ -15,6 +15,7 @@ from osc_codegen.cli import main
 from osc_codegen.examples import example_urdf
 from osc_codegen.model import list_frames
 from osc_codegen.runtime import STRICT_FLAGS
+
 from urdfs import random_chain
 
 GOOD = random_chain(6, seed=21)
@@ -175,6 +176,19 @@ def test_broken_triangle_inequality_warns_naming_its_joint(capsys, tmp_path):
     code, err, _ = _run(capsys, tmp_path, text)
     assert code == 0
     assert "warning" in err and "joint 'joint2'" in err and "triangle inequality" in err
+
+
+def test_each_link_whose_own_inertia_breaks_the_triangle_inequality_is_warned(capsys, tmp_path):
+    from osc_codegen.cli import main
+    from osc_codegen.examples import example_urdf
+
+    # Allegro's links 3.0 (on the chain), 7.0, 11.0 and 15.0 (off it): merged or not, each is said.
+    hand = example_urdf("allegro_hand_description/urdf/allegro_right_hand.urdf")
+    assert main([str(hand), "--tip", "link_3.0_tip", "--task", "position", "--out", str(tmp_path / "out"),
+                 "--quiet"]) == 0
+    warned = [line for line in capsys.readouterr().err.splitlines() if "triangle inequality" in line]
+    assert [line.split(".urdf:")[1].split(":")[0] for line in warned] == ["143", "281", "419", "565"], warned
+    assert "link 'link_3.0' (moved by joint 'joint_3.0')" in warned[0] and "7.2659e-06" in warned[0]
 
 
 def test_hostile_names_never_reach_the_c_code_unescaped(capsys, tmp_path):
@@ -433,3 +447,26 @@ def test_every_urdf_of_example_robot_data_passes_validation(relative):
     validate.check_structure(root, path)
     validate.check_axes(root, path, {j.attrib["name"] for j in root.findall("joint")})
     assert list_frames(path)
+
+
+def test_a_kinematics_only_file_is_said_to_be_one(capfd, tmp_path):
+    bare = re.sub(r"<inertial>.*?</inertial>", "", UR5, flags=re.S)
+    _ur5_refused(capfd, tmp_path, bare, "ur5_robot.urdf: no moving link has a mass or an inertia",
+                 "kinematics only")
+
+
+def test_a_negative_effort_is_no_limit_with_a_warning(capfd, tmp_path):
+    exported = UR5.replace('<limit effort="150.0"', '<limit effort="-1"', 1)
+    code, err, out = _main(capfd, tmp_path, exported)
+    assert code == 0, err
+    assert f"ur5_robot.urdf:{_line(UR5, '<limit')}: the <limit> of joint 'shoulder_pan_joint' has effort -1: " \
+           "taken as no limit" in err
+    assert (out / "ur5.c").read_text() == (_main(capfd, tmp_path, UR5)[2] / "ur5.c").read_text()
+
+
+def test_an_undeclared_world_parent_welds_its_child_to_the_world(capfd, tmp_path):
+    drake_style = UR5.replace('<link name="world"/>', "", 1)
+    assert 'link="world"' in drake_style and 'name="world"' not in drake_style
+    code, err, out = _main(capfd, tmp_path, drake_style)
+    assert code == 0 and err == "", err
+    assert (out / "ur5.c").read_text() == (_main(capfd, tmp_path, UR5)[2] / "ur5.c").read_text()
