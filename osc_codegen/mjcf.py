@@ -129,7 +129,7 @@ def _joint(m, j: int, body: int, name: str, path: Path, parent_joint: int, free_
     if kind == BALL:
         return pin.JointModelSpherical(), pin.SE3(np.eye(3), position), pin.SE3(np.eye(3), -position)
     # About (along) z of a joint frame turned onto the axis: R(a, θ) = A R(z, θ) Aᵀ.
-    A = _onto_z(arith.scale(1.0 / arith.norm(arith.vector(axis)), arith.vector(axis)))
+    A = _onto_z(arith.vector(x / arith.norm(arith.vector(axis)) for x in axis))
     ref = float(m.qpos0[m.jnt_qposadr[j]])
     At = arith.transpose(A)
     back = pin.SE3(np.array(At), -np.array(arith.apply(At, arith.vector(position))))  # Aᵀ T(−pos): the body's frame in the joint's

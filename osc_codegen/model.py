@@ -67,10 +67,6 @@ class Placement:
     rotation: Matrix3
     translation: Vector3
 
-    @staticmethod
-    def from_arrays(rotation, translation) -> "Placement":
-        return Placement(arith.matrix(rotation), arith.vector(translation))
-
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self.rotation, dtype=float), np.array(self.translation, dtype=float)
 
@@ -280,7 +276,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     validate.check_structure(root, spec.urdf)
     coupled = validate.coupled_joints(root)
     mjcf = validate.is_mjcf(root)
-    model, compiled = _read_model(validate.parser_text(text, root), spec.urdf, root, mjcf)
+    model, compiled = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf)
     gravity, gravity_source = _gravity(spec, compiled)
     floating = _floating_root(model)
     if spec.floating_base and not floating:
@@ -290,7 +286,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         # A free joint the file does not have: MuJoCo's model of the file is then not this robot.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once, on the first reading
-            model, _ = _read_model(validate.parser_text(text, root), spec.urdf, root, mjcf, free_flyer=True)
+            model, _ = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf, free_flyer=True)
         compiled, floating = None, True
     base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
     model.gravity.linear = np.array(gravity, dtype=float)
@@ -382,7 +378,7 @@ def list_frames(urdf: Path) -> list[str]:
     text = validate.read_urdf(urdf)
     root = validate.parse_xml(text, urdf)
     validate.check_structure(root, urdf)
-    model, _ = _read_model(validate.parser_text(text, root), urdf, root, validate.is_mjcf(root))
+    model, _ = _read_model(validate.parser_text(text, root, urdf), urdf, root, validate.is_mjcf(root))
     return [f.name for f in model.frames if f.name != "universe"]
 
 
@@ -782,7 +778,10 @@ def residue_bound(on: bool = True) -> float:
 
 
 def exact_rotation(rotation: Matrix3, on: bool = True) -> Matrix3:
-    """Rotation entries within RESIDUE·ε of 0 or ±1 made exact."""
+    """Rotation entries within RESIDUE·ε of 0 or ±1 made exact, entry by entry. A row may
+    then be off unit length by up to RESIDUE·ε (a turn under 1.7e-7 rad keeps its sine
+    beside a cosine of 1), the bound the rule promises; snapping ±1 only where the rest of
+    the row is 0 would keep Tiago's 1 + 2ε beside its truncated π, a multiplication each."""
     bound = residue_bound(on)
 
     def exact(x: float) -> float:
@@ -847,7 +846,7 @@ def axis_alignment(axis) -> Matrix3:
     norm = arith.norm(a)
     if not math.isfinite(norm) or norm == 0.0:
         raise ModelError(f"joint axis {list(a)} is zero or not finite")
-    a = arith.scale(1.0 / norm, a)
+    a = arith.vector(x / norm for x in a)
     for k in range(3):
         for sign in (1.0, -1.0):
             if a[k] == sign:
@@ -855,7 +854,9 @@ def axis_alignment(axis) -> Matrix3:
     # Rodrigues' rotation taking e_z onto a, about e_z × a.
     v = arith.cross((0.0, 0.0, 1.0), a)
     s, c = arith.norm(v), a[2]
-    k = arith.scale(1.0 / s, v)
+    if s == 0.0:  # ±z to rounding
+        return _signed_axis_rotation(2, math.copysign(1.0, c))
+    k = arith.vector(x / s for x in v)
     K = ((0.0, -k[2], k[1]), (k[2], 0.0, -k[0]), (-k[1], k[0], 0.0))
     KK = arith.product(K, K)
     r0, r1, r2 = (tuple(arith.IDENTITY[i][j] + s * K[i][j] + (1.0 - c) * KK[i][j] for j in range(3))

@@ -12,12 +12,12 @@ one entry). The task-space results are reordered to ``[linear; angular]``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
+from . import arith
 from .model import Chain, FloatingBase, Link, Placement
 from .spatial import (
     AnyTransform,
@@ -148,7 +148,7 @@ def joint_transform(link: Link, q, one=1.0) -> Transform:
     folded in: a rotation by ``q + θ`` about ``z`` (each sin and cos once) after the
     shift, or a shift by ``q + slide`` along ``z`` after the turn."""
     if link.prismatic:
-        E = ca.SX.eye(3) if link.theta == 0.0 else rotation_z_transpose(math.cos(link.theta), math.sin(link.theta))
+        E = ca.SX.eye(3) if link.theta == 0.0 else rotation_z_transpose(arith.cos(link.theta), arith.sin(link.theta))
         return Transform(E, ca.vertcat(0, 0, q + link.slide if link.slide else q))
     angle = q + link.theta if link.theta else q
     c, s = ca.cos(angle), ca.sin(angle)

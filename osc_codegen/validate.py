@@ -102,6 +102,7 @@ class Node:
     #: attribute → the first tab, newline or carriage return written literally in its value
     #: (XML turns those into spaces before anyone sees them; urdfdom does not).
     raw_space: dict[str, str] = field(default_factory=dict)
+    end_offset: int = -1  # the byte offset of its end tag in the file (parser_text inserts there)
 
     def find(self, tag: str) -> "Node | None":
         return next((c for c in self.children if c.tag == tag), None)
@@ -157,7 +158,7 @@ def parse_xml(text: str, path: Path) -> Node:
         stack.append(node)
 
     def end(tag):
-        stack.pop()
+        stack.pop().end_offset = parser.CurrentByteIndex
 
     def refuse(what):
         def handler(*args):
@@ -644,18 +645,30 @@ def _unique_names(nodes: list[Node], kind: str, path: Path) -> set[str]:
 _NEGATIVE_EFFORT = re.compile(r"(<limit\b[^>]*?\beffort\s*=\s*)([\"'])\s*-[^\"']*\2")
 
 
-def parser_text(text: str, root: Node) -> str:
+def parser_text(text: str, root: Node, path: Path) -> str:
     """The URDF text as Pinocchio's parser is given it, with what osc-codegen reads more
     kindly than urdfdom made explicit, on the same lines (every message's line stays the
     file's): a negative ``effort`` (no limit; it never enters these dynamics) becomes 0, and
     a joint whose parent is an undeclared link ``world`` (Drake's and Gazebo's convention)
-    gets that link, so that its child is welded to the world as Drake does."""
+    gets that link, just before ``</robot>``, so that its child is welded to the world as
+    Drake does."""
     if is_mjcf(root):
         return text
-    text = _NEGATIVE_EFFORT.sub(lambda m: f"{m.group(1)}{m.group(2)}0{m.group(2)}", text)
-    if _needs_world(root):
-        end = text.rindex("</robot>")
-        text = text[:end] + '<link name="world"/>' + text[end:]
+    if _needs_world(root):  # first: the offsets are the file's
+        data = text.encode("utf-8")
+        at = root.end_offset
+        if at < 0 or not data.startswith(b"</", at):
+            raise ModelError(f"{path}: a joint's parent is the undeclared link 'world', and the file's <robot> "
+                             "element has no end tag to declare it before: add <link name=\"world\"/>")
+        text = (data[:at] + b'<link name="world"/>' + data[at:]).decode("utf-8")
+    negative = [limit for joint in root.findall("joint") for limit in joint.findall("limit")
+                if "effort" in limit.attrib and float(limit.attrib["effort"]) < 0.0]
+    text, rewritten = _NEGATIVE_EFFORT.subn(lambda m: f"{m.group(1)}{m.group(2)}0{m.group(2)}", text)
+    if rewritten < len(negative):  # one written with a character reference, say: not rewritten in place
+        joint = shown(negative[0].parent.attrib.get("name", "?"))
+        raise ModelError(f"{path}:{negative[0].line}: the <limit> of joint '{joint}' has a negative effort written "
+                         "in a form osc-codegen cannot hand to Pinocchio's parser: write it as a plain number "
+                         "(a negative effort is taken as no limit)")
     return text
 
 

@@ -150,8 +150,10 @@ GENERATION_SEED = 2026
 @dataclass(frozen=True)
 class Accuracy:
     """What generation measured: each function's largest relative error against the
-    reference (None where no state let it be compared), to two significant digits (their
-    last bits would follow numpy's BLAS kernel, and the manifest's bytes must not)."""
+    reference (None where no state let it be compared), to two significant digits: what a
+    reader needs, and the manifest's bytes must be the same on every processor (the
+    reference is mpmath's and the norms correctly rounded sums; what is left is libm's sin
+    and cos inside CasADi, docs/conventions.md, "Reproducible output")."""
 
     errors: dict[str, float | None]
     reference: str

@@ -470,3 +470,20 @@ def test_an_undeclared_world_parent_welds_its_child_to_the_world(capfd, tmp_path
     code, err, out = _main(capfd, tmp_path, drake_style)
     assert code == 0 and err == "", err
     assert (out / "ur5.c").read_text() == (_main(capfd, tmp_path, UR5)[2] / "ur5.c").read_text()
+
+
+def test_a_negative_effort_in_any_quoting_or_layout_is_no_limit(capfd, tmp_path):
+    spread = UR5.replace('<limit effort="150.0"', "<limit\n    effort = '-1'", 1)
+    code, err, _ = _main(capfd, tmp_path, spread)
+    assert code == 0 and "has effort -1: taken as no limit" in err, err
+
+
+def test_a_negative_effort_written_as_a_character_reference_is_refused_at_its_line(capfd, tmp_path):
+    _ur5_refused(capfd, tmp_path, UR5.replace('<limit effort="150.0"', '<limit effort="&#45;1"', 1),
+                 f"ur5_robot.urdf:{_line(UR5, '<limit')}:", "write it as a plain number")
+
+
+def test_an_undeclared_world_parent_is_found_with_any_end_tag_and_trailing_comment(capfd, tmp_path):
+    drake_style = UR5.replace('<link name="world"/>', "", 1).replace("</robot>", "</robot >\n<!-- </robot> -->")
+    code, err, _ = _main(capfd, tmp_path, drake_style)
+    assert code == 0 and err == "", err
