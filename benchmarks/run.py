@@ -400,7 +400,7 @@ def scaling(sizes=SCALING) -> list[dict]:
                     continue  # cubic: minutes to trace, and nothing to learn beyond the trend
                 # The naive route in the URDF's frames only: it is the baseline, not the product.
                 options = GenerationOptions(frame="world", algorithm=algorithm,
-                                            frames="auto" if algorithm == "recursive" else "urdf")
+                                            framing="auto" if algorithm == "recursive" else "urdf")
                 start = time.perf_counter()
                 built = build_functions(loaded.chain, options, f"chain{n}")
                 package = render_package(loaded, built, options, f"chain{n}")

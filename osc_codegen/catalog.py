@@ -99,7 +99,7 @@ class Argument:
 
 #: Pinocchio's value of each output, from a :class:`~osc_codegen.reference.ReferenceValues`
 #: and the call's inputs by name.
-Reference = Callable[[Any, dict[str, Any]], tuple[Any, ...]]
+ReferenceOutputs = Callable[[Any, dict[str, Any]], tuple[Any, ...]]
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ class FunctionSpec:
     check: str  # one of CHECKS
     summary: str  # ASCII: it goes into the generated C
     equations: str
-    reference: Reference = field(compare=False, repr=False)
+    reference: ReferenceOutputs = field(compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.check not in CHECKS:
@@ -260,7 +260,7 @@ class GenerationOptions:
     extra_tasks: tuple[tuple[str, ...], ...] = ()  # the axes of the second, third, ... task frames
     payload: bool = False  # a runtime tip payload (10 numbers) after q in every function
     algorithm: str = "recursive"  # one of ALGORITHMS; "naive" only as a baseline and cross-check
-    frames: str = "auto"  # one of FRAMINGS
+    framing: str = "auto"  # one of FRAMINGS: the internal frames traced (beside ``frame``, the task frame)
     functions: tuple[str, ...] = ()  # the keys of FUNCTIONS to generate; () for all of them
     stage_operations: int = STAGE_OPERATIONS  # longer functions are cut into stages (split.py); 0: never
     batch: bool = False  # also a lane-parallel twin NAME_<key>_batch of every function (lanes.py)
@@ -269,7 +269,7 @@ class GenerationOptions:
         _one_of("task frame", self.frame, TASK_FRAMES)
         _one_of("real type", self.real, REALS)
         _one_of("algorithm", self.algorithm, ALGORITHMS)
-        _one_of("internal frames", self.frames, FRAMINGS)
+        _one_of("internal frames", self.framing, FRAMINGS)
         object.__setattr__(self, "task", tuple(self.task))
         object.__setattr__(self, "extra_tasks", tuple(tuple(t) for t in self.extra_tasks))
         object.__setattr__(self, "functions", tuple(self.functions))

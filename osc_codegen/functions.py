@@ -26,7 +26,7 @@ class BuiltFunction:
     spec: FunctionSpec
     function: ca.Function
     ops: int
-    frames: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
+    framing: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
     compliance_columns: int | None = None  # bodies eq. 58 carried as columns (None: naive, or no Ω)
     traced: ca.Function | None = None  # the SX function that split.py cut into stages (None: not cut)
 
@@ -55,8 +55,8 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     framings = {"urdf": chain, "dh": reframe(chain)}
     if chain.tips:  # several task frames: the URDF's (frames.reframe places one tip)
         framings = {"urdf": chain}
-    elif options.frames != "auto":
-        framings = {options.frames: framings[options.frames]}
+    elif options.framing != "auto":
+        framings = {options.framing: framings[options.framing]}
     candidates = [_build(framed, options, prefix, symbols, label) for label, framed in framings.items()]
     # Each function in the frames where it costs least: they give the same numbers to rounding,
     # and one choice for the whole package left UR5's snapped `lambda` 20 operations dearer.
@@ -86,7 +86,7 @@ def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
-           frames: str = "urdf") -> tuple[BuiltFunction, ...]:
+           framing: str = "urdf") -> tuple[BuiltFunction, ...]:
     # The numerator of every reciprocal is an input that the C wrapper sets to 1. With the
     # number 1, CasADi rewrites each product x·(1/d) as x/d: Panda's `dynamics` had 119
     # divisions for its 13 pivots. In a float build it also keeps C from dividing in double
@@ -111,6 +111,6 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
             names,
             {"cse": True},
         )
-        built.append(BuiltFunction(spec, function, rec.count_operations(function), frames,
+        built.append(BuiltFunction(spec, function, rec.count_operations(function), framing,
                                    traced.columns if spec.uses_compliance else None))
     return tuple(built)

@@ -465,7 +465,7 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
     each path (task_maps), one product per shared joint and pair of rows, and the
     base's ``Ω_0 = (I^A_0)⁻¹`` through its factor (``(L⁻¹ χ_{a,0}ᵀ)ᵀ D⁻¹ (L⁻¹
     χ_{b,0}ᵀ)``). No 6×6 compliance is swept (the dense eq. 58 step at every body of the
-    union cost 8–34% more on every tree measured). On a fixed base, paths that share no
+    union costs more on trees: docs/operation-counts.md). On a fixed base, paths that share no
     joint give an exact zero block."""
     maps = task_maps(chain, kin, art, tasks)
     root: list[ca.SX] = []  # L⁻¹ χ_{a,0}ᵀ, 6 × r_a, with a floating base
@@ -532,7 +532,7 @@ def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[li
 def free_tip_acceleration(
     chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool,
     tau: ca.SX | None = None, R_last: ca.SX | None = None,
-    path: tuple[Kinematics, ArticulatedBody] | None = None,
+    ended: tuple[Kinematics, ArticulatedBody] | None = None,
 ) -> TipMotion:
     """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
     eqs. 69–72 base → tip for the accelerations) at generalized forces ``tau`` (zero
@@ -542,16 +542,16 @@ def free_tip_acceleration(
 
     ``R_last``, where the caller has it (a world-frame task): the last body's axes in root
     coordinates; g in those axes is then ``R_lastᵀ g``, a row of ``R_last`` per non-zero
-    entry of g, instead of g turned through every body (`dynamics`: Panda 23 operations
-    fewer, UR5 17, Kinova 65). ``path``, where given: the kinematics and articulated data of
+    entry of g, instead of g turned through every body (fewer operations where g has zero
+    entries). ``ended``, where given: the kinematics and articulated data of
     the accelerations' sweep, ending in other axes (before_last_turn; ``R_last`` is then its
     ``R``); the bias forces stay in body axes."""
     n = chain.n
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
     v, c = link_velocities(chain, kin, qd)
-    path_kin, path_art = (kin, art) if path is None else path
+    path_kin, path_art = (kin, art) if ended is None else ended
     # The path's velocities in the sweep's axes (only the last body's differ; read on the path only).
-    v_path, c_path = (v, c) if path is None else link_velocities(chain, path_kin, qd)
+    v_path, c_path = (v, c) if ended is None else link_velocities(chain, path_kin, qd)
 
     # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
     pA = [art.I[i].bias_force(v[i]) for i in range(n)]
@@ -647,8 +647,8 @@ def before_last_turn(chain: Chain, kin: Kinematics) -> BeforeLastTurn | None:
     quantities at the tip point that are rotated to the root anyway (``kin`` at_tip_point).
 
     ``E_J`` keeps ``S = e_z``, so the last projection ``τ̄ = 1 − S uᵀ`` in the new axes has
-    the row ``g' = E_Jᵀ g`` (BeforeLastTurn.articulated: 12 operations, ``g`` being constant
-    without a payload), and eq. 58's last step, the accelerations and the forces of eq. 39
+    the row ``g' = E_Jᵀ g`` (BeforeLastTurn.articulated: a few operations, ``g`` being
+    constant without a payload), and eq. 58's last step, the accelerations and the forces of eq. 39
     need no turn; the one rotation to the root, ``R' = R E_J``, takes it instead, and the tip
     point turns with it (``E_Jᵀ p``: no operation where it lies on the axis). None where the
     last body's transform has no separate turn (a prismatic joint, or a turn folded into a
@@ -761,8 +761,8 @@ def task_compliance(W_tip: Sym6, frame: str, R_tip: ca.SX | None) -> ca.SX:
 @dataclass(frozen=True)
 class Cholesky:
     """The square-root-free Cholesky factor ``Ω = L D Lᵀ`` (``L`` unit lower triangular):
-    no square root on the critical path, and no scaling in the triangular solves (Panda:
-    ``lambda`` 9% and ``dynamics`` 14% faster than with ``L Lᵀ``, and fewer operations).
+    no square root on the critical path, and no scaling in the triangular solves (faster
+    and fewer operations than ``L Lᵀ``: docs/operation-counts.md).
     ``pivots`` are ``D``'s entries, the values ``L Lᵀ`` takes square roots of (for the
     check); ``inv_diag`` their reciprocals."""
 

@@ -231,7 +231,7 @@ def generate_package(robot: LoadedRobot, options: GenerationOptions, name: str, 
 def _internals(b: BuiltFunction) -> str:
     """How a function was traced, for the report: its internal frames and, where it needs Ω,
     how many bodies eq. 58 carried as columns."""
-    frames = "DH-like frames" if b.frames == "dh" else "URDF frames"
+    frames = "DH-like frames" if b.framing == "dh" else "URDF frames"
     return frames if b.compliance_columns is None else f"{frames}, {b.compliance_columns} columns"
 
 
@@ -355,7 +355,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
         "joint_kinds": [link.kind for link in chain.links],
         "algorithm": options.algorithm,
-        "frames": options.frames,
+        "frames": options.framing,
         "stage_operations": options.stage_operations,
         "staged": [b.spec.key for b in built if b.function.is_a("MXFunction")],
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
@@ -376,7 +376,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
                 "returns": RETURNS[b.spec.check],
                 "ops": b.ops,
                 "equations": b.spec.equations,
-                "frames": b.frames,
+                "frames": b.framing,
                 "compliance_columns": b.compliance_columns,
                 **({"error_at_generation": accuracy.errors[b.spec.key]} if accuracy is not None else {}),
             }

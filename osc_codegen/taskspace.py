@@ -151,9 +151,9 @@ def recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics,
     swept = (kin, art) if path is None else path
     columns = rec.cheapest_columns(chain, *swept)
     W = rec.compliance_sweep(chain, *swept, columns)
-    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False, path=path),
-               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task, path=path),
-               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task, path=path))
+    motions = (rec.free_tip_acceleration(chain, kin, art, qd, gravity=False, ended=path),
+               rec.free_tip_acceleration(chain, kin, art, None, gravity=True, R_last=R_task, ended=path),
+               rec.free_tip_acceleration(chain, kin, art, qd, gravity=True, tau=tau0, R_last=R_task, ended=path))
     kin = swept[0]
     rotated = tip_basis(rows, R_task) if frame == "world" else None
     if rotated is None:

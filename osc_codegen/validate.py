@@ -67,7 +67,7 @@ _BOUNDS = {
     ("inertial", "fullinertia"): (MAX_INERTIA, "kg m^2", "an inertia entry"),
 }
 
-JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 MOVING_KINDS = ("revolute", "continuous", "prismatic")
 
 #: Numeric attributes of URDF elements, and how many numbers each holds.
@@ -232,9 +232,9 @@ def check_structure(root: Node, path: Path) -> None:
         if name == "universe" and kind != "fixed":
             raise ModelError(f"{path}:{joint.line}: a {shown(kind)} joint named 'universe': Pinocchio gives that name to "
                              "the world's joint, so the two would be confused; rename the joint")
-        if kind not in JOINT_KINDS:
+        if kind not in URDF_JOINT_TYPES:
             raise ModelError(f"{path}:{joint.line}: joint '{shown(name)}' has unknown type '{shown(kind)}' "
-                             f"(URDF types: {', '.join(JOINT_KINDS)})")
+                             f"(URDF types: {', '.join(URDF_JOINT_TYPES)})")
         _check_joint_elements(joint, path)
         ends = {}
         for end in ("parent", "child"):

@@ -12,7 +12,7 @@ import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
-from osc_codegen.catalog import STAGE_OPERATIONS, TASK_AXES, GenerationOptions, parse_task
+from osc_codegen.catalog import STAGE_OPERATIONS, TASK_AXES, GenerationOptions
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import LoadedRobot, RobotSpec, c_identifier, load_robot
 from osc_codegen.output import write_folder
@@ -60,9 +60,9 @@ class Generator:
     def package(self, robot: str) -> Package:
         """An example robot's package as ``osc-codegen --example ROBOT`` makes it: text only."""
         example = EXAMPLES[robot]
-        tasks = [parse_task(task) for task in example.tasks]
-        return self._generate(example.spec(), "world", tasks[0], False, "recursive", "auto",
-                              STAGE_OPERATIONS, tuple(tasks[1:]))[2]
+        options = example.options()
+        return self._generate(example.spec(), "world", options.task, False, "recursive", "auto",
+                              STAGE_OPERATIONS, options.extra_tasks)[2]
 
     @functools.lru_cache(maxsize=None)
     def example(self, robot: str, frame: str = "world", optimisation: str = "-O2") -> Generated:
@@ -70,16 +70,16 @@ class Generator:
             return self.spec(EXAMPLES["panda"].spec(), frame, f"{robot}_{frame}", optimisation=optimisation,
                              stage_operations=1000)
         example = EXAMPLES[robot]
-        tasks = [parse_task(task) for task in example.tasks]
-        return self.spec(example.spec(), frame, f"{robot}_{frame}", tasks[0], optimisation,
-                         extra_tasks=tuple(tasks[1:]))
+        options = example.options()
+        return self.spec(example.spec(), frame, f"{robot}_{frame}", options.task, optimisation,
+                         extra_tasks=options.extra_tasks)
 
     @functools.lru_cache(maxsize=None)
     def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
              optimisation: str = "-O1", payload: bool = False, algorithm: str = "recursive",
-             frames: str = "auto", stage_operations: int = STAGE_OPERATIONS,
+             framing: str = "auto", stage_operations: int = STAGE_OPERATIONS,
              extra_tasks: tuple[tuple[str, ...], ...] = ()) -> Generated:
-        robot, options, package = self._generate(spec, frame, task, payload, algorithm, frames, stage_operations,
+        robot, options, package = self._generate(spec, frame, task, payload, algorithm, framing, stage_operations,
                                                  extra_tasks)
         folder = self.root / label
         library = self.root / f"{label}_build" / f"lib{package.name}.so"
@@ -94,11 +94,11 @@ class Generator:
 
     @functools.lru_cache(maxsize=None)
     def _generate(self, spec: RobotSpec, frame: str, task: tuple[str, ...] = TASK_AXES, payload: bool = False,
-                  algorithm: str = "recursive", frames: str = "auto",
+                  algorithm: str = "recursive", framing: str = "auto",
                   stage_operations: int = STAGE_OPERATIONS, extra_tasks: tuple[tuple[str, ...], ...] = ()
                   ) -> tuple[LoadedRobot, GenerationOptions, Package]:
         robot = load_robot(spec)
-        options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, frames=frames,
+        options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, framing=framing,
                                     stage_operations=stage_operations, extra_tasks=extra_tasks)
         key = hashlib.sha256(repr((spec, options)).encode()).hexdigest()[:20]
         stored = self.root / f"package_{key}.pickle"

@@ -91,7 +91,7 @@ def test_binding_methods_are_derived_from_the_catalogue_with_todays_names_and_de
 
 
 def test_options_refuse_what_cannot_be_generated():
-    for bad in ({"frame": "tool"}, {"real": "half"}, {"algorithm": "crba"}, {"frames": "dhx"},
+    for bad in ({"frame": "tool"}, {"real": "half"}, {"algorithm": "crba"}, {"framing": "dhx"},
                 {"task": ("rx", "x")}, {"task": ()}, {"functions": ("inverse_dynamics",)},
                 {"pivot_threshold": 1.0}, {"stage_operations": 10}):
         with pytest.raises(UsageError):

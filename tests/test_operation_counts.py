@@ -152,7 +152,7 @@ def test_right_angles_exact_to_round_off_save_operations():
 def test_recursions_cost_fewer_operations_than_the_naive_route_from_twelve_joints(chains):
     # The product (both internal frames traced) against the baseline in the URDF's frames,
     # as benchmarks/run.py compares them: about 0.7 at 12 joints, 0.25 at 48.
-    recursive, naive = _ops(chains[12]), _ops(chains[12], algorithm="naive", frames="urdf")
+    recursive, naive = _ops(chains[12]), _ops(chains[12], algorithm="naive", framing="urdf")
     for key in ("lambda", "coriolis", "gravity", "dynamics", "osc"):
         assert recursive[key] < 0.75 * naive[key], (key, recursive[key], naive[key])
 
@@ -163,7 +163,7 @@ def test_operations_grow_linearly_with_the_joints_and_the_naive_route_does_not(c
     # The bound aimed at, ops(96) / ops(12) <= 9 (9/8 of proportional), at 4 times the joints:
     # 4.24 today. Savings at the ends of the chain (eq. 58's columns) raise the ratio.
     assert full[48] / full[12] <= 4.5
-    naive = {n: _ops(c, algorithm="naive", frames="urdf", functions=("lambda",)) for n, c in chains.items()}
+    naive = {n: _ops(c, algorithm="naive", framing="urdf", functions=("lambda",)) for n, c in chains.items()}
     assert naive[48]["lambda"] / naive[12]["lambda"] > 8  # cubic
 
 
@@ -175,7 +175,7 @@ def test_dh_frames_keep_the_kinematics_and_the_numbers(generator, tmp_path, seed
     chain = load_robot(spec).chain
     framed = reframe(chain)
     assert framed != chain and same_kinematics(chain, framed)
-    g = generator.spec(spec, "world", f"dh_chain_{seed}", frames="dh")
+    g = generator.spec(spec, "world", f"dh_chain_{seed}", framing="dh")
     assert g.package.manifest["frames"] == "dh"
     result = compare_with_reference(g.library, g.reference, 60, seed=seed)
     assert not result.failed_calls
