@@ -141,6 +141,9 @@ class GeneratedLibrary:
         self._dtype = np.float32 if single else np.float64
         self._functions = {}
         self._twins = {}
+        #: Each function's input names, in call order (as verify.TracedFunctions has them).
+        self.inputs = {key: [a["name"] for a in entry["arguments"] if a["direction"] == "in"]
+                       for key, entry in manifest["functions"].items()}
         for key, entry in manifest["functions"].items():
             f = getattr(self._lib, entry["symbol"])
             f.restype = ctypes.c_int

@@ -72,14 +72,6 @@ class TracedFunctions:
         return (0 if all(np.all(np.isfinite(v)) for v in outputs) else 1), outputs
 
 
-def _inputs(lib) -> dict[str, list[str]]:
-    """Each function's input names, in call order."""
-    if isinstance(lib, TracedFunctions):
-        return lib.inputs
-    return {key: [a["name"] for a in entry["arguments"] if a["direction"] == "in"]
-            for key, entry in lib.manifest["functions"].items()}
-
-
 def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference: Reference, samples: int,
                            seed: int = 0, cond_max: float = 1e6, damping: float = 1e-4) -> Comparison:
     """Every function of ``lib`` against the reference (Pinocchio; MuJoCo for an MJCF file)
@@ -88,7 +80,7 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
     the others everywhere."""
     rng = np.random.default_rng(seed)
     result = Comparison()
-    inputs_of = _inputs(lib)
+    inputs_of = lib.inputs
     with_payload = any("payload" in names for names in inputs_of.values())
     for _ in range(samples):
         inputs = {
@@ -104,10 +96,11 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
         ref = reference.values(inputs["q"], inputs["qd"], inputs.get("payload"))
         result.samples += 1
         eye = np.eye(lib.task_dim)
-        well_conditioned = np.linalg.cond(ref.omega) <= cond_max
+        cond_omega = float(np.linalg.cond(ref.omega))
+        well_conditioned = cond_omega <= cond_max
         damped_well_conditioned = np.linalg.cond(ref.omega + damping * eye) <= cond_max
         result.ill_conditioned += not well_conditioned
-        result.conditioning.append((float(np.linalg.cond(ref.mass_matrix)), float(np.linalg.cond(ref.omega))))
+        result.conditioning.append((float(np.linalg.cond(ref.mass_matrix)), cond_omega))
         compare = {"always": True, "well_conditioned": well_conditioned,
                    "damped_well_conditioned": damped_well_conditioned}
         for key, names in inputs_of.items():
