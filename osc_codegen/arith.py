@@ -156,6 +156,17 @@ def rotation_z(phi: float) -> Matrix3:
     return ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
 
 
+def rotation_about(axis: Vector3, phi: float) -> Matrix3:
+    """The turn by ``phi`` about the unit vector ``axis`` (Rodrigues: c 1 + s [a]× + (1 − c) a aᵀ);
+    the identity exactly where ``phi`` is 0."""
+    c, s = cos(phi), sin(phi)
+    x, y, z = axis
+    K = ((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0))
+    r0, r1, r2 = (tuple(IDENTITY[i][j] * c + s * K[i][j] + (1.0 - c) * axis[i] * axis[j] for j in range(3))
+                  for i in range(3))
+    return (r0, r1, r2)  # type: ignore[return-value]
+
+
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> Matrix3:
     """``R_z(yaw) R_y(pitch) R_x(roll)``, URDF's and Pinocchio's roll-pitch-yaw."""
     cr, sr, cp, sp, cy, sy = cos(roll), sin(roll), cos(pitch), sin(pitch), cos(yaw), sin(yaw)

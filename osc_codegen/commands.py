@@ -68,7 +68,7 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
 
     urdf = args.urdf if args.urdf is not None else EXAMPLES[args.example].spec().urdf
     locks = tuple(parse_lock(item) for item in args.lock) if args.lock else \
-        tuple((entry["joint"], float(entry["value"])) for entry in manifest["locked"])
+        tuple((entry["joint"], _locked_value(entry["value"])) for entry in manifest["locked"])
     armature = parse_armature(args.armature) if args.armature else \
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["armature"])
     # Several task frames: the manifest's blocks (tip, axes, offset), in task order.
@@ -85,6 +85,12 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
         free_branches=bool(manifest.get("free_branches")) if args.free_branches is None else args.free_branches,
         floating_base=manifest.get("floating_base") is not None if args.floating_base is None else args.floating_base,
     )
+
+
+def _locked_value(value) -> float | None:
+    """A manifest's locked value as ``--lock`` takes it: a ball or free joint's coordinates
+    (a list) are the pose the file draws, which ``--lock J`` without a value gives."""
+    return None if isinstance(value, list) else float(value)
 
 
 def _print_verification(folder: Path, urdf: Path, manifest: dict, result, tolerance: float, cond_max: float,

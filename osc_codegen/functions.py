@@ -16,7 +16,7 @@ from .catalog import FACTOR_OUTPUTS, FunctionSpec, GenerationOptions, casadi_nam
 from .errors import ModelError
 from .frames import reframe
 from .model import Chain
-from .model_checks import check_dynamics
+from .model_checks import check_dynamics, fitting_axes, suggested_tasks
 from .split import split_function
 from .taskspace import trace
 
@@ -75,14 +75,14 @@ def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
     for view, task in zip(views, options.tasks):
         n = len(view.path) + chain.v_offset  # the coordinates that move the tip
         if n < len(task):
-            raise ModelError(
-                f"the chain to '{view.tip}' has {n} moving joints: a {len(task)}-D task needs at least {len(task)} "
-                f"(choose fewer task axes with --task, e.g. --task position)"
-            )
+            fits = ",".join(fitting_axes(view, options.frame)[0])
+            raise ModelError(f"the chain to '{view.tip}' has {n} moving joints: a {len(task)}-D task needs at "
+                             f"least {len(task)}; a task that fits: --task {fits}")
     if options.task_dim > chain.nv:
         frames = ", ".join(f"'{view.tip}'" for view in views)
+        fits = suggested_tasks(chain, options.frame)
         raise ModelError(f"the task frames {frames} have {options.task_dim} rows together, more than the "
-                         f"{chain.nv} velocities that move them: choose task subsets with --task after each --tip")
+                         f"{chain.nv} velocities that move them; tasks that fit: {fits}")
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],

@@ -18,6 +18,7 @@ constraints are refused where they couple joints that move (validate.coupled_joi
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +41,7 @@ class CompiledMjcf:
     gravity: tuple[float, float, float]
     mujoco_model: object  # mujoco.MjModel
     armature: tuple[tuple[str, float], ...]  # (joint, armature) where MuJoCo's is non-zero
+    rest: tuple[tuple[str, tuple[float, ...]], ...] = ()  # (joint, its Pinocchio q at MuJoCo's qpos0)
 
 
 def compile_mjcf(path: Path):
@@ -51,10 +53,29 @@ def compile_mjcf(path: Path):
         raise ModelError(f"{path}: an MJCF file is read by MuJoCo's compiler, and the mujoco package is "
                          "not installed: pip install 'osc-codegen[mjcf]'") from err
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        with mujoco_warnings(path, "MuJoCo's compiler"):
+            return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as err:
         message = " ".join(str(err).split())
         raise ModelError(f"{path}: MuJoCo's compiler refuses it: {message[:300]}") from err
+
+
+@contextlib.contextmanager
+def mujoco_warnings(path: Path, who: str):
+    """MuJoCo's warnings inside, each as our own one-line warning (``path: who: message``),
+    and none written to ``MUJOCO_LOG.TXT`` in the working directory, where MuJoCo's default
+    handler puts them: no file is written outside ``--out``. The previous handler is restored."""
+    import mujoco
+
+    said: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda message: said.append(" ".join(str(message).split())))
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+        for message in said:
+            warnings.warn(f"{path}: {who}: {message[:300]}", stacklevel=3)
 
 
 def pinocchio_model(path: Path, free_flyer: bool = False) -> CompiledMjcf:
@@ -74,26 +95,24 @@ def pinocchio_model(path: Path, free_flyer: bool = False) -> CompiledMjcf:
         joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
         model.addJointFrame(joint, 0)
         carrier[0] = (joint, pin.SE3.Identity(), len(model.frames) - 1)
-    armature = []
+    armature, rest = [], []
     for body in range(1, m.nbody):
         name = _name(m, mujoco.mjtObj.mjOBJ_BODY, body, f"body{body}")
         parent_joint, parent_placement, parent_frame = carrier[int(m.body_parentid[body])]
         placement = parent_placement * _se3(m.body_pos[body], m.body_quat[body])
         joints = [int(j) for j in range(m.body_jntadr[body], m.body_jntadr[body] + m.body_jntnum[body])]
-        if len(joints) > 1:
-            names = ", ".join(_name(m, mujoco.mjtObj.mjOBJ_JOINT, j, f"joint{j}") for j in joints)
-            raise ModelError(f"{path}: body '{name}' has {len(joints)} joints ({names}): several joints in one "
-                             "body (a composite joint) are not supported; lock them or split the body")
-        offset = pin.SE3.Identity()  # the body's frame in its joint's frame
-        if joints:
-            j = joints[0]
-            joint_name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j, f"joint{j}")
-            joint_model, joint_placement, offset = _joint(m, j, body, joint_name, path, parent_joint, free_flyer)
+        # Several joints in one body: each moves the body frame as the joints before it left it
+        # (mj_kinematics), so they are a chain of joints with massless frames between them, and
+        # the body's inertia and frame ride on the last.
+        for j in joints:
+            joint_name = joint_name_of(m, j)
+            joint_model, joint_placement, offset = _joint(m, j, body, joint_name, path, free_flyer)
             parent_joint = model.addJoint(parent_joint, joint_model, placement * joint_placement, joint_name)
             _set_limits(model, parent_joint, m, j)
             model.addJointFrame(parent_joint, parent_frame)
             parent_frame = len(model.frames) - 1
             placement = offset
+            rest.append((joint_name, _rest(m, j, body)))
             for dof in range(m.jnt_dofadr[j], m.jnt_dofadr[j] + dofs(int(m.jnt_type[j]))):
                 if m.dof_armature[dof] != 0.0 and int(m.jnt_type[j]) in (HINGE, SLIDE):
                     armature.append((joint_name, float(m.dof_armature[dof])))
@@ -109,10 +128,10 @@ def pinocchio_model(path: Path, free_flyer: bool = False) -> CompiledMjcf:
                                  pin.FrameType.OP_FRAME))
     gravity = tuple(float(g) for g in m.opt.gravity)
     model.gravity.linear = np.array(gravity)
-    return CompiledMjcf(model, gravity, m, tuple(armature))
+    return CompiledMjcf(model, gravity, m, tuple(armature), tuple(rest))
 
 
-def _joint(m, j: int, body: int, name: str, path: Path, parent_joint: int, free_flyer: bool):
+def _joint(m, j: int, body: int, name: str, path: Path, free_flyer: bool):
     """Pinocchio's joint model for MuJoCo joint ``j``, the joint frame in the body's (before
     the motion) and the body's frame in the joint's: the body turns (slides) about its axis
     through ``jnt_pos`` by ``q − ref`` (MuJoCo's ``qpos0``)."""
@@ -123,27 +142,49 @@ def _joint(m, j: int, body: int, name: str, path: Path, parent_joint: int, free_
     if kind == FREE:
         if int(m.body_parentid[body]) != 0 or free_flyer:
             raise ModelError(f"{path}: joint '{name}' is a free joint below the root: only a top-level body's "
-                             "<freejoint> (the floating base) is supported")
+                             "<freejoint> (a floating base, or a free object) is supported")
         # MuJoCo's qpos0 of a free joint is the body's pose in the world: q is that pose itself.
         return pin.JointModelFreeFlyer(), _se3(m.body_pos[body], m.body_quat[body]).inverse(), pin.SE3.Identity()
     if kind == BALL:
         return pin.JointModelSpherical(), pin.SE3(np.eye(3), position), pin.SE3(np.eye(3), -position)
-    # About (along) z of a joint frame turned onto the axis: R(a, θ) = A R(z, θ) Aᵀ.
-    A = _onto_z(arith.vector(x / arith.norm(arith.vector(axis)) for x in axis))
+    # Pinocchio's joints as its URDF reader makes them (an axis-aligned joint where the axis is
+    # a coordinate axis), so that the internal frames and their costs are a URDF chain's.
+    unit = arith.vector(x / arith.norm(arith.vector(axis)) for x in axis)
+    aligned = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}.get(unit)
     ref = float(m.qpos0[m.jnt_qposadr[j]])
-    At = arith.transpose(A)
-    back = pin.SE3(np.array(At), -np.array(arith.apply(At, arith.vector(position))))  # Aᵀ T(−pos): the body's frame in the joint's
+    back = pin.SE3(np.eye(3), -position)  # the body's frame in the joint's
     if kind == HINGE:
-        joint = pin.JointModelRZ() if m.jnt_limited[j] else pin.JointModelRUBZ()
-        return joint, pin.SE3(np.array(A), position) * pin.SE3(np.array(arith.rotation_z(-ref)), np.zeros(3)), back
-    return pin.JointModelPZ(), pin.SE3(np.array(A), position) * pin.SE3(np.eye(3), np.array([0.0, 0.0, -ref])), back
+        bounded = bool(m.jnt_limited[j])
+        if aligned:
+            joint = getattr(pin, f"JointModelR{aligned}" if bounded else f"JointModelRUB{aligned}")()
+        elif bounded:
+            joint = pin.JointModelRevoluteUnaligned(np.array(unit))
+        else:  # Pinocchio's Python has no unaligned unbounded joint with an axis: about z of a frame turned onto it
+            A = _onto_z(unit)
+            At = arith.transpose(A)
+            return (pin.JointModelRUBZ(), pin.SE3(np.array(arith.product(A, arith.rotation_z(-ref))), position),
+                    pin.SE3(np.array(At), -np.array(arith.apply(At, arith.vector(position)))))
+        return joint, pin.SE3(np.array(arith.rotation_about(unit, -ref)), position), back
+    joint = getattr(pin, f"JointModelP{aligned}")() if aligned else pin.JointModelPrismaticUnaligned(np.array(unit))
+    return joint, pin.SE3(np.eye(3), np.array(arith.sub(arith.vector(position), arith.scale(ref, unit)))), back
+
+
+def _rest(m, j: int, body: int) -> tuple[float, ...]:
+    """Pinocchio's coordinates of joint ``j`` at MuJoCo's ``qpos0`` (the pose the file draws):
+    a hinge's or slide's ``ref``; a ball's identity; a free body's drawn pose, whose
+    quaternion Pinocchio orders (x, y, z, w)."""
+    kind, adr = int(m.jnt_type[j]), int(m.jnt_qposadr[j])
+    if kind == FREE:
+        x, y, z, w, qx, qy, qz = (float(v) for v in m.qpos0[adr:adr + 7])
+        return (x, y, z, qx, qy, qz, w)
+    if kind == BALL:
+        return (0.0, 0.0, 0.0, 1.0)
+    return (float(m.qpos0[adr]),)
 
 
 def _onto_z(axis: arith.Vector3) -> arith.Matrix3:
     """A rotation whose third column is the unit vector ``axis`` (the shortest turn from z)."""
     c = axis[2]
-    if c > 1.0 - 1e-15:
-        return arith.IDENTITY
     if c < -1.0 + 1e-15:
         return ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))
     v = arith.cross((0.0, 0.0, 1.0), axis)
@@ -185,6 +226,14 @@ def _say_what_is_ignored(m, path: Path) -> None:
         if which:
             shown = ", ".join(which[:5]) + (f" and {len(which) - 5} more" if len(which) > 5 else "")
             warnings.warn(f"{path}: ignored, not part of these dynamics: {what} ({shown})", stacklevel=3)
+
+
+def joint_name_of(m, j: int) -> str:
+    """MuJoCo joint ``j``'s name in the Pinocchio model: its own, or ``joint<j>`` (an unnamed
+    ``<freejoint/>``)."""
+    import mujoco
+
+    return _name(m, mujoco.mjtObj.mjOBJ_JOINT, j, f"joint{j}")
 
 
 def _name(m, kind, index: int, fallback: str) -> str:

@@ -145,7 +145,7 @@ class Chain:
     tip: str
     tip_placement: Placement  # tip frame in the tip body's internal frame
     gravity: Vector3  # in the root frame
-    locked: tuple[tuple[str, float], ...]  # (joint, value) for every rigid joint, URDF order
+    locked: tuple[tuple[str, "float | tuple[float, ...]"], ...]  # (joint, value) for every rigid joint, URDF order
     parents: tuple[int, ...] = ()  # () for a serial chain
     base: FloatingBase | None = None
     tips: tuple[TipFrame, ...] = ()  # several task frames, in task order; () for one
@@ -278,20 +278,24 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     mjcf = validate.is_mjcf(root)
     model, compiled = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf)
     gravity, gravity_source = _gravity(spec, compiled)
-    floating = _floating_root(model)
-    if spec.floating_base and not floating:
+    rest = dict(compiled.rest) if compiled is not None else {}
+    tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
+    base_id = _floating_base_of(model, tip_frames, spec)  # Pinocchio's id of the floating base's joint (0: none)
+    if spec.floating_base and not base_id:
         if model.existJointName(FREE_FLYER):
             raise ModelError(f"{spec.urdf}: --floating-base adds a free joint named '{FREE_FLYER}', and the file has a "
                              "joint of that name: rename it")
         # A free joint the file does not have: MuJoCo's model of the file is then not this robot.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once, on the first reading
-            model, _ = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf, free_flyer=True)
-        compiled, floating = None, True
-    base_id = 1 if floating else 0  # Pinocchio's id of the floating base's joint (0: none)
+            model, again = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf,
+                                       free_flyer=True)
+            tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
+        compiled = None
+        rest = dict(again.rest) if again is not None else {}
+        base_id = _floating_base_of(model, tip_frames, spec)
     model.gravity.linear = np.array(gravity, dtype=float)
-
-    tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
+    floating = base_id != 0
     supports = [[j for j in model.supports[model.frames[f].parentJoint].tolist() if j not in (0, base_id)]
                 for f in tip_frames]
     for (name, _), support in zip(spec.tips, supports):
@@ -300,18 +304,19 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     chain_ids = sorted(set().union(*supports))  # Pinocchio's ids are depth-first: the URDF's order
 
     locks = _resolve_locks(model, spec.locks, base_id)
-    locked_ids = [j for j in range(base_id + 1, model.njoints)
-                  if j in locks or (j not in chain_ids and not spec.free_branches)]
-    free_ids = [j for j in range(base_id + 1, model.njoints) if j not in locked_ids]
+    welded = _welded(model, base_id)
+    joints = [j for j in range(1, model.njoints) if j != base_id]
+    locked_ids = [j for j in joints if j in locks or j in welded or (j not in chain_ids and not spec.free_branches)]
+    free_ids = [j for j in joints if j not in locked_ids]
     for (name, _), support in zip(spec.tips, supports):
         if not [j for j in support if j in free_ids] and not floating:
             raise ModelError(f"every joint between the root and '{name}' is locked: nothing moves")
     validate.check_axes(root, spec.urdf, {model.names[j] for j in chain_ids + free_ids}
-                        | {model.names[j] for j, v in locks.items() if v != 0.0})
+                        | {model.names[j] for j, v in locks.items() if v not in (None, 0.0)})
     for j in free_ids:
         _check_free_joint(model, j, coupled, on_chain=j in chain_ids)
 
-    q_ref = _locked_configuration(model, locked_ids, locks)
+    q_ref = _locked_configuration(model, locked_ids, locks, rest)
     _rename_shadowed_frames(model)
     tips = [model.frames[f].name for f in tip_frames]  # the user's names, or with '#body' where a joint shares one
     reduced = _reduce(model, locked_ids, q_ref)
@@ -321,7 +326,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     _set_armature(reduced, spec.armature)
     reference_frames = tuple(_add_tip_offset(reduced, tip, offset, k) for k, (tip, (_, offset))
                              in enumerate(zip(tips, spec.tips)))
-    locked = tuple((model.names[j], locks.get(j, 0.0)) for j in locked_ids)
+    locked = tuple((model.names[j], _locked_value(model, j, q_ref, locks, rest)) for j in locked_ids)
     chain = _chain_from_reduced(reduced, reference_frames, gravity, locked, spec.snap_tolerance, floating)
     chain = replace(chain, tip=spec.tip)
     if chain.tips:
@@ -368,9 +373,36 @@ def _read_model(text: str, path: Path, root, mjcf: bool, free_flyer: bool = Fals
 FREE_FLYER = "root_joint"
 
 
-def _floating_root(model) -> bool:
-    """Whether the file's root joint is a URDF ``floating`` joint (Pinocchio's free-flyer)."""
-    return model.njoints > 1 and model.parents[1] == 0 and model.joints[1].shortname() == "JointModelFreeFlyer"
+def _free_roots(model) -> list[int]:
+    """The free-flyer joints right under the world: a URDF's ``floating`` root joint, an MJCF
+    top-level body's ``<freejoint>`` (a robot's base, or a free object beside it)."""
+    return [j for j in range(1, model.njoints)
+            if model.parents[j] == 0 and model.joints[j].shortname() == "JointModelFreeFlyer"]
+
+
+def _floating_base_of(model, tip_frames: list[int], spec: RobotSpec) -> int:
+    """The floating base: the free root that carries the task frames (0 where none does).
+    A scene's other free bodies are welded where the file puts them (_welded)."""
+    bases = []
+    for f in tip_frames:
+        support = model.supports[model.frames[f].parentJoint].tolist()
+        bases.append(next((j for j in _free_roots(model) if j in support), 0))
+    if len(set(bases)) > 1:
+        which = ", ".join(f"'{name}' on " + (f"'{model.names[b]}'" if b else "the fixed world")
+                          for (name, _), b in zip(spec.tips, bases))
+        raise ModelError(f"{spec.urdf}: the task frames are on different free bodies ({which}): they must "
+                         "share one floating base")
+    return bases[0]
+
+
+def _welded(model, base_id: int) -> set[int]:
+    """Joints that stay locked whatever the options: with a floating base, every joint not
+    below it (the chain's root is the base, not the world); without one, every free body and
+    what hangs from it. Each is held at the pose the file draws (MJCF's qpos0)."""
+    below = {j: set(model.supports[j].tolist()) for j in range(1, model.njoints)}
+    if base_id:
+        return {j for j in below if base_id not in below[j]}
+    return {j for j in below if any(r in below[j] for r in _free_roots(model))}
 
 
 def list_frames(urdf: Path) -> list[str]:
@@ -531,9 +563,9 @@ def frame_id(model, name: str, warn: bool = False) -> int:
     return ids[0]
 
 
-def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...], base_id: int) -> dict[int, float]:
-    """Joint id → locked value, for the joints the user named."""
-    resolved: dict[int, float] = {}
+def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...], base_id: int) -> dict[int, float | None]:
+    """Joint id → locked value, for the joints the user named (None: the file's rest pose)."""
+    resolved: dict[int, float | None] = {}
     for name, value in locks:
         if not model.existJointName(name):
             raise ModelError(f"unknown joint '{name}' in --lock")
@@ -541,8 +573,8 @@ def _resolve_locks(model, locks: tuple[tuple[str, float | None], ...], base_id: 
         if j == base_id and base_id:
             raise ModelError(f"--lock names '{name}', the floating base: it cannot be locked "
                              "(without --floating-base, a URDF floating root joint is the base)")
-        resolved[j] = 0.0 if value is None else float(value)
-        if not math.isfinite(resolved[j]):
+        resolved[j] = None if value is None else float(value)
+        if value is not None and not math.isfinite(float(value)):
             raise ModelError(f"locked value of joint '{name}' is not finite")
     return resolved
 
@@ -595,34 +627,53 @@ def _add_tip_offset(reduced, tip: str, offset: tuple[float, ...], index: int = 0
     return name
 
 
-def _locked_configuration(model, locked_ids: list[int], locks: dict[int, float]) -> np.ndarray:
-    """Pinocchio's neutral configuration with the user's lock values, warning outside limits."""
+def _locked_configuration(model, locked_ids: list[int], locks: dict[int, float | None],
+                          rest: dict[str, tuple[float, ...]]) -> np.ndarray:
+    """The configuration locked joints are welded at: the user's value, else the file's rest
+    pose (an MJCF joint's qpos0: a hinge's ``ref``, a free body where it is drawn), else
+    Pinocchio's neutral one (a URDF joint at 0); a warning outside the limits."""
     import pinocchio as pin
 
     q = pin.neutral(model)
     for j in locked_ids:
-        if j not in locks:
-            continue
-        value = locks[j]
-        joint = model.joints[j]
+        joint, name = model.joints[j], model.names[j]
         iq = joint.idx_q
+        value = locks.get(j)
+        if value is None and name in rest and joint.nq == len(rest[name]):
+            q[iq:iq + joint.nq] = rest[name]
+            continue
+        if value is None and name in rest:
+            value = rest[name][0]  # an unlimited hinge: Pinocchio's (cos, sin) of its angle
+        if value is None:
+            continue
         if joint.nq == 1:
             q[iq] = value
             lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
             if not lo <= value <= hi:
                 warnings.warn(
-                    f"locked value {value} of joint '{model.names[j]}' is outside its limits "
+                    f"locked value {value} of joint '{name}' is outside its limits "
                     f"[{lo}, {hi}]",
                     stacklevel=3,
                 )
         elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
             q[iq], q[iq + 1] = arith.cos(value), arith.sin(value)
-        elif value != 0.0:
+        elif j in locks:
             raise ModelError(
-                f"joint '{model.names[j]}' has {joint.nq} coordinates: it can only be locked at its "
-                "neutral configuration (no value)"
+                f"--lock {name}={value}: joint '{name}' has {joint.nq} coordinates (a quaternion): it is "
+                f"locked at the pose the file draws, with --lock {name} and no value"
             )
     return q
+
+
+def _locked_value(model, j: int, q: np.ndarray, locks: dict[int, float | None],
+                  rest: dict[str, tuple[float, ...]]) -> float | tuple[float, ...]:
+    """A locked joint's value as the manifest records it: the angle or displacement, or for a
+    ball or free joint its coordinates (Pinocchio's order, quaternion x y z w)."""
+    joint, name = model.joints[j], model.names[j]
+    if joint.nv == 1:
+        value = locks.get(j)
+        return value if value is not None else rest.get(name, (0.0,))[0]
+    return tuple(float(v) for v in q[joint.idx_q:joint.idx_q + joint.nq])
 
 
 def _reduce(model, locked_ids: list[int], q_ref: np.ndarray):

@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from . import recursions as rec
-from .catalog import GenerationOptions
+from .catalog import TASK_AXES, GenerationOptions
 from .errors import ModelError
 from .model import Chain
 
@@ -54,15 +54,58 @@ def check_dynamics(chain: Chain, options: GenerationOptions, samples: int = 8) -
         raise ModelError(
             f"the task frames together ({tasks}; {options.frame} frame) are singular at every pose tried: the "
             f"joints cannot move them independently (two full frames on one body, or a frame too few joints "
-            f"above another), so Lambda does not exist; choose task subsets with --task after each --tip, fewer "
-            f"frames, or the damped functions (lambda_damped, osc_damped)"
+            f"above another), so Lambda does not exist; choose task subsets with --task after each --tip (tasks that "
+            f"fit: {suggested_tasks(chain, options.frame)}), fewer frames, or the damped functions (lambda_damped, "
+            f"osc_damped)"
         )
     if not reachable:
         raise ModelError(
             f"the task {','.join(options.task)} at '{chain.tip}' ({options.frame} frame) is singular at every pose "
-            f"tried: the joints cannot move the tip along some task axis, so Lambda does not exist; choose other "
-            f"axes with --task"
+            f"tried: the joints cannot move the tip along some task axis, so Lambda does not exist; a task that "
+            f"fits: {suggested_tasks(chain, options.frame)}"
         )
+
+
+def suggested_tasks(chain: Chain, frame: str) -> str:
+    """``--tip A --task ... --tip B --task ...`` (or ``--task ...`` for one frame): fitting_axes as options."""
+    views = [chain.for_tip(k) for k in range(len(chain.tips))] if chain.tips else [chain]
+    chosen = fitting_axes(chain, frame, views)
+    if len(views) == 1:
+        return f"--task {','.join(chosen[0])}"
+    return " ".join(f"--tip {view.tip} --task {','.join(axes)}" for view, axes in zip(views, chosen))
+
+
+def fitting_axes(chain: Chain, frame: str, views: "list[Chain] | None" = None) -> list[list[str]]:
+    """A task per task frame (``views``: the chain seen from each) that the robot can follow:
+    axes whose stacked Jacobian rows are independent at a random pose (seeded), at most one
+    per velocity; positions first, for every frame in turn, then orientations where every
+    frame gets the same ones (else a quadruped's feet would get orientations on two feet of
+    four). A suggestion for a refusal, never a default."""
+    import random
+
+    views = views or [chain]
+    q = ca.SX.sym("q", chain.nq)
+    jacobian = ca.Function("J", [q], [ca.vertcat(*[rec.task_jacobian(view, rec.link_transforms(view, q), frame,
+                                                                      list(range(6))) for view in views])])
+    rng = random.Random(0)
+    values = [rng.uniform(-1.0, 1.0) for _ in range(chain.nq)]
+    if chain.base is not None:
+        values[3:7] = [0.0, 0.0, 0.0, 1.0]
+    J = np.array(jacobian(values))
+    stacked = np.zeros((0, chain.nv))
+    chosen: list[list[int]] = [[] for _ in views]
+    for axes in (range(3), range(3, 6)):
+        before = [list(c) for c in chosen], stacked
+        for k in range(len(views)):
+            for axis in axes:
+                trial = np.vstack([stacked, J[6 * k + axis:6 * k + axis + 1]])
+                scale = max(1.0, float(np.abs(trial).max()))
+                if len(trial) <= chain.nv and np.linalg.matrix_rank(trial, tol=1e-9 * scale) == len(trial):
+                    stacked = trial
+                    chosen[k].append(axis)
+        if axes[0] == 3 and len({tuple(c) for c in chosen}) > 1:
+            chosen, stacked = before
+    return [[TASK_AXES[a] for a in sorted(c)] for c in chosen]
 
 
 def _compliance(chain: Chain, kin: rec.Kinematics, art: rec.ArticulatedBody, options: GenerationOptions) -> ca.SX:

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mjcf import BALL, FREE, dofs
+from .arith import rotation_rpy
+from .mjcf import FREE, HINGE, SLIDE, dofs, joint_name_of, mujoco_warnings
 from .reference import Reference
 
 
@@ -28,14 +29,19 @@ class MujocoReference(Reference):
     def __init__(self, robot, options):
         import mujoco
 
-        super().__init__(robot.reference, robot.reference_frame, options.frame, options.task_indices,
-                         robot.chain.joints)
+        if robot.reference_frames:
+            super().__init__(robot.reference, robot.reference_frames, options.frame, options.rows_per_tip,
+                             robot.chain.joints)
+        else:
+            super().__init__(robot.reference, robot.reference_frame, options.frame, options.task_indices,
+                             robot.chain.joints)
         self._mj = mujoco
         self.m = robot.mujoco.mujoco_model
+        self.path = robot.spec.urdf
         self.d = mujoco.MjData(self.m)
         self.m.opt.gravity[:] = robot.chain.gravity
         self.world = options.frame == "world"
-        joint_id = {mujoco.mj_id2name(self.m, mujoco.mjtObj.mjOBJ_JOINT, j): j for j in range(self.m.njnt)}
+        joint_id = {joint_name_of(self.m, j): j for j in range(self.m.njnt)}
         for name, value in robot.spec.armature:
             self.m.dof_armature[self.m.jnt_dofadr[joint_id[name]]] = value
         moving = ((robot.chain.base.joint,) if robot.chain.base is not None else ()) + tuple(robot.chain.joints)
@@ -44,35 +50,29 @@ class MujocoReference(Reference):
                                                self.m.jnt_dofadr[j] + dofs(int(self.m.jnt_type[j])))
                                      for j in self._free]).astype(int)
         self._qpos0 = self._locked_qpos(dict(robot.chain.locked), joint_id)
-        self._body, self._offset = self._task_point(robot, mujoco)
+        self._points = [self._task_point(tip, offset, mujoco) for tip, offset in robot.spec.tips]
 
-    def _locked_qpos(self, locked: dict[str, float], joint_id: dict[str, int]) -> np.ndarray:
-        """MuJoCo's qpos with every locked joint at its value (a ball joint at rest)."""
-        qpos = np.zeros(self.m.nq)
+    def _locked_qpos(self, locked: dict[str, object], joint_id: dict[str, int]) -> np.ndarray:
+        """MuJoCo's qpos with every locked hinge and slide at its value, a locked ball or free
+        joint where the file draws it (qpos0, as the package welds it)."""
+        qpos = np.array(self.m.qpos0, dtype=float)
         for name, j in joint_id.items():
-            adr, kind = self.m.jnt_qposadr[j], int(self.m.jnt_type[j])
-            if kind in (FREE, BALL):
-                qpos[adr + (3 if kind == FREE else 0)] = 1.0  # w of an identity quaternion
-            else:
-                qpos[adr] = locked.get(name, 0.0)
+            if int(self.m.jnt_type[j]) in (HINGE, SLIDE) and name in locked:
+                qpos[self.m.jnt_qposadr[j]] = float(locked[name])
         return qpos
 
-    def _task_point(self, robot, mujoco):
-        """The MuJoCo body that carries the task frame, and the frame's placement
-        ``(R, p)`` in that body's site or body frame."""
-        import pinocchio as pin
-
-        tip = robot.spec.tip
+    def _task_point(self, tip: str, tip_offset: tuple[float, ...], mujoco):
+        """Where task frame ``tip`` is in MuJoCo: ``(site, body, R, p)``, the site (-1: none) or
+        body that carries it and the frame's placement in that site's or body's frame."""
         site = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_SITE, tip)
         body = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, tip)
         if site < 0 and body < 0:
             raise ValueError(f"tip '{tip}' is neither a MuJoCo site nor a body")
-        offset = pin.SE3.Identity()
-        if robot.spec.tip_offset:
-            x, y, z, roll, pitch, yaw = robot.spec.tip_offset
-            offset = pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
-        self._site = site
-        return (int(self.m.site_bodyid[site]) if site >= 0 else body), offset
+        R, p = np.eye(3), np.zeros(3)
+        if tip_offset:
+            x, y, z, roll, pitch, yaw = tip_offset
+            R, p = np.array(rotation_rpy(roll, pitch, yaw)), np.array([x, y, z])
+        return int(site), (int(self.m.site_bodyid[site]) if site >= 0 else int(body)), R, p
 
     def _state(self, q: np.ndarray, qd: np.ndarray):
         """MuJoCo's qpos and qvel of the package's ``(q, q̇)``, and ``T``, ``Ṫ q̇``."""
@@ -99,6 +99,10 @@ class MujocoReference(Reference):
         return qpos, qvel, T, Tdot_qd
 
     def joint_space(self, q: np.ndarray, qd: np.ndarray):
+        with mujoco_warnings(self.path, "MuJoCo"):
+            return self._joint_space(q, qd)
+
+    def _joint_space(self, q: np.ndarray, qd: np.ndarray):
         mj, m, d, dofs = self._mj, self.m, self.d, self._dofs
         qpos, qvel, T, Tdot_qd = self._state(q, qd)
         d.qpos[:], d.qvel[:] = qpos, 0.0
@@ -110,11 +114,26 @@ class MujocoReference(Reference):
         mj.mj_fullM(m, d, full)
         M_mj = full[np.ix_(dofs, dofs)]
         h = T.T @ (d.qfrc_bias[dofs] + M_mj @ Tdot_qd)
-        frame_R, frame_p = self._frame()
-        point = frame_p
+        Js, biases, positions, rotations = [], [], [], []
+        for point, rows in zip(self._points, self.rows_per_frame):
+            J, bias, frame_R, frame_p = self._task_rows(point, qd, T, Tdot_qd)
+            Js.append(J[rows])
+            biases.append(bias[rows])
+            positions.append(frame_p)
+            rotations.append(frame_R)
+        if not self.several:
+            return Js[0], T.T @ M_mj @ T, biases[0], h, g, positions[0], rotations[0]
+        return (np.vstack(Js), T.T @ M_mj @ T, np.concatenate(biases), h, g, np.stack(positions, axis=-1),
+                np.stack(rotations, axis=-1))
+
+    def _task_rows(self, point, qd: np.ndarray, T: np.ndarray, Tdot_qd: np.ndarray):
+        """One task frame's 6 × nv Jacobian and bias acceleration J̇ q̇ in the task frame, and
+        its rotation and origin, after mj_forward."""
+        mj, m, d, dofs = self._mj, self.m, self.d, self._dofs
+        frame_R, frame_p = self._frame(point)
         jacp, jacr, dotp, dotr = (np.zeros((3, m.nv)) for _ in range(4))
-        mj.mj_jac(m, d, jacp, jacr, point, self._body)
-        mj.mj_jacDot(m, d, dotp, dotr, point, self._body)
+        mj.mj_jac(m, d, jacp, jacr, frame_p, point[1])
+        mj.mj_jacDot(m, d, dotp, dotr, frame_p, point[1])
         J_mj, Jdot_mj = np.vstack([jacp, jacr])[:, dofs], np.vstack([dotp, dotr])[:, dofs]
         J = J_mj @ T
         bias = Jdot_mj @ (T @ qd) + J_mj @ Tdot_qd
@@ -124,20 +143,20 @@ class MujocoReference(Reference):
             bias = bias - np.concatenate([np.cross(omega, velocity[:3]), np.zeros(3)])
             rotate = np.kron(np.eye(2), frame_R.T)
             J, bias = rotate @ J, rotate @ bias
-        rows = self.rows
-        return J[rows], T.T @ M_mj @ T, bias[rows], h, g, frame_p, frame_R
+        return J, bias, frame_R, frame_p
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         return self.joint_space(q, np.zeros(len(self._dofs)))[0]
 
-    def _frame(self):
-        """The task frame's rotation (root ← frame) and origin in the world, after mj_forward."""
+    def _frame(self, point):
+        """A task frame's rotation (root ← frame) and origin in the world, after mj_forward."""
+        site, body, R_offset, p_offset = point
         d = self.d
-        if self._site >= 0:
-            R, p = d.site_xmat[self._site].reshape(3, 3), d.site_xpos[self._site]
+        if site >= 0:
+            R, p = d.site_xmat[site].reshape(3, 3), d.site_xpos[site]
         else:
-            R, p = d.xmat[self._body].reshape(3, 3), d.xpos[self._body]
-        return R @ self._offset.rotation, p + R @ self._offset.translation
+            R, p = d.xmat[body].reshape(3, 3), d.xpos[body]
+        return R @ R_offset, p + R @ p_offset
 
     def values(self, q: np.ndarray, qd: np.ndarray, payload: np.ndarray | None = None):
         if payload is not None:

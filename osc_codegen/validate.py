@@ -411,6 +411,7 @@ def check_bodies(chain, path: Path, root: Node | None = None) -> None:
     given and the chain records them (``Link.urdf_links``)."""
     _check_some_inertia(chain, path)
     lines = _body_lines(root)
+    mjcf = root is not None and is_mjcf(root)
     for link in chain.links:
         names = tuple(getattr(link, "urdf_links", ()) or ())
         where = _body_words(link.joint, names, lines, path)
@@ -425,7 +426,7 @@ def check_bodies(chain, path: Path, root: Node | None = None) -> None:
                 raise ModelError(f"{culprit}, so the body moved by joint '{shown(link.joint)}' is not either")
             raise ModelError(f"{subject} has an inertia that is not positive semi-definite "
                              f"(principal moments {', '.join(f'{m:.6g}' for m in moments)})")
-        if link.mass == 0.0:
+        if link.mass == 0.0 and (names or not mjcf):  # an MJCF body's inner joints carry no body of their own
             if len(names) > 1:
                 warnings.warn(f"{where}, all have zero mass (no <inertial>, or mass 0)", stacklevel=3)
             else:

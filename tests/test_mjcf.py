@@ -10,19 +10,20 @@ written for MuJoCo (tests/data/), compared with MuJoCo's own dynamics.
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from osc_codegen.catalog import GenerationOptions, parse_task
+from osc_codegen.catalog import TASK_AXES, GenerationOptions, parse_task
 from osc_codegen.cli import main
 from osc_codegen.errors import ModelError
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import RobotSpec, list_frames, load_robot
 
 from helpers import TOLERANCE, assert_matches_pinocchio
-from urdfs import FLOATING_MJCF, mjcf_from_urdf
+from urdfs import FLOATING_MJCF, MULTI_JOINT_BODY, mjcf_from_urdf
 
 PANDA_LOCKS = (("panda_finger_joint1", None), ("panda_finger_joint2", None))
 
@@ -106,7 +107,9 @@ def _against_mujoco(g, samples: int = 200, seed: int = 0):
     from osc_codegen.reference_mujoco import MujocoReference
     from osc_codegen.verify import compare_with_reference
 
-    options = GenerationOptions(frame=g.package.manifest["frame"], task=tuple(g.package.manifest["task"]))
+    manifest = g.package.manifest
+    options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]),
+                                extra_tasks=tuple(tuple(block["task"]) for block in manifest.get("tips", [])[1:]))
     result = compare_with_reference(g.library, MujocoReference(g.robot, options), samples, seed=seed)
     assert result.samples - result.ill_conditioned >= samples // 2, result
     assert not result.failed_calls, result.failed_calls
@@ -207,3 +210,135 @@ def test_a_locked_slide_is_held_at_its_value_in_mujoco(generator):
                        optimisation="-O1")
     assert g.library.nv == 6
     _against_mujoco(g, samples=100)
+
+
+# --- Files in MuJoCo's usual style: several joints in one body, planar roots, free objects ---
+
+HOPPER = DATA / "mjcf_hopper.xml"  # rootx, rootz (slides), rooty (hinge) in the torso body; task x,z
+WALKER = DATA / "mjcf_walker.xml"  # the same root, two legs, two feet
+HUMANOID = DATA / "mjcf_humanoid.xml"  # a free torso, 3 hinges per hip body, 2 in the waist, shoulders, ankles, wrists
+QUADRUPED = DATA / "mjcf_quadruped.xml"  # a free trunk, 2 hinges per hip body, 4 point feet
+SCENE = DATA / "mjcf_scene.xml"  # a free ball listed first, an object with 2 slides and a hinge, a 2-hinge body in an arm
+
+#: Per file: the task frames and their tasks (a planar robot's x,z; a point foot's position).
+MULTI_JOINT = {
+    "hopper": (HOPPER, (("sole", ("x", "z")),)),
+    "walker": (WALKER, (("sole_r", ("x", "z")), ("sole_l", ("x", "z")))),
+    "humanoid": (HUMANOID, tuple((tip, TASK_AXES) for tip in ("palm_r", "palm_l", "sole_r", "sole_l"))),
+    "quadruped": (QUADRUPED, tuple((f"foot_{leg}", ("x", "y", "z")) for leg in ("fr", "fl", "rr", "rl"))),
+    "scene": (SCENE, (("tool", TASK_AXES),)),
+}
+
+
+def _multi_joint(generator, robot: str, frame: str):
+    path, tips = MULTI_JOINT[robot]
+    spec = RobotSpec(path, tips[0][0], extra_tips=tuple((tip, ()) for tip, _ in tips[1:]))
+    with warnings.catch_warnings():  # the hopper's and walker's damping and motors, said by other tests
+        warnings.simplefilter("ignore")
+        return generator.spec(spec, frame, f"mjcf_{robot}_{frame}", tips[0][1], "-O1",
+                              extra_tasks=tuple(task for _, task in tips[1:]))
+
+
+@pytest.mark.parametrize("frame", ["world", pytest.param("local", marks=pytest.mark.full)])
+def test_a_humanoid_with_several_hinges_per_body_matches_mujoco(generator, frame):
+    g = _multi_joint(generator, "humanoid", frame)
+    assert (g.library.nq, g.library.nv) == (31, 30)
+    _against_mujoco(g)
+
+
+@pytest.mark.parametrize("frame", ["world", "local"])
+@pytest.mark.parametrize("robot", ["hopper", "walker", "quadruped", "scene"])
+def test_mjcf_with_several_joints_in_one_body_matches_mujoco(generator, robot, frame):
+    import mujoco
+
+    g = _multi_joint(generator, robot, frame)
+    m = mujoco.MjModel.from_xml_path(str(MULTI_JOINT[robot][0]))
+    moving = m.nv - (6 if robot == "scene" else 0) - (3 if robot == "scene" else 0)  # the ball and the object
+    assert g.library.nv == moving
+    _against_mujoco(g)
+
+
+def test_several_joints_in_one_body_keep_mujocos_order_and_meaning(generator):
+    """q is MuJoCo's qpos joint by joint: a slide's ``ref`` folded in, as a hinge's is."""
+    g = _multi_joint(generator, "hopper", "world")
+    assert g.robot.chain.joints == ("rootx", "rootz", "rooty", "thigh_joint", "leg_joint", "foot_joint")
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_path(str(HOPPER))
+    d = mujoco.MjData(m)
+    d.qpos[:] = m.qpos0
+    mujoco.mj_forward(m, d)
+    _, (p, _) = g.library.call("pose", np.array(m.qpos0))
+    np.testing.assert_allclose(p, d.site_xpos[0], atol=1e-12)
+
+
+def test_an_mjcf_body_with_k_joints_costs_no_more_than_a_urdf_chain_with_massless_links(generator, tmp_path):
+    """MuJoCo refuses massless moving bodies, so the URDF side (k − 1 massless links between
+    the joints) goes through the project's own URDF reading; each function's operations are counted."""
+    from osc_codegen.functions import build_functions
+
+    body = MULTI_JOINT_BODY
+    mjcf, urdf = tmp_path / "body.xml", tmp_path / "body.urdf"
+    mjcf.write_text(body.mjcf)
+    urdf.write_text(body.urdf)
+    options = GenerationOptions(frame="world", task=("x", "y", "z"))
+    counts = [{b.spec.key: b.ops for b in build_functions(load_robot(RobotSpec(path, "tool")).chain, options, "r")}
+              for path in (mjcf, urdf)]
+    assert counts[0].keys() == counts[1].keys()
+    for key in counts[0]:
+        assert counts[0][key] <= counts[1][key], (key, counts[0][key], counts[1][key])
+
+
+def test_off_chain_bodies_are_locked_where_the_file_draws_them(generator):
+    g = _multi_joint(generator, "scene", "world")
+    locked = dict(g.robot.chain.locked)
+    assert locked["object_x"] == 0.1 and locked["object_y"] == 0.0 and locked["object_yaw"] == 0.0  # qpos0: ref
+    assert locked["ball_free"] == (0.6, 0.4, 0.9, 0.0, 0.0, 0.0, 1.0)  # its drawn pose, quaternion x y z w
+    assert g.robot.chain.base is None  # the free ball listed first is not the floating base
+
+
+def test_free_branches_move_an_off_chain_object_and_leave_a_free_body_welded(generator):
+    spec = RobotSpec(SCENE, "tool", (("object_y", 0.05),), free_branches=True)
+    g = generator.spec(spec, "local", "mjcf_scene_free_branches", optimisation="-O1")
+    assert g.robot.chain.joints == ("j1", "j2", "j3", "j4", "j5", "j6", "object_x", "object_yaw")
+    assert "ball_free" in dict(g.robot.chain.locked)
+    _against_mujoco(g, samples=100)
+
+
+def test_a_free_body_locked_with_a_value_is_refused_by_name(capsys, tmp_path):
+    code = main([str(SCENE), "--tip", "tool", "--lock", "ball_free=1", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 1 and "--lock ball_free=1.0" in err and "--lock ball_free and no value" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_task_frames_on_two_free_bodies_are_refused(capsys, tmp_path):
+    code = main([str(SCENE), "--tip", "tool", "--tip", "ball", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 1 and "different free bodies" in err and "'ball' on 'ball_free'" in err
+
+
+def test_a_scene_generates_without_a_warning(capsys, tmp_path):
+    assert main([str(SCENE), "--tip", "tool", "--out", str(tmp_path / "scene"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_mujocos_warnings_are_ours_and_no_log_file_is_written(capsys, tmp_path, monkeypatch):
+    path = tmp_path / "robot.xml"
+    path.write_text(HOPPER.read_text().replace('<compiler angle="degree"', '<compiler settotalmass="14" angle="degree"'))
+    monkeypatch.chdir(tmp_path)
+    assert main([str(path), "--tip", "sole", "--task", "x,z", "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "osc-codegen: warning: " in err and "MuJoCo's compiler: compiler attribute 'settotalmass'" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "robot.xml"]  # no MUJOCO_LOG.TXT
+
+
+def test_a_task_too_large_for_the_chain_is_answered_with_one_that_fits(capsys, tmp_path):
+    assert main([str(ARM), "--tip", "link2", "--task", "position", "--out", str(tmp_path / "o")]) == 1
+    assert "a task that fits: --task rx,rz" in capsys.readouterr().err  # link2's origin lies on both axes
+    assert main([str(HOPPER), "--tip", "sole", "--out", str(tmp_path / "o")]) == 1
+    assert "a task that fits: --task x,z,ry" in capsys.readouterr().err  # planar
+    feet = [a for leg in ("fr", "fl", "rr", "rl") for a in ("--tip", f"foot_{leg}")]
+    assert main([str(QUADRUPED), *feet, "--out", str(tmp_path / "o")]) == 1
+    assert "tasks that fit: " + " ".join(f"--tip foot_{leg} --task x,y,z" for leg in ("fr", "fl", "rr", "rl")) \
+        in capsys.readouterr().err

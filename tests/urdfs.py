@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 _INERTIAL = """    <inertial>
@@ -231,3 +233,52 @@ def ill_conditioned(name: str) -> tuple[str, str]:
     """The URDF text of ``ILL_CONDITIONED[name]`` and its task."""
     bodies, tip, task = ILL_CONDITIONED[name]
     return serial_urdf(name, bodies, tip), task
+
+
+@dataclass(frozen=True)
+class SameRobot:
+    """One robot written twice: ``mjcf`` with three hinges in one body, ``urdf`` with the
+    same joints in a chain of two massless links (the tool frame named ``tool`` in both)."""
+
+    mjcf: str
+    urdf: str
+
+
+def _urdf_joint(name: str, parent: str, child: str, xyz: str, axis: str) -> str:
+    return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}"/><axis xyz="{axis}"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>\n')
+
+
+def _urdf_inertial(xyz: str, mass: str, ixx: str, iyy: str, izz: str) -> str:
+    return (f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/>'
+            f'<inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial>')
+
+
+MULTI_JOINT_BODY = SameRobot(
+    mjcf="""<mujoco model="body">
+  <compiler angle="radian" autolimits="true"/>
+  <worldbody>
+    <body name="upper" pos="0 0 0.3">
+      <joint name="a" axis="0 1 0" range="-2 2"/>
+      <joint name="b" axis="1 0 0" range="-2 2"/>
+      <joint name="c" axis="0 0 1" range="-2 2"/>
+      <inertial pos="0 0 0.15" mass="2" diaginertia="0.03 0.03 0.004"/>
+      <body name="fore" pos="0 0 0.3">
+        <joint name="d" axis="0 1 0" range="-2 2"/>
+        <inertial pos="0 0 0.1" mass="1" diaginertia="0.01 0.01 0.002"/>
+        <site name="tool" pos="0 0 0.2"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+""",
+    urdf='<robot name="body">\n<link name="base"/>\n'
+         + _urdf_joint("a", "base", "a_link", "0 0 0.3", "0 1 0") + '<link name="a_link"/>\n'
+         + _urdf_joint("b", "a_link", "b_link", "0 0 0", "1 0 0") + '<link name="b_link"/>\n'
+         + _urdf_joint("c", "b_link", "upper", "0 0 0", "0 0 1")
+         + f'<link name="upper">{_urdf_inertial("0 0 0.15", "2", "0.03", "0.03", "0.004")}</link>\n'
+         + _urdf_joint("d", "upper", "fore", "0 0 0.3", "0 1 0")
+         + f'<link name="fore">{_urdf_inertial("0 0 0.1", "1", "0.01", "0.01", "0.002")}</link>\n'
+         + '<joint name="tool_joint" type="fixed"><parent link="fore"/><child link="tool"/>'
+           '<origin xyz="0 0 0.2"/></joint>\n<link name="tool"/>\n</robot>\n',
+)
