@@ -77,6 +77,59 @@ class Robot:
         entry = next(iter(self.manifest["functions"].values()))
         return tuple(next(a["shape"] for a in entry["arguments"] if a["name"] == "payload"))
 
+    def from_mujoco(self, qpos, qvel) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, qd)`` of MuJoCo's ``data.qpos`` and ``data.qvel`` (a folder generated from an
+        MJCF file; the manifest's ``mujoco`` entry says where each joint is): a hinge or slide
+        copied, a quaternion reordered from MuJoCo's w x y z to x y z w, a free base's linear
+        velocity rotated from world to base axes. Locked joints are left out."""
+        layout = self._mujoco()
+        qpos, qvel = (np.asarray(x, dtype=np.float64).reshape(-1) for x in (qpos, qvel))
+        if (qpos.size, qvel.size) != (layout["nq"], layout["nv"]):
+            raise ValueError(f"qpos and qvel must have MuJoCo's sizes {layout['nq']} and {layout['nv']}, "
+                             f"got {qpos.size} and {qvel.size}")
+        q, qd = np.empty(self.nq), np.empty(self.nv)
+        for c in layout["coordinates"]:
+            a, d, i, k = c["qposadr"], c["dofadr"], c["q"], c["v"]
+            if c["map"] == "copy":
+                q[i], qd[k] = qpos[a], qvel[d]
+            elif c["map"] == "quaternion":
+                q[i:i + 4], qd[k:k + 3] = qpos[[a + 1, a + 2, a + 3, a]], qvel[d:d + 3]
+            else:  # free: v_base = Rᵀ v_world
+                q[i:i + 3], q[i + 3:i + 7] = qpos[a:a + 3], qpos[[a + 4, a + 5, a + 6, a + 3]]
+                qd[k:k + 3], qd[k + 3:k + 6] = _rotation(qpos[a + 3:a + 7]).T @ qvel[d:d + 3], qvel[d + 3:d + 6]
+        return q, qd
+
+    def to_mujoco(self, tau, q=None) -> np.ndarray:
+        """A MuJoCo-sized generalized force (for ``data.qfrc_applied``) of the package's ``tau``:
+        each joint's at its dof address, zeros on locked DOFs, and a free base's force rotated
+        from base to world axes, for which its orientation is needed: pass the ``q`` that
+        ``tau`` was computed at (from_mujoco's). Stateless: nothing is remembered between calls."""
+        layout = self._mujoco()
+        tau = np.asarray(tau, dtype=np.float64).reshape(-1)
+        if tau.size != self.nv:
+            raise ValueError(f"tau must have {self.nv} entries, got {tau.size}")
+        qfrc = np.zeros(layout["nv"])
+        for c in layout["coordinates"]:
+            d, k = c["dofadr"], c["v"]
+            if c["map"] != "free":
+                width = 3 if c["map"] == "quaternion" else 1
+                qfrc[d:d + width] = tau[k:k + width]
+                continue
+            if q is None:
+                raise TypeError(f"{self.name} has a floating base: to_mujoco(tau, q) needs the q that tau was "
+                                "computed at, to turn the base's force into world axes")
+            quaternion = np.asarray(q, dtype=np.float64).reshape(-1)[c["q"] + 3:c["q"] + 7]
+            w_first = quaternion[[3, 0, 1, 2]]
+            qfrc[d:d + 3], qfrc[d + 3:d + 6] = _rotation(w_first) @ tau[k:k + 3], tau[k + 3:k + 6]
+        return qfrc
+
+    def _mujoco(self) -> dict:
+        layout = self.manifest.get("mujoco")
+        if layout is None:
+            raise UsageError(f"{self.name} was not generated from an MJCF file's own joints (its manifest has "
+                             "no 'mujoco' entry): there is no MuJoCo state to map")
+        return layout
+
     def __repr__(self) -> str:
         return f"<osc_codegen.Robot {self.name}: {self.nv} joints, task {','.join(self.task)} ({self.frame})>"
 
@@ -158,6 +211,14 @@ class Robot:
             raise ValueError(f"{key}: {argument['name']} must have shape {tuple(argument['shape'])}, "
                              f"got {array.shape}")
         return array
+
+
+def _rotation(quaternion_wxyz) -> np.ndarray:
+    """The rotation of a quaternion in MuJoCo's order (w, x, y, z), normalised."""
+    w, x, y, z = np.asarray(quaternion_wxyz, dtype=np.float64) / np.linalg.norm(quaternion_wxyz)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def _method(spec: FunctionSpec):

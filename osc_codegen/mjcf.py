@@ -194,6 +194,28 @@ def _onto_z(axis: arith.Vector3) -> arith.Matrix3:
     return (r0, r1, r2)  # type: ignore[return-value]
 
 
+#: How a MuJoCo joint's qpos and qvel become the package's q and q̇ (docs/conventions.md).
+STATE_MAPS = {HINGE: "copy", SLIDE: "copy", BALL: "quaternion", FREE: "free"}
+_KINDS = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
+
+
+def state_layout(m, joints: tuple[str, ...]) -> dict:
+    """The manifest's ``mujoco`` entry: MuJoCo's sizes and, per joint of the package's q (in
+    its order), its kind, MuJoCo's ``qposadr`` and ``dofadr``, where it starts in q and q̇, and
+    its map: ``copy`` (a hinge, a slide), ``quaternion`` (a ball: MuJoCo's w x y z reordered
+    x y z w, the angular velocity copied) or ``free`` (the position copied, the quaternion
+    reordered, the linear velocity rotated from world to base axes)."""
+    by_name = {joint_name_of(m, j): j for j in range(m.njnt)}
+    coordinates, q, v = [], 0, 0
+    for name in joints:
+        j = by_name[name]
+        kind = int(m.jnt_type[j])
+        coordinates.append({"joint": name, "kind": _KINDS[kind], "qposadr": int(m.jnt_qposadr[j]),
+                            "dofadr": int(m.jnt_dofadr[j]), "q": q, "v": v, "map": STATE_MAPS[kind]})
+        q, v = q + {FREE: 7, BALL: 4}.get(kind, 1), v + dofs(kind)
+    return {"nq": int(m.nq), "nv": int(m.nv), "coordinates": coordinates}
+
+
 def _set_limits(model, joint: int, m, j: int) -> None:
     """A limited hinge or slide keeps MuJoCo's range (the samples of the checks stay inside it)."""
     if int(m.jnt_type[j]) in (HINGE, SLIDE) and m.jnt_limited[j]:

@@ -590,9 +590,10 @@ def _check_free_joint(model, j: int, coupled: dict[str, str], on_chain: bool = T
         )
     if kind not in JOINT_KINDS:
         words = _UNSUPPORTED_WORDS.get(kind, kind)
+        value = "[=VALUE]" if model.joints[j].nq == 1 else " (at the pose the file draws)"
         raise ModelError(
             f"joint '{name}' {where} is {words} ({kind}); only revolute, continuous and prismatic joints "
-            f"can move in this version (a floating joint only at the root): lock it with --lock {name}[=VALUE]"
+            f"can move in this version (a floating joint only at the root): lock it with --lock {name}{value}"
         )
 
 

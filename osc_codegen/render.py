@@ -31,6 +31,7 @@ from .catalog import (
 )
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel, transpose_stages, vectors
+from .mjcf import state_layout
 from .model import RESIDUE, ROUND_OFF, LoadedRobot, residue_bound
 from .split import stage_starts
 from .verify import Accuracy, check_at_generation
@@ -326,6 +327,13 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
     }
 
 
+def _mujoco_layout(robot: LoadedRobot) -> dict:
+    """MuJoCo's state beside the package's q and q̇ (mjcf.state_layout): the base first."""
+    chain = robot.chain
+    base = (chain.base.joint,) if chain.base is not None else ()
+    return state_layout(robot.mujoco.mujoco_model, base + chain.joints)
+
+
 def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str,
                    accuracy: Accuracy | None = None) -> dict:
     """What the folder holds, derived from the function list; deterministic."""
@@ -360,6 +368,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "staged": [b.spec.key for b in built if b.function.is_a("MXFunction")],
         "payload": list(PAYLOAD_LAYOUT) if options.payload else None,
         **({"tips": _tip_blocks(robot, options)} if chain.tips else {}),
+        **({"mujoco": _mujoco_layout(robot)} if robot.mujoco is not None else {}),
         **({"batch": True} if options.batch else {}),
         "functions": {
             b.spec.key: {

@@ -253,7 +253,7 @@ def test_mjcf_with_several_joints_in_one_body_matches_mujoco(generator, robot, f
 
     g = _multi_joint(generator, robot, frame)
     m = mujoco.MjModel.from_xml_path(str(MULTI_JOINT[robot][0]))
-    moving = m.nv - (6 if robot == "scene" else 0) - (3 if robot == "scene" else 0)  # the ball and the object
+    moving = m.nv - (12 if robot == "scene" else 0)  # the free ball, the object, the pendulum's ball joint
     assert g.library.nv == moving
     _against_mujoco(g)
 
@@ -294,22 +294,30 @@ def test_off_chain_bodies_are_locked_where_the_file_draws_them(generator):
     locked = dict(g.robot.chain.locked)
     assert locked["object_x"] == 0.1 and locked["object_y"] == 0.0 and locked["object_yaw"] == 0.0  # qpos0: ref
     assert locked["ball_free"] == (0.6, 0.4, 0.9, 0.0, 0.0, 0.0, 1.0)  # its drawn pose, quaternion x y z w
+    assert locked["pendulum_ball"] == (0.0, 0.0, 0.0, 1.0)
     assert g.robot.chain.base is None  # the free ball listed first is not the floating base
 
 
 def test_free_branches_move_an_off_chain_object_and_leave_a_free_body_welded(generator):
-    spec = RobotSpec(SCENE, "tool", (("object_y", 0.05),), free_branches=True)
+    spec = RobotSpec(SCENE, "tool", (("object_y", 0.05), ("pendulum_ball", None)), free_branches=True)
     g = generator.spec(spec, "local", "mjcf_scene_free_branches", optimisation="-O1")
     assert g.robot.chain.joints == ("j1", "j2", "j3", "j4", "j5", "j6", "object_x", "object_yaw")
     assert "ball_free" in dict(g.robot.chain.locked)
     _against_mujoco(g, samples=100)
 
 
-def test_a_free_body_locked_with_a_value_is_refused_by_name(capsys, tmp_path):
-    code = main([str(SCENE), "--tip", "tool", "--lock", "ball_free=1", "--out", str(tmp_path / "o")])
+@pytest.mark.parametrize("joint", ["ball_free", "pendulum_ball"])
+def test_a_free_or_ball_joint_locked_with_a_value_is_refused_by_name(capsys, tmp_path, joint):
+    code = main([str(SCENE), "--tip", "tool", "--lock", f"{joint}=1", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
-    assert code == 1 and "--lock ball_free=1.0" in err and "--lock ball_free and no value" in err
+    assert code == 1 and f"--lock {joint}=1.0" in err and f"--lock {joint} and no value" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_ball_joint_that_would_move_is_refused_with_the_lock_that_works(capsys, tmp_path):
+    code = main([str(SCENE), "--tip", "tool", "--free-branches", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 1 and "'pendulum_ball'" in err and "spherical" in err and "--lock pendulum_ball " in err
 
 
 def test_task_frames_on_two_free_bodies_are_refused(capsys, tmp_path):
@@ -342,3 +350,69 @@ def test_a_task_too_large_for_the_chain_is_answered_with_one_that_fits(capsys, t
     assert main([str(QUADRUPED), *feet, "--out", str(tmp_path / "o")]) == 1
     assert "tasks that fit: " + " ".join(f"--tip foot_{leg} --task x,y,z" for leg in ("fr", "fl", "rr", "rl")) \
         in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("robot", ["humanoid", "scene"])
+def test_the_law_through_from_and_to_mujoco_gives_mujoco_the_commanded_accelerations(generator, robot):
+    """A floating base, locked joints and free bodies beside the robot: MuJoCo, driven by
+    ``to_mujoco(osc(*from_mujoco(qpos, qvel), a_des), q)`` with contacts off, accelerates
+    the task frames as commanded."""
+    import mujoco
+
+    from osc_codegen.binding import Robot
+    from osc_codegen.reference_mujoco import MujocoReference
+
+    g = _multi_joint(generator, robot, "world")
+    path, tips = MULTI_JOINT[robot]
+    law = Robot(g.library)
+    m = mujoco.MjModel.from_xml_path(str(path))
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    d = mujoco.MjData(m)
+    manifest = g.package.manifest
+    state = MujocoReference(g.robot, GenerationOptions(frame="world", task=tuple(manifest["task"])))
+    sites = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tip) for tip, _ in tips]
+    rows = [[TASK_AXES.index(a) for a in task] for _, task in tips]
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q, qd = g.reference.random_configuration(rng), rng.uniform(-1.0, 1.0, law.nv)
+        qpos, qvel, _, _ = state._state(q, qd)
+        q_back, qd_back = law.from_mujoco(qpos, qvel)
+        np.testing.assert_allclose(q_back, q, atol=1e-15)
+        np.testing.assert_allclose(qd_back, qd, atol=1e-14)
+        a_des = rng.uniform(-2.0, 2.0, law.task_dim)
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        d.qfrc_applied[:] = law.to_mujoco(law.osc(*law.from_mujoco(d.qpos, d.qvel), a_des), q)
+        mujoco.mj_forward(m, d)
+        achieved = []
+        for site, r in zip(sites, rows):
+            jacp, jacr, dotp, dotr = (np.zeros((3, m.nv)) for _ in range(4))
+            mujoco.mj_jacSite(m, d, jacp, jacr, site)
+            mujoco.mj_jacDot(m, d, dotp, dotr, d.site_xpos[site], int(m.site_bodyid[site]))
+            achieved.append((np.vstack([jacp, jacr]) @ d.qacc + np.vstack([dotp, dotr]) @ d.qvel)[r])
+        np.testing.assert_allclose(np.concatenate(achieved), a_des, rtol=0, atol=1e-9 * max(1.0, np.abs(a_des).max()))
+
+
+def test_to_mujoco_of_a_floating_base_asks_for_q(generator):
+    from osc_codegen.binding import Robot
+
+    law = Robot(_multi_joint(generator, "quadruped", "world").library)
+    with pytest.raises(TypeError, match=r"to_mujoco\(tau, q\)"):
+        law.to_mujoco(np.zeros(law.nv))
+
+
+def test_the_manifest_says_where_each_joint_is_in_mujocos_state(generator):
+    layout = _multi_joint(generator, "scene", "world").package.manifest["mujoco"]
+    assert (layout["nq"], layout["nv"]) == (20, 18)
+    first = layout["coordinates"][0]
+    assert first == {"joint": "j1", "kind": "hinge", "qposadr": 14, "dofadr": 12, "q": 0, "v": 0, "map": "copy"}
+
+
+def test_the_mujoco_loop_example_tracks_its_figure_eight(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("mujoco_loop", DATA.parent.parent / "examples" / "mujoco_loop.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    result = example.run(SCENE, "tool", example.START, 1.0, tmp_path)
+    assert result.rms_position_error < 1e-4 and result.rms_orientation_error < 1e-4, \
+        (result.rms_position_error, result.rms_orientation_error)

@@ -1,7 +1,7 @@
 <!-- A manipulation scene written as MuJoCo users write one: a free ball listed first, a table,
-     an object body with two slides and a hinge on the table, and a fixed-base arm whose second
-     body has two hinges. The arm's tool site is the task frame; the ball and the object are
-     not on its chain and are locked where the file draws them (qpos0, the slide's ref). -->
+     an object body with two slides and a hinge on the table (a pendulum on a ball joint on it), and a fixed-base arm whose second
+     body has two hinges. The arm's tool site is the task frame; the ball, the object and the
+     pendulum are not on its chain and are locked where the file draws them (qpos0, the slide's ref). -->
 <mujoco model="mjcf_scene">
   <compiler angle="radian" inertiafromgeom="true" autolimits="true"/>
   <default>
@@ -19,6 +19,10 @@
       <joint name="object_y" type="slide" axis="0 1 0"/>
       <joint name="object_yaw" type="hinge" axis="0 0 1"/>
       <geom type="box" size="0.03 0.03 0.03" mass="0.2"/>
+      <body name="pendulum" pos="0 0 0.03">
+        <joint name="pendulum_ball" type="ball"/>
+        <geom fromto="0 0 0 0 0 0.12" size="0.01" mass="0.05"/>
+      </body>
     </body>
     <body name="base" pos="0 0 0.4">
       <geom type="cylinder" size="0.06 0.04"/>
