@@ -152,7 +152,7 @@ def _run(args: argparse.Namespace) -> int:
     name = args.name if args.name is not None else c_identifier(robot.chain.name)
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise UsageError(f"--name '{name}' is not a C identifier")
-    with progress.stage(f"tracing the recursions ({robot.chain.n} joints)"):
+    with progress.stage(f"tracing the recursions ({robot.chain.n} bodies)"):
         built = build_functions(robot.chain, options, name)
     with progress.stage("checking the functions against the reference"):
         accuracy = check_at_generation(robot, built, options, args.allow_inaccurate)
@@ -170,7 +170,7 @@ def _run(args: argparse.Namespace) -> int:
     write_folder(out, package.files)
     elapsed = time.perf_counter() - start
     tips = ", ".join(tip for tip, _ in robot.spec.tips)
-    say(f"{out}/: {', '.join(sorted(package.files))} ({robot.chain.n} joints, tip{'s' if robot.chain.tips else ''} {tips}, "
+    say(f"{out}/: {', '.join(sorted(package.files))} ({len(robot.chain.joints)} joints, tip{'s' if robot.chain.tips else ''} {tips}, "
         f"frame {args.frame}, {elapsed:.1f} s)")
     for b in built:
         say(f"  {name}_{b.spec.key:<18} {b.ops:6d} operations")

@@ -88,10 +88,11 @@ def _rotation_x_from(u: Vector3) -> arith.Matrix3:
 
 def reframe(chain: Chain) -> Chain:
     """The same chain in DH-like internal frames (see the module's docstring); a tree
-    (free branches) keeps its frames: a body with two children has no one next axis.
+    (free branches) keeps its frames: a body with two children has no one next axis, and
+    nor has a chain with a ball joint.
     The new constants follow the chain's residue rule (model.RESIDUE)."""
-    if not chain.serial:
-        return chain
+    if not chain.serial or any(link.kind == "ball" for link in chain.links):
+        return chain  # a ball joint's axes move with it: no one next axis either
     residues = chain.exact_residues
     links = chain.links
     n = len(links)

@@ -10,8 +10,10 @@ inertia; per joint its kind, position, axis, reference angle, range and armature
 sites as frames. The rest of the pipeline (locks, reduction, the chain) then works
 on that model as on a URDF's.
 
-What MuJoCo models and these dynamics do not is said once by name: ball joints are
-refused unless locked (as Pinocchio's spherical joints are); tendons, actuator gears,
+Several joints in one body are a chain of joints with massless frames between them,
+in MuJoCo's order (each moves the body as the joints before it left it); a ball joint is
+Pinocchio's spherical joint (three links on the chain, model._ball_link). What MuJoCo
+models and these dynamics do not is said once by name: tendons, actuator gears,
 joint damping, friction loss and springs are ignored with a warning; equality
 constraints are refused where they couple joints that move (validate.coupled_joints).
 """
@@ -114,8 +116,9 @@ def pinocchio_model(path: Path, free_flyer: bool = False) -> CompiledMjcf:
             placement = offset
             rest.append((joint_name, _rest(m, j, body)))
             for dof in range(m.jnt_dofadr[j], m.jnt_dofadr[j] + dofs(int(m.jnt_type[j]))):
-                if m.dof_armature[dof] != 0.0 and int(m.jnt_type[j]) in (HINGE, SLIDE):
+                if m.dof_armature[dof] != 0.0 and int(m.jnt_type[j]) in (HINGE, SLIDE, BALL):
                     armature.append((joint_name, float(m.dof_armature[dof])))
+                    break  # a ball joint's three DOFs have one armature
         inertial = placement * _se3(m.body_ipos[body], m.body_iquat[body])
         inertia = pin.Inertia(float(m.body_mass[body]), np.zeros(3), np.diag(m.body_inertia[body]))
         model.appendBodyToJoint(parent_joint, inertial.act(inertia), pin.SE3.Identity())

@@ -50,11 +50,17 @@ JOINT_KINDS = {
     "JointModelPrismaticUnaligned": "prismatic",
 }
 
+#: What a link's joint can be: one of JOINT_KINDS' values, or one of a ball joint's three
+#: links (a turn about the child's x, y or z axis through the joint's centre; docs/design.md).
+LINK_KINDS = ("revolute", "continuous", "prismatic", "ball")
+
+#: Pinocchio's ball joint, three links on the chain.
+BALL_JOINT = "JointModelSpherical"
+
 #: Joint models that cannot be on the chain yet, in words for the message.
 _UNSUPPORTED_WORDS = {
     "JointModelPlanar": "planar",
     "JointModelFreeFlyer": "floating",
-    "JointModelSpherical": "spherical",
     "JointModelSphericalZYX": "spherical",
     "JointModelTranslation": "a 3-D translation",
 }
@@ -96,10 +102,25 @@ class Link:
     theta: float = 0.0  # a constant turn about z between the joint frame and the joint's motion
     slide: float = 0.0  # a constant shift along z there (see frames.reframe)
     urdf_links: tuple[str, ...] = ()  # the URDF links (MJCF bodies) merged into this body, in file order
+    ball_axis: int = 0  # of a ball joint's three links (kind "ball"): which child axis, x y z = 0 1 2
+
+    def __post_init__(self) -> None:
+        if self.kind not in LINK_KINDS:
+            raise ValueError(f"link kind {self.kind!r} is none of {LINK_KINDS}")
+        if self.ball_axis not in ((0, 1, 2) if self.kind == "ball" else (0,)):
+            raise ValueError(f"ball_axis {self.ball_axis} of a {self.kind} link")
 
     @property
     def prismatic(self) -> bool:
         return self.kind == "prismatic"
+
+    @property
+    def coordinates(self) -> int:
+        """The link's entries in q: one, but a ball joint's quaternion (four, x y z w) on the
+        first of its three links and none on the other two."""
+        if self.kind != "ball":
+            return 1
+        return 4 if self.ball_axis == 0 else 0
 
 
 @dataclass(frozen=True)
@@ -190,7 +211,11 @@ class Chain:
 
     @property
     def nq(self) -> int:
-        return self.n + self.q_offset
+        return self.q_offset + sum(link.coordinates for link in self.links)
+
+    def q_index(self, i: int) -> int:
+        """Where link i's coordinates start in q (a ball joint's quaternion on its first link)."""
+        return self.q_offset + sum(link.coordinates for link in self.links[:i])
 
     @property
     def nv(self) -> int:
@@ -198,7 +223,13 @@ class Chain:
 
     @property
     def joints(self) -> tuple[str, ...]:
-        return tuple(link.joint for link in self.links)
+        """The moving joints in q's order, each once (a ball joint has three links)."""
+        return tuple(link.joint for link in self.links if link.kind != "ball" or link.ball_axis == 0)
+
+    @property
+    def joint_kinds(self) -> tuple[str, ...]:
+        """Each of ``joints``' kind."""
+        return tuple(link.kind for link in self.links if link.kind != "ball" or link.ball_axis == 0)
 
 
 #: The residue rule: an entry of a constant placement, centre of mass or rotational inertia
@@ -588,11 +619,11 @@ def _check_free_joint(model, j: int, coupled: dict[str, str], on_chain: bool = T
             f"joint '{name}' {where} is {coupled[name]}: mimic coupling is not supported, so it would "
             f"move independently; lock it with --lock {name}[=VALUE]"
         )
-    if kind not in JOINT_KINDS:
+    if kind not in JOINT_KINDS and kind != BALL_JOINT:
         words = _UNSUPPORTED_WORDS.get(kind, kind)
         value = "[=VALUE]" if model.joints[j].nq == 1 else " (at the pose the file draws)"
         raise ModelError(
-            f"joint '{name}' {where} is {words} ({kind}); only revolute, continuous and prismatic joints "
+            f"joint '{name}' {where} is {words} ({kind}); only revolute, continuous, prismatic and ball joints "
             f"can move in this version (a floating joint only at the root): lock it with --lock {name}{value}"
         )
 
@@ -604,7 +635,8 @@ def _set_armature(reduced, armature: tuple[tuple[str, float], ...]) -> None:
             raise ModelError(f"--armature names joint '{name}', which is not a free joint of the chain")
         if not (math.isfinite(value) and value >= 0.0):
             raise ModelError(f"--armature of joint '{name}' is {value}: it must be finite and >= 0")
-        reduced.armature[reduced.joints[reduced.getJointId(name)].idx_v] = value
+        joint = reduced.joints[reduced.getJointId(name)]
+        reduced.armature[joint.idx_v:joint.idx_v + joint.nv] = value  # a ball joint's three alike
 
 
 TIP_FRAME = "osc_codegen_tip"
@@ -726,18 +758,26 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
     tip_frame, path = tip_frames[0], paths[0]
     carrying = sorted(set().union(*paths))
     order = carrying + [j for j in range(base_id + 1, reduced.njoints) if j not in carrying]
-    index = {j: k for k, j in enumerate(order)}
-    parents = [index.get(int(reduced.parents[j]), -1) for j in order]
+    # Links: one per joint, three per ball joint (about its child's x, y, z, in that order).
+    entries = [(j, axis) for j in order for axis in ((0, 1, 2) if _is_ball(reduced, j) else (None,))]
+    index = {j: k for k, (j, _) in enumerate(entries)}  # the link that carries joint j's body (its last)
+    links_of = {j: tuple(k for k, (i, _) in enumerate(entries) if i == j) for j in order}
+    parents = [k - 1 if axis else index.get(int(reduced.parents[j]), -1) for k, (j, axis) in enumerate(entries)]
     data = reduced.createData()
     pin.forwardKinematics(reduced, data, pin.neutral(reduced))
     bodies = _merged_links(reduced)
     alignments: list[Matrix3] = []
     links = []
-    for k, j in enumerate(order):
+    for k, (j, axis) in enumerate(entries):
+        parent_alignment = alignments[parents[k]] if parents[k] >= 0 else arith.IDENTITY
+        if axis is not None:
+            link, alignment = _ball_link(reduced, j, axis, parent_alignment, bodies, snap_tolerance, residues)
+            links.append(link)
+            alignments.append(alignment)
+            continue
         kind = JOINT_KINDS[reduced.joints[j].shortname()]
         motion = np.asarray(data.joints[j].S).reshape(6)  # Pinocchio's motion subspace is [linear; angular]
         alignment = axis_alignment(motion[:3] if kind == "prismatic" else motion[3:])
-        parent_alignment = alignments[parents[k]] if parents[k] >= 0 else arith.IDENTITY
         placement = reduced.jointPlacements[j]
         inertia = reduced.inertias[j]
         rotation, translation = arith.matrix(placement.rotation), arith.vector(placement.translation)
@@ -770,10 +810,11 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
                           arith.apply(turn, arith.vector(frame.placement.translation)), snap_tolerance)
 
     tip_placement = in_internal_frame(tip_frame)
-    serial = parents == list(range(-1, len(order) - 1)) and len(path) == len(order)
+    path_links = [k for j in path for k in links_of[j]]
+    serial = parents == list(range(-1, len(entries) - 1)) and len(path_links) == len(entries)
     several = ()
     if len(tips) > 1:
-        several = tuple(TipFrame(tip, in_internal_frame(f), tuple(index[j] for j in p))
+        several = tuple(TipFrame(tip, in_internal_frame(f), tuple(k for j in p for k in links_of[j]))
                         for tip, f, p in zip(tips, tip_frames, paths))
     return Chain(
         name=reduced.name,
@@ -785,9 +826,53 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
         parents=() if serial else tuple(parents),
         base=_floating_base(reduced, snap_tolerance) if floating else None,
         tips=several,
-        path_indices=_path_indices(several, serial, len(path)),
+        path_indices=_path_indices(several, serial, len(path_links)),
         exact_residues=residues,
     )
+
+
+def _is_ball(reduced, j: int) -> bool:
+    return reduced.joints[j].shortname() == BALL_JOINT
+
+
+#: A ball joint's links turn about the child's x, then y, then z: each link's internal frame
+#: is the child's turned so that its axis is z (axis_alignment of e_x, e_y; e_z's is the identity).
+BALL_ALIGNMENTS = (((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+                    ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)),
+                    arith.IDENTITY)
+
+
+def _ball_link(reduced, j: int, axis: int, parent_alignment: Matrix3, bodies, snap_tolerance: float,
+               residues: bool) -> tuple[Link, Matrix3]:
+    """Link ``axis`` of ball joint j and its internal frame's turn from the child's frame. All
+    three sit at the joint's centre and coincide with the child's frame turned by the
+    quaternion: the first carries the joint's placement (its motion, the quaternion's turn, is
+    recursions.joint_transform's), the next two a constant turn from the link before; only the
+    last carries the child's body. Their rates are the child's angular velocity in its own axes."""
+    alignment = BALL_ALIGNMENTS[axis]
+    if axis == 0:
+        placement = reduced.jointPlacements[j]
+        fixed = _placement(arith.product(arith.transpose(parent_alignment), arith.matrix(placement.rotation)),
+                           arith.apply_transposed(parent_alignment, arith.vector(placement.translation)),
+                           snap_tolerance)
+    else:
+        fixed = Placement(arith.product(arith.transpose(BALL_ALIGNMENTS[axis - 1]), alignment), (0.0, 0.0, 0.0))
+    last = axis == 2
+    inertia = reduced.inertias[j]
+    return Link(
+        joint=reduced.names[j],
+        kind="ball",
+        ball_axis=axis,
+        placement=fixed,
+        armature=float(reduced.armature[reduced.joints[j].idx_v + axis]),
+        mass=float(inertia.mass) if last else 0.0,
+        com=exact_vector(arith.vector(inertia.lever), residues) if last else (0.0, 0.0, 0.0),
+        inertia_com=exact_tensor(arith.matrix(inertia.inertia), residues) if last else
+        ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+        lower=-math.inf,
+        upper=math.inf,
+        urdf_links=bodies.get(j, ()) if last else (),
+    ), alignment
 
 
 def _merged_links(reduced) -> dict[int, tuple[str, ...]]:

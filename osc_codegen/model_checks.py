@@ -133,4 +133,15 @@ def _samples(chain: Chain, count: int):
     hi = np.array([min(link.upper, np.pi) if ok else np.pi for link, ok in zip(chain.links, limited)])
     base_q = [0.0] * 6 + [1.0] if chain.base is not None else []
     for joints in [np.zeros(chain.n)] + [rng.uniform(lo, hi) for _ in range(count)]:
-        yield joints, np.concatenate([base_q, joints])
+        yield joints, np.concatenate([base_q, *[_coordinates(link, angle) for link, angle in zip(chain.links, joints)]])
+
+
+def _coordinates(link, angle: float) -> list[float]:
+    """A link's entries in q at ``angle``: a ball joint's first link the turn by ``angle`` about
+    (1, 1, 1)/√3 as a quaternion, its other two none."""
+    if link.kind != "ball":
+        return [angle]
+    if link.ball_axis:
+        return []
+    s = np.sin(angle / 2) / np.sqrt(3.0)
+    return [s, s, s, np.cos(angle / 2)]

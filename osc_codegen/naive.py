@@ -23,7 +23,7 @@ from .spatial import Sym6, Vec6, inertia_congruence, transform_force_back, trans
 
 def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.SX:
     """M(q) by the composite-rigid-body algorithm (Featherstone, Table 6.2), on a tree:
-    ``λ(i)`` is body i's parent."""
+    ``λ(i)`` is body i's parent; each joint's armature on the diagonal (Pinocchio's)."""
     n = chain.n
     composite = list(inertias)
     for i in reversed(range(n)):
@@ -31,7 +31,7 @@ def mass_matrix(chain: Chain, kin: rec.Kinematics, inertias: list[Sym6]) -> ca.S
     M = ca.SX.zeros(n, n)
     for i in range(n):
         F = composite[i].apply(rec.motion_subspace(chain.links[i]))
-        M[i, i] = rec.motion_subspace(chain.links[i]).dot(F)
+        M[i, i] = rec.motion_subspace(chain.links[i]).dot(F) + chain.links[i].armature  # rotor inertia
         j = i
         while chain.parent(j) >= 0:
             F = transform_force_back(kin.X[j], F)

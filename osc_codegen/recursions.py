@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from . import arith
-from .model import Chain, FloatingBase, Link, Placement
+from .model import BALL_ALIGNMENTS, Chain, FloatingBase, Link, Placement
 from .spatial import (
     AnyTransform,
     Composite,
@@ -86,8 +86,12 @@ def link_transforms(chain: Chain, q: ca.SX, one=1.0) -> Kinematics:
     one); ``one`` as in articulated_inertias."""
     X = []
     for i, link in enumerate(chain.links):
-        joint = joint_transform(link, q[chain.q_offset + i], one)
         fixed = _constant_transform(link.placement)
+        if link.kind == "ball" and link.ball_axis > 0:  # a constant turn from the ball's link before
+            X.append(Composite((fixed,)))
+            continue
+        k = chain.q_index(i)
+        joint = ball_transform(link, q[k:k + 4]) if link.kind == "ball" else joint_transform(link, q[k], one)
         X.append(Composite((compose(joint, fixed),) if _dense_rotation(link.placement) else (fixed, joint)))
     base = base_transform(chain.base, q[0:7]) if chain.base is not None else None
     return Kinematics(tuple(X), _constant_transform(chain.tip_placement), base)
@@ -153,6 +157,18 @@ def joint_transform(link: Link, q, one=1.0) -> Transform:
     angle = q + link.theta if link.theta else q
     c, s = ca.cos(angle), ca.sin(angle)
     return Transform(rotation_z_transpose(c, s), ca.vertcat(0, 0, link.slide), Turn.of(2, c, s, one))
+
+
+def ball_transform(link: Link, q) -> Transform:
+    """A ball joint's motion, on its first link: the child turned by the quaternion
+    ``q = [x y z w]`` (any non-zero norm: quaternion_rotation divides by it), then the turn of
+    the link's internal frame, whose z is the child's x (model._ball_link). That turn is a
+    signed permutation, so ``E = A_xᵀ R(q)ᵀ`` only reorders R's entries."""
+    R = quaternion_rotation(q[0], q[1], q[2], q[3])
+    A = np.array(BALL_ALIGNMENTS[0])
+    rows = [int(np.flatnonzero(A[:, r])[0]) for r in range(3)]  # (Aᵀ Rᵀ) row r = Rᵀ row rows[r]
+    E = ca.vertcat(*[R[:, rows[r]].T for r in range(3)])
+    return Transform(E, ca.SX.zeros(3))
 
 
 # --- articulated inertias, eq. 37 (tip → base) ------------------------------
@@ -520,12 +536,21 @@ def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[li
     v: list[Vec6] = []
     c: list[Vec6] = []
     root = base_velocity(chain, qd)
+    before = zero6()  # in a ball joint's links: the velocity its parent gives the child, in the link's axes
     for i in range(chain.n):
-        parent = chain.parent(i)
-        vJ = motion_subspace(chain.links[i]).scaled(qd[chain.v_offset + i]) if qd is not None else zero6()
-        v_i = transform_motion(kin.X[i], v[parent] if parent >= 0 else root) + vJ
+        parent, link = chain.parent(i), chain.links[i]
+        vJ = motion_subspace(link).scaled(qd[chain.v_offset + i]) if qd is not None else zero6()
+        carried = transform_motion(kin.X[i], v[parent] if parent >= 0 else root)
+        v_i = carried + vJ
         v.append(v_i)
-        c.append(cross_motion(v_i, vJ))
+        if link.kind != "ball":
+            c.append(cross_motion(v_i, vJ))
+            continue
+        # A ball joint's rate is the child's angular velocity ω, whose axes do not move with
+        # it: c = v_child × S ω = v_before × S ω. Its three links, each c_k = v_k × S_k ω_k,
+        # would add the cross terms (S_a ω_a) × (S_b ω_b) of three hinges (docs/design.md).
+        before = carried if link.ball_axis == 0 else transform_motion(kin.X[i], before)
+        c.append(cross_motion(before, vJ))
     return v, c
 
 

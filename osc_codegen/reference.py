@@ -86,6 +86,8 @@ class Reference:
         self.rows = rows[0]
         self.floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
         self._layout = self._coordinates(joint_order)
+        #: The size of osc-codegen's q: Pinocchio's, less a continuous joint's second coordinate.
+        self.nq = sum(model.joints[j].nq if model.joints[j].nq in (4, 7) else 1 for j in self._layout)
         # perm[k]: Pinocchio's velocity index of osc-codegen's velocity k
         self.perm = np.empty(model.nv, dtype=int)
         for j, (_, iv) in self._layout.items():
@@ -99,8 +101,11 @@ class Reference:
         ids = list(range(1 + offset, model.njoints)) if joint_order is None \
             else [model.getJointId(name) for name in joint_order]
         layout = {1: (0, 0)} if self.floating else {}
-        for k, j in enumerate(ids):
-            layout[j] = (7 * offset + k, 6 * offset + k)
+        iq, iv = 7 * offset, 6 * offset
+        for j in ids:
+            layout[j] = (iq, iv)
+            joint = model.joints[j]
+            iq, iv = iq + (joint.nq if joint.nq == 4 else 1), iv + joint.nv  # a ball's quaternion, else one
         return layout
 
     @staticmethod
@@ -118,8 +123,8 @@ class Reference:
         out = np.empty(self.model.nq)
         for j, (iq, _) in self._layout.items():
             joint = self.model.joints[j]
-            if joint.nq == 7:
-                out[joint.idx_q:joint.idx_q + 7] = q[iq:iq + 7]
+            if joint.nq in (4, 7):  # a ball joint's quaternion, a free-flyer's pose: Pinocchio's order
+                out[joint.idx_q:joint.idx_q + joint.nq] = q[iq:iq + joint.nq]
             elif joint.nq == 2:  # libm's, as the traced and compiled functions' (numpy's dispatch on the CPU)
                 out[joint.idx_q], out[joint.idx_q + 1] = math.cos(q[iq]), math.sin(q[iq])
             else:
@@ -211,9 +216,9 @@ class Reference:
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """osc-codegen's q, uniform within the joint limits (clipped to ±π where a limit is
         wider or absent, as for a continuous joint or a URDF's ``lower="0" upper="0"``); a
-        floating base anywhere in the unit cube with a uniformly random orientation."""
-        nq = self.model.nv + (1 if self.floating else 0)
-        lo, hi = np.full(nq, -np.pi), np.full(nq, np.pi)
+        floating base anywhere in the unit cube with a uniformly random orientation, a ball
+        joint in a uniformly random one."""
+        lo, hi = np.full(self.nq, -np.pi), np.full(self.nq, np.pi)
         for j, (iq, _) in self._layout.items():
             joint = self.model.joints[j]
             low, high = self.model.lowerPositionLimit[joint.idx_q], self.model.upperPositionLimit[joint.idx_q]
@@ -222,6 +227,9 @@ class Reference:
         q = rng.uniform(lo, hi)
         if self.floating:
             q[0:3], q[3:7] = rng.uniform(-1.0, 1.0, 3), unit(rng.normal(size=4))
+        for j, (iq, _) in self._layout.items():
+            if self.model.joints[j].nq == 4:  # a ball joint: a uniformly random orientation
+                q[iq:iq + 4] = unit(rng.normal(size=4))
         return q
 
 

@@ -7,7 +7,8 @@ acceleration); the operational-space ones are then formed as for Pinocchio
 (reference.assemble). Joints the package keeps locked are held at their values with
 zero velocity, and their rows and columns are left out.
 
-Coordinates: a hinge or slide is MuJoCo's ``qpos`` itself. A free joint's ``qpos`` is
+Coordinates: a hinge or slide is MuJoCo's ``qpos`` itself; a ball joint's quaternion is
+MuJoCo's reordered (``[qw qx qy qz]`` against ``[qx qy qz qw]``), its velocity the same. A free joint's ``qpos`` is
 ``[x y z qw qx qy qz]`` and its ``qvel`` ``[v_world, ω_body]``, against the package's
 ``[x y z qx qy qz qw]`` and ``[v_body, ω_body]``: with ``q̇_mj = T q̇``,
 ``T = diag(R, 1, …)``, ``M = Tᵀ M_mj T``, ``h = Tᵀ (h_mj + M_mj Ṫ q̇)``,
@@ -19,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from .arith import rotation_rpy
-from .mjcf import FREE, HINGE, SLIDE, dofs, joint_name_of, mujoco_warnings
+from .mjcf import BALL, FREE, HINGE, SLIDE, dofs, joint_name_of, mujoco_warnings
 from .reference import Reference
 
 
@@ -92,6 +93,10 @@ class MujocoReference(Reference):
                 T[v:v + 3, v:v + 3] = R
                 Tdot_qd[v:v + 3] = R @ np.cross(qd[v + 3:v + 6], qd[v:v + 3])
                 k, v = k + 7, v + 6
+            elif kind == BALL:  # MuJoCo's w x y z; the angular velocity in the child's axes, as the package's
+                qx, qy, qz, qw = q[k:k + 4]
+                qpos[adr:adr + 4] = [qw, qx, qy, qz]
+                k, v = k + 4, v + 3
             else:
                 qpos[adr] = q[k]
                 k, v = k + 1, v + 1

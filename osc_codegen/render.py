@@ -92,7 +92,8 @@ def render_package(
                    for b in (_tip_blocks(robot, options) if chain.tips else [])],
         "pivot_threshold": c_literal(options.pivot_threshold, options.real),
         "joints": [(_coordinate_label(chain, k), c_comment(link.joint), _kind_label(chain, k))
-                   for k, link in enumerate(chain.links)],
+                   for k, link in enumerate(chain.links) if link.coordinates],
+        "ball": any(link.kind == "ball" for link in chain.links),
         "base": c_comment(chain.base.joint) if chain.base is not None else None,
         "gravity": " ".join(repr(g) for g in chain.gravity),
         "functions": [_function_context(b, chain, name, options) for b in built],
@@ -210,10 +211,11 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
 
 
 def _coordinate_label(chain, k: int) -> str:
-    """Where joint ``k`` sits in q (and, with a floating base, in q̇)."""
-    if chain.base is None:
-        return str(k)
-    return f"{chain.q_offset + k} (qd {chain.v_offset + k})"
+    """Where the joint of link ``k`` sits in q (and, where q̇'s index differs, in q̇)."""
+    i, v = chain.q_index(k), chain.v_offset + k
+    if chain.links[k].kind == "ball":
+        return f"{i}-{i + 3} (qd {v}-{v + 2})"
+    return str(i) if i == v else f"{i} (qd {v})"
 
 
 def _kind_label(chain, k: int) -> str:
@@ -254,7 +256,8 @@ def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manife
         "tip": md(chain.tip),
         "tip_offset": " ".join(repr(v) for v in manifest["tip_offset"]),
         "gravity": " ".join(repr(g) for g in manifest["gravity"]),
-        "joints": [{"name": md(link.joint), "kind": link.kind, "armature": repr(link.armature)} for link in chain.links],
+        "joints": [{"name": md(link.joint), "kind": link.kind, "armature": repr(link.armature)}
+                   for link in chain.links if link.coordinates],
         "locked": [(md(j), repr(v)) for j, v in chain.locked],
         "nq": manifest["nq"],
         "nv": manifest["nv"],
@@ -361,7 +364,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "residue_bound": residue_bound(robot.spec.snap_tolerance > 0.0),
         "tip_offset": list(robot.spec.tip_offset),
         "armature": [{"joint": j, "value": v} for j, v in robot.spec.armature],
-        "joint_kinds": [link.kind for link in chain.links],
+        "joint_kinds": list(chain.joint_kinds),
         "algorithm": options.algorithm,
         "frames": options.framing,
         "stage_operations": options.stage_operations,

@@ -25,6 +25,25 @@ REPO = Path(__file__).resolve().parent.parent
 ROBOTS = ("panda", "ur5")  # the first pair: every check runs on them
 STAGED = "panda_staged"  # Panda cut into stages of 1000 operations: the C checks run on it too
 FRAMES = ("world", "local")
+DATA = Path(__file__).resolve().parent / "data"
+#: MJCF files in MuJoCo's style that the twin and float tests build beside the examples: the
+#: walker (its root body has three joints; two feet, x,z each) and an arm with a ball joint.
+MJCF_BUILDS = {
+    "mjcf_walker": (RobotSpec(DATA / "mjcf_walker.xml", "sole_r", extra_tips=(("sole_l", ()),)),
+                    {"task": ("x", "z"), "extra_tasks": (("x", "z"),)}),
+    "mjcf_ball_arm": (RobotSpec(DATA / "mjcf_ball_arm.xml", "tool"), {}),
+}
+
+
+def mjcf_build(robot: str, **more) -> tuple[LoadedRobot, GenerationOptions]:
+    """An MJCF_BUILDS robot, loaded (its warnings, the walker's damping, are test_mjcf.py's), and
+    its options with ``more`` set."""
+    import warnings
+
+    spec, options = MJCF_BUILDS[robot]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_robot(spec), GenerationOptions(**options, **more)
 
 
 @dataclass(frozen=True)

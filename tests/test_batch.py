@@ -1,7 +1,8 @@
 """Batch twins (``--batch``): ``NAME_F_batch`` against ``NAME_F``.
 
 Every twin of Panda and UR5 (and of Panda cut into stages, UR5 in float with a payload,
-and Baxter's two grippers, several task frames) is compiled with gcc and clang under the
+Baxter's two grippers, several task frames, and two MJCF files: a walker whose root body
+has three joints, an arm with a ball joint) is compiled with gcc and clang under the
 strict flags in the builds of BUILDS and called on 51 robots (not a multiple of any lane
 width, so the last group is partial), a singular pose and refused dampings among them.
 Each robot's return code must be the scalar function's in the same library; its outputs
@@ -35,6 +36,8 @@ from osc_codegen.render import Package, generate_package
 from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
 from osc_codegen.split import split_function, stage_starts
 
+from helpers import MJCF_BUILDS, mjcf_build
+
 ROBOTS = ("panda", "ur5")
 COMPILERS = tuple(c for c in ("gcc", "clang") if shutil.which(c))
 #: The builds, by their flags beyond the strict set (NAME is the robot's prefix):
@@ -57,7 +60,8 @@ SEVERAL = "baxter_two_hands"
 JOBS = ([(robot, compiler, build) for robot in ROBOTS for compiler in COMPILERS for build in ("native", "avx2", "portable")]
         + [("panda", "gcc", "sse2"), ("panda", "clang", "exact"), ("panda", "clang", "wide"),
            ("ur5", "clang", "exact"), (STAGED, "clang", "exact"), (STAGED, "clang", "avx2"),
-           (FLOAT_PAYLOAD, "gcc", "avx2"), (FLOAT_PAYLOAD, "clang", "exact"), (SEVERAL, "clang", "native")])
+           (FLOAT_PAYLOAD, "gcc", "avx2"), (FLOAT_PAYLOAD, "clang", "exact"), (SEVERAL, "clang", "native"),
+           ("mjcf_walker", "clang", "exact"), ("mjcf_ball_arm", "gcc", "avx2"), ("mjcf_ball_arm", "clang", "exact")])
 VARIANTS = {STAGED: {"stage_operations": 1000}, FLOAT_PAYLOAD: {"real": "float", "payload": True}}
 COUNT = 51  # odd: a partial last group at every lane width
 SINGULAR = 5  # the robot at a singular pose (q = 0 straightens Panda's and UR5's wrists)
@@ -70,6 +74,7 @@ class Built:
     folder: Path
     libraries: dict[tuple[str, str], GeneratedLibrary]  # (compiler, build) → library
     paths: dict[tuple[str, str], Path]
+    rest: np.ndarray  # robot SINGULAR's q: zeros, a ball joint's quaternion the identity
 
 
 @pytest.fixture(scope="module")
@@ -78,14 +83,22 @@ def batch(tmp_path_factory) -> dict[str, Built]:
     JOBS, two at a time."""
     root = tmp_path_factory.mktemp("batch")
     packages = {}
-    for robot in (*ROBOTS, STAGED, FLOAT_PAYLOAD, SEVERAL):
-        example = EXAMPLES[robot] if robot in EXAMPLES else EXAMPLES[robot.split("_")[0]]
-        loaded = load_robot(example.spec())
+    rests = {}
+    for robot in (*ROBOTS, STAGED, FLOAT_PAYLOAD, SEVERAL, *MJCF_BUILDS):
         variant = VARIANTS.get(robot, {})
-        options = example.options(batch=True, **variant)
+        if robot in MJCF_BUILDS:  # MuJoCo-style files: a three-joint body, a ball joint
+            loaded, options = mjcf_build(robot, batch=True)
+        else:
+            example = EXAMPLES[robot] if robot in EXAMPLES else EXAMPLES[robot.split("_")[0]]
+            loaded = load_robot(example.spec())
+            options = example.options(batch=True, **variant)
         name = c_identifier(loaded.chain.name) + ("f" if variant.get("real") else "")
         packages[robot] = generate_package(loaded, options, name)
         write_folder(root / robot, packages[robot].files)
+        rests[robot] = np.zeros(loaded.chain.nq)
+        for i, link in enumerate(loaded.chain.links):
+            if link.kind == "ball" and link.ball_axis == 0:
+                rests[robot][loaded.chain.q_index(i) + 3] = 1.0
 
     def compile_one(job):
         robot, compiler, build = job
@@ -101,13 +114,13 @@ def batch(tmp_path_factory) -> dict[str, Built]:
     return {robot: Built(packages[robot], root / robot,
                          {(c, b): GeneratedLibrary(paths[(r, c, b)], packages[robot].manifest)
                           for r, c, b in JOBS if r == robot},
-                         {(c, b): paths[(r, c, b)] for r, c, b in JOBS if r == robot})
+                         {(c, b): paths[(r, c, b)] for r, c, b in JOBS if r == robot}, rests[robot])
             for robot in packages}
 
 
-def _inputs(entry: dict, count: int, seed: int) -> list[np.ndarray]:
-    """Random inputs for ``count`` robots, shaped ``(count, *shape)``; robot SINGULAR at q = 0
-    and the robots of BAD_DAMPING with a damping the damped functions refuse."""
+def _inputs(entry: dict, count: int, seed: int, rest: np.ndarray | None = None) -> list[np.ndarray]:
+    """Random inputs for ``count`` robots, shaped ``(count, *shape)``; robot SINGULAR at q =
+    ``rest`` (0) and the robots of BAD_DAMPING with a damping the damped functions refuse."""
     rng = np.random.default_rng(seed)
     values = []
     for a in entry["arguments"]:
@@ -126,7 +139,7 @@ def _inputs(entry: dict, count: int, seed: int) -> list[np.ndarray]:
         else:
             value = rng.uniform(-np.pi, np.pi, (count, *a["shape"]))
             if a["name"] == "q" and SINGULAR < count:
-                value[SINGULAR] = 0.0
+                value[SINGULAR] = 0.0 if rest is None else rest
         values.append(value)
     return values
 
@@ -163,7 +176,7 @@ def test_every_twin_agrees_with_its_scalar_function(batch, robot, compiler, buil
     manifest = built.package.manifest
     assert set(manifest["functions"]) == {spec.key for spec in FUNCTIONS}
     for seed, (key, entry) in enumerate(sorted(manifest["functions"].items())):
-        inputs = _inputs(entry, COUNT, seed)
+        inputs = _inputs(entry, COUNT, seed, built.rest)
         codes, outputs = library.call_batch(key, COUNT, *inputs)
         expected_codes = []
         for k in range(COUNT):
@@ -180,7 +193,7 @@ def test_every_twin_agrees_with_its_scalar_function(batch, robot, compiler, buil
                 assert error <= bound, f"{key}: {name} of robot {k} is {error:.3g} off, more than {bound:.3g}"
         assert codes.tolist() == expected_codes, key
         check = BY_KEY[key].check
-        if robot != SEVERAL:  # q = 0 is singular for Panda's and UR5's wrists
+        if robot not in (SEVERAL, *MJCF_BUILDS):  # q = 0 is singular for Panda's and UR5's wrists
             assert codes[SINGULAR] == (1 if check == "factor" else 0), key
         if check == "damped":
             assert all(codes[k] == 1 for k in BAD_DAMPING), key

@@ -1,7 +1,10 @@
 """``--real float``: single precision throughout, for microcontrollers.
 
 Its error against Pinocchio grows as cond(Ω)·ε_float: measured at most
-cond(Ω)·7e-8 on Panda and UR5 (500 poses); the bound checked is cond(Ω)·1e-6.
+cond(Ω)·7e-8 on Panda and UR5 (500 poses). Where Ω is well conditioned and M is not,
+M's conditioning takes over: the MJCF walker's μ is 4e-6 off at cond(Ω) = 2.7 and
+cond(M) = 820 (its root slides carry the whole mass). The bound checked is
+max(cond(Ω), cond(M))·1e-6.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from osc_codegen.render import generate_package
 from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
 from osc_codegen.verify import relative_error
 
-from helpers import ROBOTS
+from helpers import MJCF_BUILDS, ROBOTS, mjcf_build
 
 FLOAT_MATH = {"sinf", "cosf", "sqrtf", "sincosf"}
 
@@ -30,9 +33,12 @@ FLOAT_MATH = {"sinf", "cosf", "sqrtf", "sincosf"}
 def _float_build(robot: str, root: str):
     from pathlib import Path
 
-    example = EXAMPLES[robot]
-    loaded = load_robot(example.spec())
-    options = example.options(real="float")  # pivot threshold 1e-6
+    if robot in MJCF_BUILDS:  # MuJoCo-style files: a three-joint body, a ball joint
+        loaded, options = mjcf_build(robot, real="float")
+    else:
+        example = EXAMPLES[robot]
+        loaded = load_robot(example.spec())
+        options = example.options(real="float")  # pivot threshold 1e-6
     package = generate_package(loaded, options, robot)
     folder = Path(root) / f"{robot}_float"
     write_folder(folder, package.files)
@@ -60,7 +66,7 @@ def test_float_build_is_warning_clean_and_calls_only_float_math(float_root, robo
     assert f"int {robot}_lambda(const float *q, float *lambda);" in header and "double" not in header
 
 
-@pytest.mark.parametrize("robot", [*ROBOTS, "pr2_two_hands"])  # and several task frames
+@pytest.mark.parametrize("robot", [*ROBOTS, "pr2_two_hands", *MJCF_BUILDS])  # several frames, MJCF
 def test_float_error_grows_as_cond_times_float_epsilon(float_root, robot):
     _, lib, reference = _float_build(robot, float_root)
     rng = np.random.default_rng(17)
@@ -73,6 +79,7 @@ def test_float_error_grows_as_cond_times_float_epsilon(float_root, robot):
         rc, (lam, mu, p) = lib.call("dynamics", q, qd)
         if cond > 1e6:
             continue
+        cond = max(cond, np.linalg.cond(ref.mass_matrix))
         assert rc == 0
         error = max(relative_error(lam, ref.lambda_), relative_error(mu, ref.mu), relative_error(p, ref.p))
         assert error <= 1e-6 * cond, (cond, error)

@@ -219,6 +219,7 @@ WALKER = DATA / "mjcf_walker.xml"  # the same root, two legs, two feet
 HUMANOID = DATA / "mjcf_humanoid.xml"  # a free torso, 3 hinges per hip body, 2 in the waist, shoulders, ankles, wrists
 QUADRUPED = DATA / "mjcf_quadruped.xml"  # a free trunk, 2 hinges per hip body, 4 point feet
 SCENE = DATA / "mjcf_scene.xml"  # a free ball listed first, an object with 2 slides and a hinge, a 2-hinge body in an arm
+BALL_ARM = DATA / "mjcf_ball_arm.xml"  # a ball joint (off its body's origin, with armature) in an arm's chain
 
 #: Per file: the task frames and their tasks (a planar robot's x,z; a point foot's position).
 MULTI_JOINT = {
@@ -227,6 +228,8 @@ MULTI_JOINT = {
     "humanoid": (HUMANOID, tuple((tip, TASK_AXES) for tip in ("palm_r", "palm_l", "sole_r", "sole_l"))),
     "quadruped": (QUADRUPED, tuple((f"foot_{leg}", ("x", "y", "z")) for leg in ("fr", "fl", "rr", "rl"))),
     "scene": (SCENE, (("tool", TASK_AXES),)),
+    "ball_arm": (BALL_ARM, (("tool", TASK_AXES),)),
+    "ball_arm_two_tips": (BALL_ARM, (("tool", ("x", "y", "z")), ("fore", ("x", "y", "z")))),
 }
 
 
@@ -247,8 +250,8 @@ def test_a_humanoid_with_several_hinges_per_body_matches_mujoco(generator, frame
 
 
 @pytest.mark.parametrize("frame", ["world", "local"])
-@pytest.mark.parametrize("robot", ["hopper", "walker", "quadruped", "scene"])
-def test_mjcf_with_several_joints_in_one_body_matches_mujoco(generator, robot, frame):
+@pytest.mark.parametrize("robot", ["hopper", "walker", "quadruped", "scene", "ball_arm", "ball_arm_two_tips"])
+def test_mjcf_with_several_joints_in_one_body_or_a_ball_joint_matches_mujoco(generator, robot, frame):
     import mujoco
 
     g = _multi_joint(generator, robot, frame)
@@ -314,10 +317,10 @@ def test_a_free_or_ball_joint_locked_with_a_value_is_refused_by_name(capsys, tmp
     assert not (tmp_path / "o").exists()
 
 
-def test_a_ball_joint_that_would_move_is_refused_with_the_lock_that_works(capsys, tmp_path):
-    code = main([str(SCENE), "--tip", "tool", "--free-branches", "--out", str(tmp_path / "o")])
-    err = capsys.readouterr().err
-    assert code == 1 and "'pendulum_ball'" in err and "spherical" in err and "--lock pendulum_ball " in err
+def test_free_branches_move_an_off_chain_ball_joint(generator):
+    g = generator.spec(RobotSpec(SCENE, "tool", free_branches=True), "world", "mjcf_scene_all_free", optimisation="-O1")
+    assert "pendulum_ball" in g.robot.chain.joints and (g.library.nq, g.library.nv) == (13, 12)
+    _against_mujoco(g, samples=100)
 
 
 def test_task_frames_on_two_free_bodies_are_refused(capsys, tmp_path):
@@ -352,10 +355,10 @@ def test_a_task_too_large_for_the_chain_is_answered_with_one_that_fits(capsys, t
         in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("robot", ["humanoid", "scene"])
+@pytest.mark.parametrize("robot", ["humanoid", "scene", "ball_arm"])
 def test_the_law_through_from_and_to_mujoco_gives_mujoco_the_commanded_accelerations(generator, robot):
     """A floating base, locked joints and free bodies beside the robot: MuJoCo, driven by
-    ``to_mujoco(osc(*from_mujoco(qpos, qvel), a_des), q)`` with contacts off, accelerates
+    ``to_mujoco(osc(*from_mujoco(qpos, qvel), a_des), q)`` with contacts and limits off, accelerates
     the task frames as commanded."""
     import mujoco
 
@@ -366,7 +369,7 @@ def test_the_law_through_from_and_to_mujoco_gives_mujoco_the_commanded_accelerat
     path, tips = MULTI_JOINT[robot]
     law = Robot(g.library)
     m = mujoco.MjModel.from_xml_path(str(path))
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT  # contacts, and limits (the ball's cone)
     d = mujoco.MjData(m)
     manifest = g.package.manifest
     state = MujocoReference(g.robot, GenerationOptions(frame="world", task=tuple(manifest["task"])))
@@ -416,3 +419,35 @@ def test_the_mujoco_loop_example_tracks_its_figure_eight(tmp_path):
     result = example.run(SCENE, "tool", example.START, 1.0, tmp_path)
     assert result.rms_position_error < 1e-4 and result.rms_orientation_error < 1e-4, \
         (result.rms_position_error, result.rms_orientation_error)
+
+
+def test_a_ball_joint_is_three_links_whose_rates_are_the_childs_angular_velocity(generator):
+    g = _multi_joint(generator, "ball_arm", "world")
+    chain = g.robot.chain
+    assert chain.joints == ("yaw", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
+    assert [(link.joint, link.ball_axis) for link in chain.links if link.kind == "ball"] == \
+        [("shoulder", 0), ("shoulder", 1), ("shoulder", 2)]
+    assert (g.library.nq, g.library.nv) == (8, 7) and g.package.manifest["joint_kinds"][1] == "ball"
+    assert [link.armature for link in chain.links[1:4]] == [0.05, 0.05, 0.05]  # MuJoCo's, on each of its DOFs
+
+
+def test_a_ball_joints_quaternion_of_any_norm_stands_for_its_normalisation(generator):
+    g = _multi_joint(generator, "ball_arm", "world")
+    rng = np.random.default_rng(8)
+    q, qd = g.reference.random_configuration(rng), rng.uniform(-1.0, 1.0, g.library.nv)
+    scaled = q.copy()
+    scaled[1:5] *= 3.7
+    for key in ("dynamics", "pose", "jacobian", "bias_acceleration"):
+        inputs = (q, qd) if key in ("dynamics", "bias_acceleration") else (q,)
+        inputs_scaled = (scaled, qd) if key in ("dynamics", "bias_acceleration") else (scaled,)
+        (_, a), (_, b) = g.library.call(key, *inputs), g.library.call(key, *inputs_scaled)
+        for x, y in zip(a, b):
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("variant", ["naive", "payload"])
+def test_a_ball_joint_in_the_naive_route_and_with_a_payload_matches_pinocchio(generator, variant):
+    options = {"algorithm": "naive"} if variant == "naive" else {"payload": True}
+    g = generator.spec(RobotSpec(BALL_ARM, "tool"), "local", f"mjcf_ball_arm_{variant}", optimisation="-O1",
+                       **options)
+    assert_matches_pinocchio(g, 100, 0)
