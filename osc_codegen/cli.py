@@ -152,7 +152,7 @@ def _run(args: argparse.Namespace) -> int:
     name = args.name if args.name is not None else c_identifier(robot.chain.name)
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise UsageError(f"--name '{name}' is not a C identifier")
-    with progress.stage(f"tracing the recursions ({robot.chain.n} bodies)"):
+    with progress.stage(f"tracing the recursions ({len(robot.chain.joints)} joints)"):
         built = build_functions(robot.chain, options, name)
     with progress.stage("checking the functions against the reference"):
         accuracy = check_at_generation(robot, built, options, args.allow_inaccurate)

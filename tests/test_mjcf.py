@@ -242,7 +242,8 @@ def _multi_joint(generator, robot: str, frame: str):
                               extra_tasks=tuple(task for _, task in tips[1:]))
 
 
-@pytest.mark.parametrize("frame", ["world", pytest.param("local", marks=pytest.mark.full)])
+@pytest.mark.full  # 30 DOF, four 6-D frames: three minutes to generate and compile on two cores
+@pytest.mark.parametrize("frame", ["world", "local"])
 def test_a_humanoid_with_several_hinges_per_body_matches_mujoco(generator, frame):
     g = _multi_joint(generator, "humanoid", frame)
     assert (g.library.nq, g.library.nv) == (31, 30)
@@ -355,7 +356,7 @@ def test_a_task_too_large_for_the_chain_is_answered_with_one_that_fits(capsys, t
         in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("robot", ["humanoid", "scene", "ball_arm"])
+@pytest.mark.parametrize("robot", ["quadruped", "scene", "ball_arm", pytest.param("humanoid", marks=pytest.mark.full)])
 def test_the_law_through_from_and_to_mujoco_gives_mujoco_the_commanded_accelerations(generator, robot):
     """A floating base, locked joints and free bodies beside the robot: MuJoCo, driven by
     ``to_mujoco(osc(*from_mujoco(qpos, qvel), a_des), q)`` with contacts and limits off, accelerates
