@@ -250,8 +250,15 @@ def test_a_humanoid_with_several_hinges_per_body_matches_mujoco(generator, frame
     _against_mujoco(g)
 
 
-@pytest.mark.parametrize("frame", ["world", "local"])
-@pytest.mark.parametrize("robot", ["hopper", "walker", "quadruped", "scene", "ball_arm", "ball_arm_two_tips"])
+#: Both frames of every file; the walker's and quadruped's local frames (half a minute of the
+#: default suite on two cores) under -m full, the hopper's, scene's and ball arm's by default.
+MULTI_JOINT_CASES = [pytest.param(robot, frame, marks=pytest.mark.full) if frame == "local" and robot in
+                     ("walker", "quadruped") else (robot, frame)
+                     for robot in ("hopper", "walker", "quadruped", "scene", "ball_arm", "ball_arm_two_tips")
+                     for frame in ("world", "local")]
+
+
+@pytest.mark.parametrize("robot, frame", MULTI_JOINT_CASES)
 def test_mjcf_with_several_joints_in_one_body_or_a_ball_joint_matches_mujoco(generator, robot, frame):
     import mujoco
 
