@@ -23,6 +23,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import common  # benchmarks/common.py, beside this file
 import numpy as np
 
 from osc_codegen.catalog import GenerationOptions
@@ -31,8 +32,6 @@ from osc_codegen.model import load_robot
 from osc_codegen.output import write_folder
 from osc_codegen.reference import Reference
 from osc_codegen.render import generate_package
-
-import run as common
 
 #: (package name, example, real type)
 PACKAGES = (("panda", "panda", "double"), ("ur5", "ur5", "double"), ("kinova", "kinova", "double"),
@@ -320,9 +319,9 @@ def _pinocchio(out: Path) -> list[dict]:
         q = [reference.random_configuration(rng) for _ in range(common.INPUTS)]
         qd = [rng.uniform(-2, 2, loaded.chain.n) for _ in range(common.INPUTS)]
         models.append(common.model_source(robot, loaded.reference, loaded.reference_frame))
-        blocks.append(PIN_BLOCK % {"robot": robot, "nv": loaded.chain.n, "inputs": common.INPUTS, "q": common._numbers(q),
-                                   "qpin": common._numbers(reference.pinocchio_q(x) for x in q),
-                                   "qd": common._numbers(qd)})
+        blocks.append(PIN_BLOCK % {"robot": robot, "nv": loaded.chain.n, "inputs": common.INPUTS, "q": common.numbers(q),
+                                   "qpin": common.numbers(reference.pinocchio_q(x) for x in q),
+                                   "qd": common.numbers(qd)})
     main = "int main() {\n" + "".join(f"  bench_{r}();\n" for r in robots) + "  return 0;\n}\n"
     program = common.PROGRAM_HEAD % {"includes": ""} + "\n".join(models) + "\n".join(blocks) + main
     out.mkdir(parents=True, exist_ok=True)
