@@ -167,6 +167,13 @@ def rotation_about(axis: Vector3, phi: float) -> Matrix3:
     return (r0, r1, r2)  # type: ignore[return-value]
 
 
+def quaternion_rotation(x: float, y: float, z: float, w: float) -> Matrix3:
+    """The rotation of the unit quaternion ``w + x i + y j + z k`` (Pinocchio's order x y z w)."""
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> Matrix3:
     """``R_z(yaw) R_y(pitch) R_x(roll)``, URDF's and Pinocchio's roll-pitch-yaw."""
     cr, sr, cp, sp, cy, sy = cos(roll), sin(roll), cos(pitch), sin(pitch), cos(yaw), sin(yaw)

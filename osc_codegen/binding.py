@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import arith
 from .catalog import BY_KEY, FUNCTIONS, FunctionSpec
 from .errors import OscError, UsageError
 from .runtime import BUILD_FLAGS, NATIVE_FLAGS, GeneratedLibrary, build_library, read_manifest
@@ -215,10 +216,8 @@ class Robot:
 
 def _rotation(quaternion_wxyz) -> np.ndarray:
     """The rotation of a quaternion in MuJoCo's order (w, x, y, z), normalised."""
-    w, x, y, z = np.asarray(quaternion_wxyz, dtype=np.float64) / np.linalg.norm(quaternion_wxyz)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    w, x, y, z = (float(v) for v in np.asarray(quaternion_wxyz, dtype=np.float64) / np.linalg.norm(quaternion_wxyz))
+    return np.array(arith.quaternion_rotation(x, y, z, w))
 
 
 def _method(spec: FunctionSpec):

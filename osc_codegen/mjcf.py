@@ -202,20 +202,20 @@ STATE_MAPS = {HINGE: "copy", SLIDE: "copy", BALL: "quaternion", FREE: "free"}
 _KINDS = {FREE: "free", BALL: "ball", SLIDE: "slide", HINGE: "hinge"}
 
 
-def state_layout(m, joints: tuple[str, ...]) -> dict:
+def state_layout(m, joints: tuple[tuple[str, int, int], ...]) -> dict:
     """The manifest's ``mujoco`` entry: MuJoCo's sizes and, per joint of the package's q (in
-    its order), its kind, MuJoCo's ``qposadr`` and ``dofadr``, where it starts in q and q̇, and
+    its order, with where it starts in q and q̇: ``joints``), its kind, MuJoCo's ``qposadr``
+    and ``dofadr``, where it starts in q and q̇, and
     its map: ``copy`` (a hinge, a slide), ``quaternion`` (a ball: MuJoCo's w x y z reordered
     x y z w, the angular velocity copied) or ``free`` (the position copied, the quaternion
     reordered, the linear velocity rotated from world to base axes)."""
     by_name = {joint_name_of(m, j): j for j in range(m.njnt)}
-    coordinates, q, v = [], 0, 0
-    for name in joints:
+    coordinates = []
+    for name, q, v in joints:
         j = by_name[name]
         kind = int(m.jnt_type[j])
         coordinates.append({"joint": name, "kind": _KINDS[kind], "qposadr": int(m.jnt_qposadr[j]),
                             "dofadr": int(m.jnt_dofadr[j]), "q": q, "v": v, "map": STATE_MAPS[kind]})
-        q, v = q + {FREE: 7, BALL: 4}.get(kind, 1), v + dofs(kind)
     return {"nq": int(m.nq), "nv": int(m.nv), "coordinates": coordinates}
 
 

@@ -222,14 +222,19 @@ class Chain:
         return self.n + self.v_offset
 
     @property
+    def joint_links(self) -> tuple[Link, ...]:
+        """One link per moving joint, in q's order: the links with coordinates (a ball joint's first of three)."""
+        return tuple(link for link in self.links if link.coordinates)
+
+    @property
     def joints(self) -> tuple[str, ...]:
         """The moving joints in q's order, each once (a ball joint has three links)."""
-        return tuple(link.joint for link in self.links if link.kind != "ball" or link.ball_axis == 0)
+        return tuple(link.joint for link in self.joint_links)
 
     @property
     def joint_kinds(self) -> tuple[str, ...]:
         """Each of ``joints``' kind."""
-        return tuple(link.kind for link in self.links if link.kind != "ball" or link.ball_axis == 0)
+        return tuple(link.kind for link in self.joint_links)
 
 
 #: The residue rule: an entry of a constant placement, centre of mass or rotational inertia
@@ -307,7 +312,8 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     validate.check_structure(root, spec.urdf)
     coupled = validate.coupled_joints(root)
     mjcf = validate.is_mjcf(root)
-    model, compiled = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf)
+    parser_text = validate.parser_text(text, root, spec.urdf)
+    model, compiled = _read_model(parser_text, spec.urdf, root, mjcf)
     gravity, gravity_source = _gravity(spec, compiled)
     rest = dict(compiled.rest) if compiled is not None else {}
     tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
@@ -319,8 +325,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         # A free joint the file does not have: MuJoCo's model of the file is then not this robot.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once, on the first reading
-            model, again = _read_model(validate.parser_text(text, root, spec.urdf), spec.urdf, root, mjcf,
-                                       free_flyer=True)
+            model, again = _read_model(parser_text, spec.urdf, root, mjcf, free_flyer=True)
             tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
         compiled = None
         rest = dict(again.rest) if again is not None else {}
@@ -414,10 +419,11 @@ def _free_roots(model) -> list[int]:
 def _floating_base_of(model, tip_frames: list[int], spec: RobotSpec) -> int:
     """The floating base: the free root that carries the task frames (0 where none does).
     A scene's other free bodies are welded where the file puts them (_welded)."""
+    roots = _free_roots(model)
     bases = []
     for f in tip_frames:
         support = model.supports[model.frames[f].parentJoint].tolist()
-        bases.append(next((j for j in _free_roots(model) if j in support), 0))
+        bases.append(next((j for j in roots if j in support), 0))
     if len(set(bases)) > 1:
         which = ", ".join(f"'{name}' on " + (f"'{model.names[b]}'" if b else "the fixed world")
                           for (name, _), b in zip(spec.tips, bases))
@@ -433,7 +439,8 @@ def _welded(model, base_id: int) -> set[int]:
     below = {j: set(model.supports[j].tolist()) for j in range(1, model.njoints)}
     if base_id:
         return {j for j in below if base_id not in below[j]}
-    return {j for j in below if any(r in below[j] for r in _free_roots(model))}
+    roots = _free_roots(model)
+    return {j for j in below if any(r in below[j] for r in roots)}
 
 
 def list_frames(urdf: Path) -> list[str]:
@@ -835,19 +842,12 @@ def _is_ball(reduced, j: int) -> bool:
     return reduced.joints[j].shortname() == BALL_JOINT
 
 
-#: A ball joint's links turn about the child's x, then y, then z: each link's internal frame
-#: is the child's turned so that its axis is z (axis_alignment of e_x, e_y; e_z's is the identity).
-BALL_ALIGNMENTS = (((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
-                    ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)),
-                    arith.IDENTITY)
-
-
 def _ball_link(reduced, j: int, axis: int, parent_alignment: Matrix3, bodies, snap_tolerance: float,
                residues: bool) -> tuple[Link, Matrix3]:
     """Link ``axis`` of ball joint j and its internal frame's turn from the child's frame. All
     three sit at the joint's centre and coincide with the child's frame turned by the
     quaternion: the first carries the joint's placement (its motion, the quaternion's turn, is
-    recursions.joint_transform's), the next two a constant turn from the link before; only the
+    recursions.ball_transform's), the next two a constant turn from the link before; only the
     last carries the child's body. Their rates are the child's angular velocity in its own axes."""
     alignment = BALL_ALIGNMENTS[axis]
     if axis == 0:
@@ -1006,3 +1006,8 @@ def _signed_axis_rotation(k: int, sign: float) -> Matrix3:
     z = arith.scale(sign, arith.IDENTITY[k])
     x = arith.IDENTITY[(k + 1) % 3]
     return arith.column_stack(x, arith.cross(z, x), z)
+
+
+#: A ball joint's links turn about the child's x, then y, then z: each link's internal frame
+#: is the child's turned so that its axis is z (signed permutations; e_z's is the identity).
+BALL_ALIGNMENTS = tuple(axis_alignment(axis) for axis in arith.IDENTITY)

@@ -87,7 +87,7 @@ class Reference:
         self.floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
         self._layout = self._coordinates(joint_order)
         #: The size of osc-codegen's q: Pinocchio's, less a continuous joint's second coordinate.
-        self.nq = sum(model.joints[j].nq if model.joints[j].nq in (4, 7) else 1 for j in self._layout)
+        self.nq = sum(_width(model.joints[j]) for j in self._layout)
         # perm[k]: Pinocchio's velocity index of osc-codegen's velocity k
         self.perm = np.empty(model.nv, dtype=int)
         for j, (_, iv) in self._layout.items():
@@ -105,17 +105,21 @@ class Reference:
         for j in ids:
             layout[j] = (iq, iv)
             joint = model.joints[j]
-            iq, iv = iq + (joint.nq if joint.nq == 4 else 1), iv + joint.nv  # a ball's quaternion, else one
+            iq, iv = iq + _width(joint), iv + joint.nv
         return layout
 
     @staticmethod
     def of(robot, options, precise: bool = False) -> "Reference":
         """The reference for a :class:`~osc_codegen.model.LoadedRobot` generated with ``options``."""
+        return Reference(*Reference.arguments(robot, options), precise)
+
+    @staticmethod
+    def arguments(robot, options) -> tuple:
+        """The constructor's model, task frame(s), frame, rows and joint order for ``robot``."""
         if robot.reference_frames:
-            return Reference(robot.reference, robot.reference_frames, options.frame, options.rows_per_tip,
-                             robot.chain.joints, precise)
-        return Reference(robot.reference, robot.reference_frame, options.frame, options.task_indices,
-                         robot.chain.joints, precise)
+            return (robot.reference, robot.reference_frames, options.frame, options.rows_per_tip,
+                    robot.chain.joints)
+        return robot.reference, robot.reference_frame, options.frame, options.task_indices, robot.chain.joints
 
     def pinocchio_q(self, q: np.ndarray) -> np.ndarray:
         """osc-codegen's q (one coordinate per joint, a floating base's 7 first) →
@@ -123,7 +127,7 @@ class Reference:
         out = np.empty(self.model.nq)
         for j, (iq, _) in self._layout.items():
             joint = self.model.joints[j]
-            if joint.nq in (4, 7):  # a ball joint's quaternion, a free-flyer's pose: Pinocchio's order
+            if _width(joint) > 1:  # a ball joint's quaternion, a free-flyer's pose: Pinocchio's order
                 out[joint.idx_q:joint.idx_q + joint.nq] = q[iq:iq + joint.nq]
             elif joint.nq == 2:  # libm's, as the traced and compiled functions' (numpy's dispatch on the CPU)
                 out[joint.idx_q], out[joint.idx_q + 1] = math.cos(q[iq]), math.sin(q[iq])
@@ -208,7 +212,7 @@ class Reference:
         mass = rng.uniform(0.5, 3.0)
         a, b, c = (float(v) for v in rng.uniform(0.02, 0.15, 3))
         principal = tuple(mass / 12.0 * v for v in (b * b + c * c, a * a + c * c, a * a + b * b))
-        R = _rotation(unit(rng.normal(size=4)))
+        R = arith.quaternion_rotation(*(float(v) for v in unit(rng.normal(size=4))))
         diagonal = arith.matrix([[principal[i] if i == j else 0.0 for j in range(3)] for i in range(3)])
         I = arith.congruence(arith.transpose(R), diagonal)  # R diag Rᵀ
         return np.array([mass, *rng.uniform(-0.1, 0.1, 3), I[0][0], I[0][1], I[0][2], I[1][1], I[1][2], I[2][2]])
@@ -246,12 +250,10 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / math.sqrt(math.fsum(v * v))
 
 
-def _rotation(quaternion: np.ndarray) -> arith.Matrix3:
-    """The rotation of a unit quaternion ``(x, y, z, w)``."""
-    x, y, z, w = (float(v) for v in quaternion)
-    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+def _width(joint) -> int:
+    """A Pinocchio joint's entries in osc-codegen's q: a free-flyer's pose (7) and a ball
+    joint's quaternion (4) as Pinocchio's, a continuous joint's one angle, others as Pinocchio's (1)."""
+    return joint.nq if joint.nq in (4, 7) else 1
 
 
 def assemble(J: np.ndarray, M: np.ndarray, bias_acceleration: np.ndarray, h: np.ndarray, g: np.ndarray,

@@ -30,12 +30,7 @@ class MujocoReference(Reference):
     def __init__(self, robot, options):
         import mujoco
 
-        if robot.reference_frames:
-            super().__init__(robot.reference, robot.reference_frames, options.frame, options.rows_per_tip,
-                             robot.chain.joints)
-        else:
-            super().__init__(robot.reference, robot.reference_frame, options.frame, options.task_indices,
-                             robot.chain.joints)
+        super().__init__(*Reference.arguments(robot, options))
         self._mj = mujoco
         self.m = robot.mujoco.mujoco_model
         self.path = robot.spec.urdf
@@ -108,17 +103,17 @@ class MujocoReference(Reference):
             return self._joint_space(q, qd)
 
     def _joint_space(self, q: np.ndarray, qd: np.ndarray):
-        mj, m, d, dofs = self._mj, self.m, self.d, self._dofs
+        mj, m, d, moving = self._mj, self.m, self.d, self._dofs
         qpos, qvel, T, Tdot_qd = self._state(q, qd)
         d.qpos[:], d.qvel[:] = qpos, 0.0
         mj.mj_forward(m, d)
-        g = T.T @ d.qfrc_bias[dofs]
+        g = T.T @ d.qfrc_bias[moving]
         d.qvel[:] = qvel
         mj.mj_forward(m, d)
         full = np.zeros((m.nv, m.nv))
         mj.mj_fullM(m, d, full)
-        M_mj = full[np.ix_(dofs, dofs)]
-        h = T.T @ (d.qfrc_bias[dofs] + M_mj @ Tdot_qd)
+        M_mj = full[np.ix_(moving, moving)]
+        h = T.T @ (d.qfrc_bias[moving] + M_mj @ Tdot_qd)
         Js, biases, positions, rotations = [], [], [], []
         for point, rows in zip(self._points, self.rows_per_frame):
             J, bias, frame_R, frame_p = self._task_rows(point, qd, T, Tdot_qd)
@@ -134,12 +129,12 @@ class MujocoReference(Reference):
     def _task_rows(self, point, qd: np.ndarray, T: np.ndarray, Tdot_qd: np.ndarray):
         """One task frame's 6 × nv Jacobian and bias acceleration J̇ q̇ in the task frame, and
         its rotation and origin, after mj_forward."""
-        mj, m, d, dofs = self._mj, self.m, self.d, self._dofs
+        mj, m, d, moving = self._mj, self.m, self.d, self._dofs
         frame_R, frame_p = self._frame(point)
         jacp, jacr, dotp, dotr = (np.zeros((3, m.nv)) for _ in range(4))
         mj.mj_jac(m, d, jacp, jacr, frame_p, point[1])
         mj.mj_jacDot(m, d, dotp, dotr, frame_p, point[1])
-        J_mj, Jdot_mj = np.vstack([jacp, jacr])[:, dofs], np.vstack([dotp, dotr])[:, dofs]
+        J_mj, Jdot_mj = np.vstack([jacp, jacr])[:, moving], np.vstack([dotp, dotr])[:, moving]
         J = J_mj @ T
         bias = Jdot_mj @ (T @ qd) + J_mj @ Tdot_qd
         if not self.world:  # the task frame's own axes: J = R̂ᵀ J_w, and d/dt(R̂ᵀ) J_w q̇ = −R̂ᵀ (ω × ·)

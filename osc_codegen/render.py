@@ -333,8 +333,10 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
 def _mujoco_layout(robot: LoadedRobot) -> dict:
     """MuJoCo's state beside the package's q and q̇ (mjcf.state_layout): the base first."""
     chain = robot.chain
-    base = (chain.base.joint,) if chain.base is not None else ()
-    return state_layout(robot.mujoco.mujoco_model, base + chain.joints)
+    base = ((chain.base.joint, 0, 0),) if chain.base is not None else ()
+    joints = tuple((link.joint, chain.q_index(i), chain.v_offset + i) for i, link in enumerate(chain.links)
+                   if link.coordinates)
+    return state_layout(robot.mujoco.mujoco_model, base + joints)
 
 
 def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options: GenerationOptions, name: str,
