@@ -377,14 +377,14 @@ def _tree_cases(urdf: Path, floating: bool):
 
 def _dense_factor_operations(m: int) -> int:
     """The operations of the LDLᵀ factor and Λ = Ω⁻¹ of a dense symmetric m × m matrix, as
-    the generated code forms them (recursions.cholesky, recursions.inverse)."""
+    the generated code forms them (linalg.cholesky, linalg.inverse)."""
     import casadi as ca
 
-    from osc_codegen import recursions as rec
+    from osc_codegen import linalg, operations
 
     W = ca.SX.sym("w", m, m)
     W = ca.triu(W) + ca.triu(W, False).T
-    return rec.expression_operations(rec.inverse(rec.cholesky(W)))
+    return operations.expression_operations(linalg.inverse(linalg.cholesky(W)))
 
 
 def _count_row(robot: str, loaded, options, tips) -> dict:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import casadi as ca
 
-from . import recursions as rec
+from . import operations
 from .catalog import FACTOR_OUTPUTS, FunctionSpec, GenerationOptions, casadi_name
 from .errors import ModelError
 from .frames import reframe
@@ -111,6 +111,6 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
             names,
             {"cse": True},
         )
-        built.append(BuiltFunction(spec, function, rec.count_operations(function), framing,
+        built.append(BuiltFunction(spec, function, operations.count_operations(function), framing,
                                    traced.columns if spec.uses_compliance else None))
     return tuple(built)

@@ -847,7 +847,7 @@ def _ball_link(reduced, j: int, axis: int, parent_alignment: Matrix3, bodies, sn
     """Link ``axis`` of ball joint j and its internal frame's turn from the child's frame. All
     three sit at the joint's centre and coincide with the child's frame turned by the
     quaternion: the first carries the joint's placement (its motion, the quaternion's turn, is
-    recursions.ball_transform's), the next two a constant turn from the link before; only the
+    kinematics.ball_transform's), the next two a constant turn from the link before; only the
     last carries the child's body. Their rates are the child's angular velocity in its own axes."""
     alignment = BALL_ALIGNMENTS[axis]
     if axis == 0:

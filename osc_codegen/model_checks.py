@@ -9,6 +9,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from . import kinematics
 from . import recursions as rec
 from .catalog import TASK_AXES, GenerationOptions
 from .errors import ModelError
@@ -25,7 +26,7 @@ def check_dynamics(chain: Chain, options: GenerationOptions, samples: int = 8) -
     - the task's compliance Ω (the selected block, in the task frame) is regular at some
       pose, else a task direction cannot be moved by the joints and every call returns 1."""
     q = ca.SX.sym("q", chain.nq)
-    kin = rec.link_transforms(chain, q)
+    kin = kinematics.link_transforms(chain, q)
     art = rec.articulated_inertias(chain, kin)
     omega = _compliance(chain, kin, art, options)
     pivots = art.base.factor.pivots if art.base is not None else ca.SX(1.0)
@@ -85,7 +86,7 @@ def fitting_axes(chain: Chain, frame: str, views: "list[Chain] | None" = None) -
 
     views = views or [chain]
     q = ca.SX.sym("q", chain.nq)
-    jacobian = ca.Function("J", [q], [ca.vertcat(*[rec.task_jacobian(view, rec.link_transforms(view, q), frame,
+    jacobian = ca.Function("J", [q], [ca.vertcat(*[kinematics.task_jacobian(view, kinematics.link_transforms(view, q), frame,
                                                                       list(range(6))) for view in views])])
     rng = random.Random(0)
     values = [rng.uniform(-1.0, 1.0) for _ in range(chain.nq)]
@@ -108,18 +109,18 @@ def fitting_axes(chain: Chain, frame: str, views: "list[Chain] | None" = None) -
     return [[TASK_AXES[a] for a in sorted(c)] for c in chosen]
 
 
-def _compliance(chain: Chain, kin: rec.Kinematics, art: rec.ArticulatedBody, options: GenerationOptions) -> ca.SX:
+def _compliance(chain: Chain, kin: kinematics.Kinematics, art: rec.ArticulatedBody, options: GenerationOptions) -> ca.SX:
     """The task's Ω (the selected block, in the task frame); with several task frames the
     stacked one."""
     if not chain.tips:
-        R_tip = rec.tip_pose(chain, kin)[1] if options.frame == "world" else None
+        R_tip = kinematics.tip_pose(chain, kin)[1] if options.frame == "world" else None
         rows = options.task_indices
         return rec.task_compliance(rec.compliance_sweep(chain, kin, art), options.frame, R_tip)[rows, rows]
     tasks = []
     for k, rows in enumerate(options.rows_per_tip):
         view = chain.for_tip(k)
-        view_kin = rec.tip_kinematics(view, kin)
-        R_tip = rec.tip_pose(view, view_kin)[1] if options.frame == "world" else None
+        view_kin = kinematics.tip_kinematics(view, kin)
+        R_tip = kinematics.tip_pose(view, view_kin)[1] if options.frame == "world" else None
         tasks.append((tuple(view.path), rec.task_map(view_kin, options.frame, rows, R_tip)))
     return rec.stacked_compliance(chain, kin, art, tasks)
 

@@ -3,7 +3,8 @@
 Bodies are numbered from the base (1..n) as in Featherstone; the paper numbers
 them from the tip; docs/design.md, "Conventions and notation", maps one onto the other.
 Every function takes the :class:`~osc_codegen.model.Chain` and CasADi symbols
-and returns expressions; nothing else happens here.
+and returns expressions; nothing else happens here. The poses, velocities and Jacobians
+the sweeps read are kinematics.py's; the dense factors and solves, linalg.py's.
 
 Inside the sweeps spatial vectors are ``[angular; linear]`` in each body's
 internal frame (joint axis on ``z``, so ``S_i = [e_z; 0]`` and ``S_iᵀ x`` picks
@@ -17,109 +18,40 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from . import arith
-from .model import BALL_ALIGNMENTS, Chain, FloatingBase, Link, Placement
+from .kinematics import (
+    Kinematics,
+    base_velocity,
+    constant_transform,
+    frame_poses,
+    link_velocities,
+    motion_subspace,
+    subspace_index,
+)
+from .linalg import Cholesky, cholesky, forward_substitution, gram, inverse, solve
+from .model import Chain, Link
+from .operations import expression_operations
 from .spatial import (
     AnyTransform,
     Composite,
     Sym6,
     Transform,
-    Turn,
     Vec6,
-    axis_turn,
     compliance_congruence,
-    compose,
     constant_values,
-    cross_motion,
     inertia_congruence,
-    quaternion_rotation,
     rigid_body_inertia,
     rotate_sym6,
-    rotation_z_transpose,
     sym6,
     symmetric,
     transform_force,
     transform_force_back,
     transform_motion,
     transform_point_back,
-    unit_z_angular,
-    unit_z_linear,
     vec6,
     zero6,
 )
 
-
-def motion_subspace(link: Link) -> Vec6:
-    """``S_i``: internal frames put every joint axis on ``+z``, so ``S_i = [e_z; 0]`` for a
-    revolute joint and ``[0; e_z]`` for a prismatic one."""
-    return unit_z_linear() if link.prismatic else unit_z_angular()
-
-
-def subspace_index(link: Link) -> int:
-    """The entry of ``[angular; linear]`` that ``S_i`` picks: 2 (revolute) or 5 (prismatic)."""
-    return 5 if link.prismatic else 2
-
-def _constant_transform(placement: Placement) -> Transform:
-    """The Plücker transform for a Pinocchio placement ``(R, p)``: ``E = Rᵀ``, ``r = p``."""
-    R, p = placement.arrays()
-    return Transform(ca.SX(ca.DM(R.T)), ca.SX(ca.DM(p)), axis_turn(R.T))
-
-
-@dataclass(frozen=True)
-class Kinematics:
-    """``X_i = X_J(q_i) X_T,i`` (parent → body i), the tip transform, and the
-    rotation of the tip frame into root axes (only where the world frame needs it)."""
-
-    X: tuple[Composite, ...]
-    X_tip: Transform
-    base: Transform | None = None  # root → floating base, where there is one
-
-
-def link_transforms(chain: Chain, q: ca.SX, one=1.0) -> Kinematics:
-    """Base → tip: each body's transform from its parent, ``X_i = X_J(q_i) X_T,i``; each
-    sin and cos once. Where the constant part is sparse (a turn about one axis, a signed
-    permutation) the two factors are applied in turn, so that each keeps its zeros and the
-    joint's turn its structure; where it is dense they are multiplied out
-    (_dense_rotation). Chosen per body, this beat tracing every body one way or the other
-    and keeping the cheaper on every robot and random chain tried.
-    ``q`` is the whole coordinate vector (the floating base's 7 first, where there is
-    one); ``one`` as in articulated_inertias."""
-    X = []
-    for i, link in enumerate(chain.links):
-        fixed = _constant_transform(link.placement)
-        if link.kind == "ball" and link.ball_axis > 0:  # a constant turn from the ball's link before
-            X.append(Composite((fixed,)))
-            continue
-        k = chain.q_index(i)
-        joint = ball_transform(link, q[k:k + 4]) if link.kind == "ball" else joint_transform(link, q[k], one)
-        X.append(Composite((compose(joint, fixed),) if _dense_rotation(link.placement) else (fixed, joint)))
-    base = base_transform(chain.base, q[0:7]) if chain.base is not None else None
-    return Kinematics(tuple(X), _constant_transform(chain.tip_placement), base)
-
-
-def _dense_rotation(placement: Placement) -> bool:
-    """More non-zero entries than a turn about one axis has (5): then the joint's turn is
-    folded into the constant rotation (one dense symbolic rotation, instead of a dense
-    constant one and a turn in turn, which costs more: Baxter's URDF frames)."""
-    R, _ = placement.arrays()
-    return int(np.count_nonzero(R)) > 5
-
-
-def base_transform(base: FloatingBase, q: ca.SX) -> Transform:
-    """Root → floating base for ``q = [x y z qx qy qz qw]``: the pose ``(R(quat), p)`` after
-    the joint's constant placement (the identity, unless a URDF floating joint has an origin)."""
-    R = quaternion_rotation(q[3], q[4], q[5], q[6])
-    Rc, pc = base.placement.arrays()
-    R, p = ca.mtimes(ca.DM(Rc), R), ca.DM(pc) + ca.mtimes(ca.DM(Rc), q[0:3])
-    return Transform(R.T, p)
-
-
-def base_velocity(chain: Chain, qd: ca.SX | None) -> Vec6:
-    """The floating base's spatial velocity ``[ω; v]`` from ``q̇ = [v ω ...]`` (zero
-    where there is no base or no ``qd``)."""
-    if chain.base is None or qd is None:
-        return zero6()
-    return Vec6(qd[3:6], qd[0:3])
+# --- generalised forces: the floating base's wrench and the joints' torques -----------
 
 
 def base_force(tau: ca.SX | None) -> Vec6:
@@ -147,31 +79,7 @@ def generalized_forces(chain: Chain, joint_torques, base: Vec6 | None) -> ca.SX:
     return ca.vertcat(base.lin, base.ang, tau)
 
 
-def joint_transform(link: Link, q, one=1.0) -> Transform:
-    """``X_J(q)`` with the link's constant screw ``(R_z(θ), slide·e_z)`` (frames.reframe)
-    folded in: a rotation by ``q + θ`` about ``z`` (each sin and cos once) after the
-    shift, or a shift by ``q + slide`` along ``z`` after the turn."""
-    if link.prismatic:
-        E = ca.SX.eye(3) if link.theta == 0.0 else rotation_z_transpose(arith.cos(link.theta), arith.sin(link.theta))
-        return Transform(E, ca.vertcat(0, 0, q + link.slide if link.slide else q))
-    angle = q + link.theta if link.theta else q
-    c, s = ca.cos(angle), ca.sin(angle)
-    return Transform(rotation_z_transpose(c, s), ca.vertcat(0, 0, link.slide), Turn.of(2, c, s, one))
-
-
-def ball_transform(link: Link, q) -> Transform:
-    """A ball joint's motion, on its first link: the child turned by the quaternion
-    ``q = [x y z w]`` (any non-zero norm: quaternion_rotation divides by it), then the turn of
-    the link's internal frame, whose z is the child's x (model._ball_link). That turn is a
-    signed permutation, so ``E = A_xᵀ R(q)ᵀ`` only reorders R's entries."""
-    R = quaternion_rotation(q[0], q[1], q[2], q[3])
-    A = np.array(BALL_ALIGNMENTS[0])
-    rows = [int(np.flatnonzero(A[:, r])[0]) for r in range(3)]  # (Aᵀ Rᵀ) row r = Rᵀ row rows[r]
-    E = ca.vertcat(*[R[:, rows[r]].T for r in range(3)])
-    return Transform(E, ca.SX.zeros(3))
-
-
-# --- articulated inertias, eq. 37 (tip → base) ------------------------------
+# --- articulated inertias, eq. 37 (tip → base) ----------------------------------------
 
 
 @dataclass(frozen=True)
@@ -222,7 +130,6 @@ class FloatingBody:
         return sym6(inverse(self.factor))
 
 
-
 def body_inertias(chain: Chain, kin: Kinematics, payload: ca.SX | None = None) -> list[Sym6]:
     """Each body's spatial inertia ``I_i`` at its origin; with ``payload`` (see
     catalog.PAYLOAD_LAYOUT, in the tip frame) added to the last body through ``X_tipᵀ I X_tip``;
@@ -230,7 +137,7 @@ def body_inertias(chain: Chain, kin: Kinematics, payload: ca.SX | None = None) -
     inertias = [rigid_body_inertia(link.mass, link.com, link.inertia_com) for link in chain.links]
     if payload is None:
         return inertias
-    tips = [(tip.path[-1], _constant_transform(tip.placement)) for tip in chain.tips] if chain.tips \
+    tips = [(tip.path[-1], constant_transform(tip.placement)) for tip in chain.tips] if chain.tips \
         else [(chain.path[-1], kin.X_tip)]
     for k, (body, X_tip) in enumerate(tips):
         m, c, I = payload[10 * k], payload[10 * k + 1:10 * k + 4], payload[10 * k + 4:10 * k + 10]
@@ -279,7 +186,7 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
     return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), tuple(g), base)
 
 
-# --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) -----------
+# --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) ---------------------
 
 
 def project_compliance(W: Sym6, g: Vec6, D_inv, k: int) -> Sym6:
@@ -390,19 +297,15 @@ def cheapest_columns(chain: Chain, kin: Kinematics, art: ArticulatedBody) -> int
     return costs.index(min(costs))
 
 
-def expression_operations(expression: ca.SX) -> int:
-    """The arithmetic operations of an expression, counted as count_operations counts a
-    function's."""
-    return count_operations(ca.Function("count", ca.symvar(expression), [expression], {"cse": True}))
+def task_compliance(W_tip: Sym6, frame: str, R_tip: ca.SX | None) -> ca.SX:
+    """Ω in the task frame as a dense symmetric 6×6, ``[linear; angular]`` order."""
+    if frame == "world":
+        W_tip = rotate_sym6(R_tip, W_tip)
+    swapped = Sym6(W_tip.C, W_tip.B.T, W_tip.A)
+    return swapped.dense()
 
 
-def count_operations(function: ca.Function) -> int:
-    """Arithmetic operations: CasADi instructions other than inputs, outputs and constants."""
-    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
-    return sum(1 for k in range(function.n_instructions()) if function.instruction_id(k) not in skip)
-
-
-# --- several task frames: the stacked compliance (eqs. 57-61 on a tree) -------
+# --- several task frames: the stacked compliance (eqs. 57-61 on a tree) ---------------
 
 
 def task_map(kin: Kinematics, frame: str, rows: list[int], R_tip: ca.SX | None) -> ca.SX:
@@ -518,7 +421,7 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
                         for a in range(len(tasks))])
 
 
-# --- free tip acceleration, eqs. 62–68 and 69–72 ----------------------------
+# --- free tip acceleration, eqs. 62–68 and 69–72 --------------------------------------
 
 
 @dataclass(frozen=True)
@@ -528,30 +431,6 @@ class TipMotion:
 
     acceleration: Vec6
     velocity: Vec6
-
-
-def link_velocities(chain: Chain, kin: Kinematics, qd: ca.SX | None) -> tuple[list[Vec6], list[Vec6]]:
-    """Root → leaves: each body's spatial velocity ``v_i = X_i v_{λ(i)} + S_i q̇_i`` and its
-    velocity-product acceleration ``c_i = v_i × S_i q̇_i`` (zero where ``qd`` is None)."""
-    v: list[Vec6] = []
-    c: list[Vec6] = []
-    root = base_velocity(chain, qd)
-    before = zero6()  # in a ball joint's links: the velocity its parent gives the child, in the link's axes
-    for i in range(chain.n):
-        parent, link = chain.parent(i), chain.links[i]
-        vJ = motion_subspace(link).scaled(qd[chain.v_offset + i]) if qd is not None else zero6()
-        carried = transform_motion(kin.X[i], v[parent] if parent >= 0 else root)
-        v_i = carried + vJ
-        v.append(v_i)
-        if link.kind != "ball":
-            c.append(cross_motion(v_i, vJ))
-            continue
-        # A ball joint's rate is the child's angular velocity ω, whose axes do not move with
-        # it: c = v_child × S ω = v_before × S ω. Its three links, each c_k = v_k × S_k ω_k,
-        # would add the cross terms (S_a ω_a) × (S_b ω_b) of three hinges (docs/design.md).
-        before = carried if link.ball_axis == 0 else transform_motion(kin.X[i], before)
-        c.append(cross_motion(before, vJ))
-    return v, c
 
 
 def free_tip_acceleration(
@@ -623,32 +502,6 @@ def bias_tip_acceleration(chain: Chain, kin: Kinematics, qd: ca.SX) -> TipMotion
     return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, v[chain.path[-1]]))
 
 
-def frame_poses(chain: Chain, kin: Kinematics) -> list[tuple[ca.SX, ca.SX]]:
-    """Root → tip along the path: ``(⁰p, ⁰R)`` of every body frame and, last, of the tip
-    frame (from the floating base's pose, where there is one)."""
-    R, p = ca.SX.eye(3), ca.SX.zeros(3)
-    if kin.base is not None:
-        R, p = kin.base.E.T, kin.base.r
-    poses = []
-    for X in tuple(kin.X[i] for i in chain.path) + (kin.X_tip,):
-        for step in (X.factors if isinstance(X, Composite) else (X,)):
-            p = p + ca.mtimes(R, step.r)
-            R = ca.mtimes(R, step.E.T)
-        poses.append((p, R))
-    return poses
-
-
-def tip_kinematics(chain: Chain, kin: Kinematics) -> Kinematics:
-    """``kin`` with the tip transform of ``chain``'s tip (one of several: Chain.for_tip)."""
-    return replace(kin, X_tip=_constant_transform(chain.tip_placement))
-
-
-def at_tip_point(kin: Kinematics) -> Kinematics:
-    """The same kinematics with a tip frame at the tip point in the last body's axes
-    (``X_tip`` without its rotation), for quantities that are rotated to the root anyway."""
-    return replace(kin, X_tip=Transform(ca.SX.eye(3), kin.X_tip.r))
-
-
 @dataclass(frozen=True)
 class BeforeLastTurn:
     """The sweeps of a world-frame task ended in the last body's axes before its joint's
@@ -692,66 +545,6 @@ def before_last_turn(chain: Chain, kin: Kinematics) -> BeforeLastTurn | None:
     return BeforeLastTurn(before_kin, frame_poses(chain, before_kin)[-2][1], joint.E, last)
 
 
-def tip_pose(chain: Chain, kin: Kinematics) -> tuple[ca.SX, ca.SX]:
-    """``(⁰p_tip, ⁰R_tip)``: the tip's position and axes in the root frame (base → tip)."""
-    return frame_poses(chain, kin)[-1]
-
-
-def task_jacobian(chain: Chain, kin: Kinematics, frame: str, rows: list[int]) -> ca.SX:
-    """J by forward kinematics, ``[linear; angular]``: in root axes, column i is
-    ``[z_i × (p_tip − p_i); z_i]`` for a revolute joint and ``[z_i; 0]`` for a prismatic
-    one (body i's ``z`` axis is its joint axis and its origin lies on it), zero off the
-    path; a floating base's six columns are ``[R_b; 0]`` (its linear velocity in its
-    axes) and ``[−(p_tip − p_b)× R_b; R_b]`` (its angular velocity). The local frame
-    rotates it into the tip's axes. The selected rows."""
-    poses = frame_poses(chain, kin)
-    p_tip, R_tip = poses[-1]
-    columns = [ca.SX.zeros(6)] * chain.n
-    for i, (p, R) in zip(chain.path, poses[:-1]):
-        z = R[:, 2]
-        columns[i] = ca.vertcat(z, ca.SX.zeros(3)) if chain.links[i].prismatic \
-            else ca.vertcat(ca.cross(z, p_tip - p), z)
-    if kin.base is not None:
-        R_b = kin.base.E.T
-        base_columns = [ca.vertcat(R_b, ca.SX.zeros(3, 3)),
-                        ca.vertcat(-ca.mtimes(ca.skew(p_tip - kin.base.r), R_b), R_b)]
-        columns = base_columns + columns
-    J = ca.horzcat(*columns)
-    if frame == "local":
-        J = ca.vertcat(ca.mtimes(R_tip.T, J[0:3, :]), ca.mtimes(R_tip.T, J[3:6, :]))
-    return J[rows, :]
-
-
-def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -> ca.SX:
-    """``g(q)``, the generalized forces that hold the robot still against gravity: the
-    recursive Newton–Euler sweeps at ``q̇ = q̈ = 0`` with ``a_0 = −g`` (a floating base
-    held still too)."""
-    g = ca.SX(ca.DM(chain.gravity))
-    root = Vec6(ca.SX.zeros(3), -g)
-    base = None
-    if kin.base is not None:
-        root = transform_motion(kin.base, root)
-        base = base_inertia(chain).apply(root)
-    a: list[Vec6] = []
-    forces = []
-    for i in range(chain.n):
-        parent = chain.parent(i)
-        a.append(transform_motion(kin.X[i], a[parent] if parent >= 0 else root))
-        forces.append(inertias[i].apply(a[i]))
-    return torques_of_body_forces(chain, kin, forces, base)
-
-
-def torques_of_body_forces(chain: Chain, kin: Kinematics, forces: list[Vec6], base: Vec6 | None = None) -> ca.SX:
-    """Newton–Euler's leaves → root sweep: ``τ_i = S_iᵀ f_i`` with ``f_{λ(i)} += X_iᵀ f_i``;
-    a floating base's wrench ``base`` collects what reaches the root."""
-    forces = list(forces)
-    tau = [ca.SX(0)] * chain.n
-    for i in reversed(range(chain.n)):
-        tau[i] = motion_subspace(chain.links[i]).dot(forces[i])
-        base = add_to_parent(chain, forces, base, i, transform_force_back(kin.X[i], forces[i]))
-    return generalized_forces(chain, tau, base)
-
-
 def classical_acceleration(motion: TipMotion) -> ca.SX:
     """``[p̈; ω̇]`` of the tip point in tip coordinates, ``[linear; angular]``: the
     classical linear acceleration ``a + ω × v``."""
@@ -772,112 +565,7 @@ def task_acceleration(motion: TipMotion, frame: str, R_tip: ca.SX | None) -> ca.
     return ca.vertcat(ca.mtimes(R_tip, classical[0:3]), ca.mtimes(R_tip, classical[3:6]))
 
 
-def task_compliance(W_tip: Sym6, frame: str, R_tip: ca.SX | None) -> ca.SX:
-    """Ω in the task frame as a dense symmetric 6×6, ``[linear; angular]`` order."""
-    if frame == "world":
-        W_tip = rotate_sym6(R_tip, W_tip)
-    swapped = Sym6(W_tip.C, W_tip.B.T, W_tip.A)
-    return swapped.dense()
-
-
-# --- the 6×6 factorisation, the paper's flat cost (eqs. 12, 65) ---------------
-
-
-@dataclass(frozen=True)
-class Cholesky:
-    """The square-root-free Cholesky factor ``Ω = L D Lᵀ`` (``L`` unit lower triangular):
-    no square root on the critical path, and no scaling in the triangular solves (faster
-    and fewer operations than ``L Lᵀ``: docs/operation-counts.md).
-    ``pivots`` are ``D``'s entries, the values ``L Lᵀ`` takes square roots of (for the
-    check); ``inv_diag`` their reciprocals."""
-
-    L: ca.SX
-    inv_diag: tuple[ca.SX, ...]
-    pivots: ca.SX
-
-
-def branch_free_max(a, b):
-    """``max(a, b) = (a + b + |a − b|) / 2`` with ``|x| = sqrt(x²)``, exact in IEEE
-    arithmetic short of under- or overflow: no branch, and no libm call but ``sqrt``."""
-    return 0.5 * (a + b + ca.sqrt((a - b) * (a - b)))
-
-
-def cholesky(W: ca.SX, min_pivot=None, one=1.0) -> Cholesky:
-    """``L D Lᵀ`` factor of a symmetric positive definite matrix; one reciprocal per pivot.
-
-    ``min_pivot`` (for ``Ω + d·1`` with ``d > 0``): every pivot of that matrix is at
-    least ``d`` in exact arithmetic, so raising a pivot that rounding left below ``d``
-    back to ``d`` changes nothing but keeps the factor finite at singular poses."""
-
-    m = W.shape[0]
-    L = ca.SX.eye(m)
-    LD = ca.SX.zeros(m, m)  # L D below the diagonal, kept as computed (never L·d again)
-    inv_diag = []
-    pivots = []
-    for j in range(m):
-        d = W[j, j] - sum((L[j, k] * LD[j, k] for k in range(j)), ca.SX(0))
-        if min_pivot is not None:
-            d = branch_free_max(d, min_pivot)
-        pivots.append(d)
-        inv = one / d
-        inv_diag.append(inv)
-        for i in range(j + 1, m):
-            LD[i, j] = W[i, j] - sum((L[i, k] * LD[j, k] for k in range(j)), ca.SX(0))
-            L[i, j] = LD[i, j] * inv
-    return Cholesky(L, tuple(inv_diag), ca.vertcat(*pivots))
-
-
-def forward_substitution(f: Cholesky, b: ca.SX) -> ca.SX:
-    """``y = L⁻¹ b``."""
-    m = b.shape[0]
-    y = ca.SX.zeros(m)
-    for i in range(m):
-        y[i] = b[i] - sum((f.L[i, k] * y[k] for k in range(i)), ca.SX(0))
-    return y
-
-
-def back_substitution(f: Cholesky, y: ca.SX) -> ca.SX:
-    """``x = L⁻ᵀ y``."""
-    m = y.shape[0]
-    x = ca.SX.zeros(m)
-    for i in reversed(range(m)):
-        x[i] = y[i] - sum((f.L[k, i] * x[k] for k in range(i + 1, m)), ca.SX(0))
-    return x
-
-
-def divide_by_pivots(f: Cholesky, y: ca.SX) -> ca.SX:
-    """``D⁻¹ y``: one multiplication per entry by the pivots' reciprocals."""
-    return ca.vertcat(*[y[i] * f.inv_diag[i] for i in range(y.shape[0])])
-
-
-def solve(f: Cholesky, b: ca.SX) -> ca.SX:
-    """``Ω⁻¹ b = L⁻ᵀ D⁻¹ L⁻¹ b`` with the factor (eq. 65)."""
-    return back_substitution(f, divide_by_pivots(f, forward_substitution(f, b)))
-
-
-def triangular_inverse(f: Cholesky) -> ca.SX:
-    """``L⁻¹``, unit lower triangular."""
-    m = f.L.shape[0]
-    Linv = ca.SX.eye(m)
-    for j in range(m):
-        for i in range(j + 1, m):
-            Linv[i, j] = -sum((f.L[i, k] * Linv[k, j] for k in range(j, i)), ca.SX(0))
-    return Linv
-
-
-def gram(N: ca.SX, weights=None) -> ca.SX:
-    """``Nᵀ diag(weights) N`` (``Nᵀ N`` without), symmetric; the structural zeros of ``N``
-    cost nothing."""
-    WN = N if weights is None else ca.vertcat(*[N[k, :] * weights[k] for k in range(N.shape[0])])
-    return symmetric(lambda i, j: ca.dot(N[:, i], WN[:, j]), N.shape[1])
-
-
-def inverse(f: Cholesky) -> ca.SX:
-    """``Λ = Ω⁻¹ = L⁻ᵀ D⁻¹ L⁻¹`` (eq. 12), from the triangular inverse ``L⁻¹``."""
-    return gram(triangular_inverse(f), f.inv_diag)
-
-
-# --- joint torques for a tip force, eq. 39 (tip → base) -----------------------
+# --- forces to joint torques: eq. 39, and Newton–Euler for gravity --------------------
 
 
 def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str) -> ca.SX:
@@ -907,4 +595,34 @@ def joint_torques(chain: Chain, kin: Kinematics, F: ca.SX, frame: str) -> ca.SX:
     for i in chain.path:
         f = transform_force(kin.X[i], f)
         tau[i] = motion_subspace(chain.links[i]).dot(f)
+    return generalized_forces(chain, tau, base)
+
+
+def joint_gravity_torques(chain: Chain, kin: Kinematics, inertias: list[Sym6]) -> ca.SX:
+    """``g(q)``, the generalized forces that hold the robot still against gravity: the
+    recursive Newton–Euler sweeps at ``q̇ = q̈ = 0`` with ``a_0 = −g`` (a floating base
+    held still too)."""
+    g = ca.SX(ca.DM(chain.gravity))
+    root = Vec6(ca.SX.zeros(3), -g)
+    base = None
+    if kin.base is not None:
+        root = transform_motion(kin.base, root)
+        base = base_inertia(chain).apply(root)
+    a: list[Vec6] = []
+    forces = []
+    for i in range(chain.n):
+        parent = chain.parent(i)
+        a.append(transform_motion(kin.X[i], a[parent] if parent >= 0 else root))
+        forces.append(inertias[i].apply(a[i]))
+    return torques_of_body_forces(chain, kin, forces, base)
+
+
+def torques_of_body_forces(chain: Chain, kin: Kinematics, forces: list[Vec6], base: Vec6 | None = None) -> ca.SX:
+    """Newton–Euler's leaves → root sweep: ``τ_i = S_iᵀ f_i`` with ``f_{λ(i)} += X_iᵀ f_i``;
+    a floating base's wrench ``base`` collects what reaches the root."""
+    forces = list(forces)
+    tau = [ca.SX(0)] * chain.n
+    for i in reversed(range(chain.n)):
+        tau[i] = motion_subspace(chain.links[i]).dot(forces[i])
+        base = add_to_parent(chain, forces, base, i, transform_force_back(kin.X[i], forces[i]))
     return generalized_forces(chain, tau, base)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from . import naive
+from . import kinematics, linalg, naive
 from . import recursions as rec
 from .catalog import TASK_AXES, GenerationOptions
 from .model import Chain
@@ -47,12 +47,12 @@ def trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], o
         return _stacked_trace(chain, options, symbols, one)
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     rows, m = options.task_indices, options.task_dim
-    kin = rec.link_transforms(chain, q, one if options.real == "float" else 1.0)
-    poses = rec.frame_poses(chain, kin)
+    kin = kinematics.link_transforms(chain, q, one if options.real == "float" else 1.0)
+    poses = kinematics.frame_poses(chain, kin)
     position, R_tip = poses[-1]
     # A world-frame quantity needs the tip point, not the tip's axes: it is computed at the
     # point in the last body's axes, which R_task (root ← last body) takes to the root.
-    task_kin, R_task = (rec.at_tip_point(kin), poses[-2][1]) if frame == "world" else (kin, None)
+    task_kin, R_task = (kinematics.at_tip_point(kin), poses[-2][1]) if frame == "world" else (kin, None)
     # Where it can, a world-frame task also ends before the last joint's turn, and R_task is
     # then root ← those axes (recursions.before_last_turn): J̇ q̇ needs nothing else, the
     # sweeps also the last row of τ̄ turned (recursive_parts).
@@ -61,7 +61,7 @@ def trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], o
     bias = rec.task_acceleration(rec.bias_tip_acceleration(chain, sweep_kin, qd), frame, R_task)[rows]
     # J by forward kinematics (for NAME_jacobian and the naive route): cheaper than
     # differentiating eq. 39's sweep (Panda 287 against 620 operations).
-    jacobian = rec.task_jacobian(chain, kin, frame, rows)
+    jacobian = kinematics.task_jacobian(chain, kin, frame, rows)
     # Without a null space (as many task axes as velocities) τ₀ drops out of the law exactly,
     # 1 − Jᵀ J̄ᵀ = 0: it is left out, which saves the cancellation τ₀ − Jᵀ Λ J M⁻¹ τ₀.
     tau0 = symbols["tau0"] if m < chain.nv else None
@@ -71,12 +71,12 @@ def trace(chain: Chain, options: GenerationOptions, symbols: dict[str, ca.SX], o
     else:
         parts = naive_parts(chain, kin, options, symbols, one, jacobian, bias, tau0)
         tau = parts.torques(symbols["f"])
-    kinematics = {"tau": tau, "pos": position, "rot": ca.reshape(R_tip, 9, 1),
+    pose_outputs = {"tau": tau, "pos": position, "rot": ca.reshape(R_tip, 9, 1),
                   "J": ca.reshape(jacobian, m * chain.nv, 1), "a": bias}
-    return _results(chain, kin, parts, kinematics, symbols, one, tau0, m)
+    return _results(chain, kin, parts, pose_outputs, symbols, one, tau0, m)
 
 
-def _results(chain: Chain, kin: rec.Kinematics, parts: "TaskParts", kinematics: dict[str, ca.SX],
+def _results(chain: Chain, kin: kinematics.Kinematics, parts: "TaskParts", pose_outputs: dict[str, ca.SX],
              symbols: dict[str, ca.SX], one, tau0: ca.SX | None, m: int) -> Trace:
     """The outputs that combine the factor of Ω with the parts, undamped and damped, beside
     the kinematic ones (``tau``, ``pos``, ``rot``, ``J``, ``a``) and ``g``."""
@@ -84,21 +84,21 @@ def _results(chain: Chain, kin: rec.Kinematics, parts: "TaskParts", kinematics: 
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
-        factor = rec.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
-            else rec.cholesky(parts.omega, one=one)
+        factor = linalg.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
+            else linalg.cholesky(parts.omega, one=one)
         traced[damped] = {
             "lambda": ca.reshape(basis.inverse_to_task(factor), m * m, 1),
             "omega": ca.reshape(basis.matrix_to_task(parts.omega), m * m, 1),
-            "mu": -basis.to_task(rec.solve(factor, parts.velocity)),
-            "p": -basis.to_task(rec.solve(factor, parts.gravity)),
+            "mu": -basis.to_task(linalg.solve(factor, parts.velocity)),
+            "p": -basis.to_task(linalg.solve(factor, parts.gravity)),
             "mu_beside_lambda": -basis.solve_beside_inverse(factor, parts.velocity),
             "p_beside_lambda": -basis.solve_beside_inverse(factor, parts.gravity),
             "osc_tau": (tau0 if tau0 is not None else 0)
-            + parts.torques(rec.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
+            + parts.torques(linalg.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
             "g": rec.joint_gravity_torques(chain, kin, parts.inertias),
             "pivots": factor.pivots,
             "omega_diag": ca.diag(parts.omega),
-            **kinematics,
+            **pose_outputs,
         }
     return Trace(traced, parts.columns)
 
@@ -120,7 +120,7 @@ class TaskParts:
     columns: int | None = None  # bodies eq. 58 carried as columns (recursions.Columns)
 
 
-def task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str) -> Callable[[ca.SX], ca.SX]:
+def task_torques(chain: Chain, kin: kinematics.Kinematics, rows: list[int], frame: str) -> Callable[[ca.SX], ca.SX]:
     """``f ↦ (S J)ᵀ f`` by eq. 39: ``f`` fills the selected rows of the tip force."""
 
     def torques(task_force: ca.SX) -> ca.SX:
@@ -132,7 +132,7 @@ def task_torques(chain: Chain, kin: rec.Kinematics, rows: list[int], frame: str)
     return torques
 
 
-def recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics, ended: rec.BeforeLastTurn | None,
+def recursive_parts(chain: Chain, kin: kinematics.Kinematics, task_kin: kinematics.Kinematics, ended: rec.BeforeLastTurn | None,
                      options: GenerationOptions, symbols: dict[str, ca.SX], one, R_task: ca.SX | None,
                      tau0: ca.SX | None) -> TaskParts:
     """The paper's sweeps. ``kin`` carries the payload (in tip axes) into the articulated
@@ -167,7 +167,7 @@ def recursive_parts(chain: Chain, kin: rec.Kinematics, task_kin: rec.Kinematics,
     return TaskParts(omega, *accelerations, torques, list(art.I), basis, columns)
 
 
-def naive_parts(chain: Chain, kin: rec.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
+def naive_parts(chain: Chain, kin: kinematics.Kinematics, options: GenerationOptions, symbols: dict[str, ca.SX],
                  one, jacobian: ca.SX, bias: ca.SX, tau0: ca.SX | None) -> TaskParts:
     """The naive route (naive.py), in the task's coordinates: J M⁻¹ Jᵀ with M's factor."""
     inertias = rec.body_inertias(chain, kin, symbols["payload"] if options.payload else None)
@@ -199,12 +199,12 @@ class TaskBasis:
         return M
 
     @staticmethod
-    def inverse_to_task(factor: rec.Cholesky) -> ca.SX:
-        return rec.inverse(factor)
+    def inverse_to_task(factor: linalg.Cholesky) -> ca.SX:
+        return linalg.inverse(factor)
 
     @staticmethod
-    def solve_beside_inverse(factor: rec.Cholesky, v: ca.SX) -> ca.SX:
-        return rec.solve(factor, v)
+    def solve_beside_inverse(factor: linalg.Cholesky, v: ca.SX) -> ca.SX:
+        return linalg.solve(factor, v)
 
 
 @dataclass(frozen=True)
@@ -227,23 +227,23 @@ class TipBasis:
             return rotate_symmetric(self.R, M)
         return rotate_sym6(self.R, Sym6(M[0:3, 0:3], M[0:3, 3:6], M[3:6, 3:6])).dense()
 
-    def inverse_to_task(self, factor: rec.Cholesky) -> ca.SX:
+    def inverse_to_task(self, factor: linalg.Cholesky) -> ca.SX:
         """``R̂ Ω⁻¹ R̂ᵀ = Nᵀ D⁻¹ N`` with ``N = L⁻¹ R̂ᵀ``: the rotation meets the triangular
         factor, not the full Λ."""
-        return rec.gram(self._rotated_factor(factor), factor.inv_diag)
+        return linalg.gram(self._rotated_factor(factor), factor.inv_diag)
 
-    def solve_beside_inverse(self, factor: rec.Cholesky, v: ca.SX) -> ca.SX:
+    def solve_beside_inverse(self, factor: linalg.Cholesky, v: ca.SX) -> ca.SX:
         """``R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v`` with inverse_to_task's ``N``: where Λ is computed too,
         ``Nᵀ`` (27 non-zeros) costs less than the back substitution and the rotation of
         ``to_task(solve(factor, v))`` (Panda's `dynamics`: 12 operations fewer per vector)."""
-        y = rec.divide_by_pivots(factor, rec.forward_substitution(factor, v))
+        y = linalg.divide_by_pivots(factor, linalg.forward_substitution(factor, v))
         return ca.mtimes(self._rotated_factor(factor).T, y)
 
-    def _rotated_factor(self, factor: rec.Cholesky) -> ca.SX:
+    def _rotated_factor(self, factor: linalg.Cholesky) -> ca.SX:
         """``N = L⁻¹ R̂ᵀ`` by forward substitution on the columns of ``R̂ᵀ``, without forming
         ``L⁻¹`` (Panda's `lambda`: 19 operations fewer; built again where needed, CSE merges it)."""
         columns = ca.SX.eye(3 * self.blocks)  # R̂ᵀ's column c is to_basis(e_c)
-        return ca.horzcat(*[rec.forward_substitution(factor, self.to_basis(columns[:, c]))
+        return ca.horzcat(*[linalg.forward_substitution(factor, self.to_basis(columns[:, c]))
                             for c in range(columns.shape[1])])
 
 
@@ -264,14 +264,14 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
     tip's ``E_aᵀ f_a`` on its body. The factor works in the task coordinates (TaskBasis)."""
     q, qd, frame = symbols["q"], symbols["qd"], options.frame
     m = options.task_dim
-    kin = rec.link_transforms(chain, q, one if options.real == "float" else 1.0)
+    kin = kinematics.link_transforms(chain, q, one if options.real == "float" else 1.0)
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     tau0 = symbols["tau0"] if m < chain.nv else None
     views = [chain.for_tip(k) for k in range(len(chain.tips))]
     pieces = []
     for view, rows in zip(views, options.rows_per_tip):
-        view_kin = rec.tip_kinematics(view, kin)
-        position, R_tip = rec.tip_pose(view, view_kin)
+        view_kin = kinematics.tip_kinematics(view, kin)
+        position, R_tip = kinematics.tip_pose(view, view_kin)
         R = R_tip if frame == "world" else None
         motions = (rec.free_tip_acceleration(view, view_kin, art, qd, gravity=False),
                    rec.free_tip_acceleration(view, view_kin, art, None, gravity=True),
@@ -279,7 +279,7 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
         pieces.append({
             "path": tuple(view.path), "E": rec.task_map(view_kin, frame, rows, R),
             "accelerations": [rec.task_acceleration(motion, frame, R)[rows] for motion in motions],
-            "J": rec.task_jacobian(view, view_kin, frame, rows), "pos": position, "rot": R_tip,
+            "J": kinematics.task_jacobian(view, view_kin, frame, rows), "pos": position, "rot": R_tip,
             "a": rec.task_acceleration(rec.bias_tip_acceleration(view, view_kin, qd), frame, R)[rows],
         })
     offsets = [0]
@@ -298,9 +298,9 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
     velocity, gravity, posture = (ca.vertcat(*[piece["accelerations"][k] for piece in pieces]) for k in range(3))
     parts = TaskParts(omega, velocity, gravity, posture, torques, list(art.I), TaskBasis())
     jacobian = ca.vertcat(*[piece["J"] for piece in pieces])
-    kinematics = {"tau": torques(symbols["f"]),
+    pose_outputs = {"tau": torques(symbols["f"]),
                   "pos": ca.vertcat(*[piece["pos"] for piece in pieces]),
                   "rot": ca.vertcat(*[ca.reshape(piece["rot"], 9, 1) for piece in pieces]),
                   "J": ca.reshape(jacobian, m * chain.nv, 1),
                   "a": ca.vertcat(*[piece["a"] for piece in pieces])}
-    return _results(chain, kin, parts, kinematics, symbols, one, tau0, m)
+    return _results(chain, kin, parts, pose_outputs, symbols, one, tau0, m)

@@ -130,7 +130,7 @@ def test_the_code_cites_only_files_inside_the_repository():
 
 
 #: The modules that compute the model's constants (docs/conventions.md, "Reproducible output").
-_CONSTANT_MODULES = ("model.py", "frames.py", "mjcf.py", "recursions.py", "spatial.py")
+_CONSTANT_MODULES = ("model.py", "frames.py", "mjcf.py", "recursions.py", "kinematics.py", "linalg.py", "spatial.py")
 #: What dispatches on the processor: numpy's BLAS calls and vectorised maths, and the C library's
 #: transcendental functions (math.sqrt, math.hypot and arithmetic are correctly rounded everywhere).
 _DISPATCHED = {"np": {"dot", "matmul", "linalg", "cross", "inner", "outer", "einsum", "tensordot", "sum", "sin",

@@ -112,7 +112,7 @@ def test_mu_and_p_beside_lambda_go_through_its_rotated_factor(robot, monkeypatch
     # World frame: where Λ = Nᵀ D⁻¹ N is computed too, R̂ Ω⁻¹ v = Nᵀ D⁻¹ L⁻¹ v costs less than
     # solving in the last body's axes and rotating (Panda's `dynamics` 24 fewer); alone, the
     # rotation after the solve costs less (`coriolis`, `gravity` keep it).
-    from osc_codegen.recursions import solve
+    from osc_codegen.linalg import solve
     from osc_codegen.taskspace import TipBasis
 
     chain = load_robot(EXAMPLES[robot].spec()).chain
@@ -196,13 +196,14 @@ def test_every_count_of_compliance_columns_gives_the_same_omega(tmp_path):
     # others must give the same numbers.
     import casadi as ca
 
+    from osc_codegen import kinematics
     from osc_codegen import recursions as rec
 
     urdf = tmp_path / "chain.urdf"
     urdf.write_text(random_chain(9, seed=5, kinds=("revolute", "prismatic")))
     chain = load_robot(RobotSpec(urdf, "tip")).chain
     q = ca.SX.sym("q", chain.nq)
-    kin = rec.link_transforms(chain, q)
+    kin = kinematics.link_transforms(chain, q)
     art = rec.articulated_inertias(chain, kin)
     omegas = ca.Function("omegas", [q], [rec.compliance_sweep(chain, kin, art, k).dense() for k in range(chain.n + 1)])
     for sample in np.random.default_rng(3).uniform(-3.0, 3.0, (5, chain.nq)):

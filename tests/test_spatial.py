@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from osc_codegen import kinematics, operations
 from osc_codegen import recursions as rec
 from osc_codegen.examples import EXAMPLES
 from osc_codegen.model import load_robot
@@ -76,10 +77,10 @@ def test_force_transforms_both_ways_invert_each_other_and_points_move_like_compo
 
 def test_articulated_inertia_has_a_structural_zero_row_along_the_joint_axis_only_without_armature():
     chain = load_robot(EXAMPLES["ur5"].spec()).chain
-    kin = rec.link_transforms(chain, ca.SX.sym("q", chain.nq))
+    kin = kinematics.link_transforms(chain, ca.SX.sym("q", chain.nq))
     art = rec.articulated_inertias(chain, kin)
     for i, link in enumerate(chain.links):
-        k = rec.subspace_index(link)
+        k = kinematics.subspace_index(link)
         Ia = art.Ia[i].dense()
         assert all(Ia[k, j].is_zero() and Ia[j, k].is_zero() for j in range(6))
     from dataclasses import replace
@@ -110,5 +111,5 @@ def test_gyroscopic_torque_of_principal_axes_is_eulers_form_and_cheaper():
         for value in rng.normal(size=(5, 3)):
             I = _numbers(inertia)
             np.testing.assert_allclose(_numbers(f(value)).ravel(), np.cross(value, I @ value), rtol=1e-14, atol=1e-15)
-    cross = rec.expression_operations(ca.cross(w, ca.mtimes(diagonal, w)))
-    assert rec.expression_operations(gyroscopic_torque(diagonal, w)) <= cross - 6
+    cross = operations.expression_operations(ca.cross(w, ca.mtimes(diagonal, w)))
+    assert operations.expression_operations(gyroscopic_torque(diagonal, w)) <= cross - 6
