@@ -172,11 +172,10 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
     parameters = [f"const {real} *{n}" for n, _ in kernel.inputs] + [f"{real} *{n}" for n, _ in kernel.results]
     read = [n for n, _ in kernel.read]
     passed = read + [n for n, _ in kernel.results]  # what the stages get, as one vector per entry
+    arrays = declarations(tuple(f"{vectors(n)}[{size}]" for n, size in kernel.read + kernel.results), per_line=6)
     return {
         "signature": batch_signature(spec, name, real),
         "kernel": kernel_name,
-        "locals": declarations(kernel.locals),
-        "slots": kernel.slots,
         "stages": [{"name": f"{kernel_name}{k}", "statements": statements,
                     "unused": [vectors(n) for n in passed if n in unused]}
                    for k, (statements, unused) in enumerate(zip(kernel.stages, kernel.unused))],
@@ -184,8 +183,9 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
         # results transposed back last; an input nothing reads is only named.
         "loads": [(vectors(n), n, size) for n, size in kernel.read],
         "stores": [(n, vectors(n), size) for n, size in kernel.results],
-        "vector_arrays": declarations(tuple(f"{vectors(n)}[{size}]" for n, size in kernel.read + kernel.results),
-                                      per_line=6),
+        # What the kernel declares, in order: a kernel cut into stages its shared work slots w
+        # and the vectors; a whole one the vectors and its locals.
+        "declarations": [f"w[{kernel.slots}]", *arrays] if kernel.staged else [*arrays, *declarations(kernel.locals)],
         "ignored": [n for n, _ in kernel.inputs if n not in read],
         "staged": kernel.staged,
         "operations": kernel.operations,
