@@ -20,13 +20,17 @@ from .errors import OscError, UsageError
 from .runtime import BUILD_FLAGS, NATIVE_FLAGS, GeneratedLibrary, build_library, read_manifest
 
 
-def _failure(key: str, functions: dict, finite: bool = True) -> str:
-    """Why a call returned non-zero; ``finite``: whether every input was finite (the wrapper
-    has them in hand, so it says which of the two causes it was)."""
+def _failure(key: str, functions: dict, finite: bool = True, code: int = 1) -> str:
+    """Why a call returned non-zero (``code``, the first robot's for a batch); ``finite``:
+    whether every input was finite (the wrapper has them in hand, so it says which of the
+    causes it was)."""
     if not finite:
         return "an input is not finite (NaN or infinite), so every output is NaN; give finite q, qd and the rest"
     if BY_KEY[key].check == "damped":
         return "the damping must be finite and > 0"
+    if code == 2:
+        return ("the stance cannot balance the base: the contacts in stance (their weights, each finite and >= 0) "
+                "leave a direction of the base's wrench unbalanced (two diagonal point feet, one foot, flight)")
     hint = f"; {key}_damped stays finite there" if f"{key}_damped" in functions else ""
     return f"Omega = J M^-1 J^T is not safely positive definite at this q (a singular pose){hint}"
 
@@ -144,12 +148,13 @@ class Robot:
                 shown = ", ".join(str(k) for k in failed[:20])
                 shown += f" and {failed.size - 20} more" if failed.size > 20 else ""
                 raise OscError(f"{entry['batch_symbol']}: robot(s) {shown} of {codes.size} returned non-zero codes: "
-                               f"{_failure(key, self.manifest['functions'], _finite(inputs))}")
+                               f"{_failure(key, self.manifest['functions'], _finite(inputs), codes[failed[0]])}")
             return outputs
         checked = [self._checked(key, a, value) for a, value in zip(arguments, inputs)]
         rc, outputs = self._library.call(key, *checked)
         if rc != 0:
-            raise OscError(f"{entry['symbol']} returned {rc}: {_failure(key, self.manifest['functions'], _finite(checked))}")
+            raise OscError(f"{entry['symbol']} returned {rc}: "
+                           f"{_failure(key, self.manifest['functions'], _finite(checked), rc)}")
         return tuple(outputs)
 
     def batch(self, key: str, *inputs) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:

@@ -49,27 +49,38 @@ PAYLOAD_LAYOUT = ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz
 #: Extra outputs of every function that factors Ω: its pivots and its diagonal,
 #: read by the C wrapper to decide the return code.
 FACTOR_OUTPUTS = ("pivots", "omega_diag")
+#: Extra outputs of the whole-body law beside FACTOR_OUTPUTS: the pivots and the diagonal of
+#: the 6 × 6 Gram matrix of the stance contacts' base columns, for its return code 2.
+STANCE_OUTPUTS = ("stance_pivots", "stance_diag")
+#: The base's velocities, which no joint torque acts on: the rows of J_c,b's Gram matrix.
+BASE_DOFS = 6
 
 #: Argument sizes: vectors of ``nq``, ``nv``, ``task_dim``, 3 or 10 entries, matrices
 #: (column-major) ``task_dim × task_dim``, ``task_dim × nv`` and 3 × 3, or one
-#: number passed by value.
-SIZES = ("nq", "nv", "task_dim", "3", "10", "task_dim^2", "task_dim*nv", "3x3", "scalar")
+#: number passed by value; with contact frames also ``na`` (the actuated joints, nv − 6),
+#: ``contacts`` (one per contact frame) and ``contact_dim`` (the contacts' rows).
+SIZES = ("nq", "nv", "task_dim", "3", "10", "task_dim^2", "task_dim*nv", "3x3", "scalar", "na", "contacts",
+         "contact_dim")
 
 #: How a function's C wrapper decides its return code.
 #: ``none``: always 0. ``factor``: Ω's Cholesky pivots against the relative threshold.
 #: ``damped``: ``damping`` must be finite and > 0; the pivots then only need to be finite.
-CHECKS = ("none", "factor", "damped")
+#: ``stance``: ``factor``, then (code 2) the stance's Gram matrix's pivots against the same threshold.
+CHECKS = ("none", "factor", "damped", "stance")
 
 #: What each check returns, in words (the manifest and the API reference).
 RETURNS = {
     "none": "0",
     "factor": "0, or 1 where Omega is not safely positive definite (every output set to NaN)",
     "damped": "0, or 1 where damping is not finite and > 0 or q is not finite (every output set to NaN)",
+    "stance": "0; 1 where Omega is not safely positive definite; 2 where the stance contacts cannot balance the "
+              "base (their base columns' Gram matrix has a pivot below the threshold); every output NaN where not 0",
 }
 
 #: Where a function is compared with Pinocchio, by its check: an undamped factor only where
 #: cond(Ω) is bounded, a damped one where cond(Ω + damping·1) is.
-COMPARED_WHERE = {"none": "always", "factor": "well_conditioned", "damped": "damped_well_conditioned"}
+COMPARED_WHERE = {"none": "always", "factor": "well_conditioned", "damped": "damped_well_conditioned",
+                  "stance": "balanced"}
 
 
 @dataclass(frozen=True)
@@ -129,6 +140,16 @@ class FunctionSpec:
         return self.check != "none"
 
     @property
+    def check_outputs(self) -> tuple[str, ...]:
+        """The extra outputs its return code is decided from (FACTOR_OUTPUTS, STANCE_OUTPUTS)."""
+        return (FACTOR_OUTPUTS if self.factored else ()) + (STANCE_OUTPUTS if self.check == "stance" else ())
+
+    @property
+    def needs_contacts(self) -> bool:
+        """It exists only where the task stack starts with contact frames (``--contact``)."""
+        return any(a.size in ("na", "contacts", "contact_dim") for a in self.inputs + self.outputs)
+
+    @property
     def uses_compliance(self) -> bool:
         """It needs Ω (eq. 58): it factors it or returns it."""
         return self.factored or any(a.traced == "omega" for a in self.outputs)
@@ -169,6 +190,17 @@ _ROT = Argument("rot", "3x3", "rotation root <- tip (the tip's axes in root coor
 _JACOBIAN = Argument("J", "task_dim*nv", "task Jacobian in the task frame, column-major")
 _BIAS = Argument("a", "task_dim", "Jdot qd: the task acceleration at zero joint acceleration")
 _JOINT_GRAVITY = Argument("g", "nv", "joint torques that hold the robot still against gravity")
+_STANCE = Argument("stance", "contacts", "per contact frame, its weight: 0 in swing (no force), 1 in stance; "
+                   "a weight w > 0 shares the force as least sum |f_k|^2 / w_k (finite, >= 0, else code 2)")
+_A_DES_ROWS = Argument("a_des", "task_dim", "commanded acceleration of every row, the contact frames' first "
+                       "[m/s^2; rad/s^2] in the task frame: 0 holds a stance contact")
+_TAU0_ACTUATED = Argument("tau0_actuated", "na", "posture torque of the actuated joints, applied in the null "
+                          "space of every row", default="zeros")
+_TAU_ACTUATED = Argument("tau", "na", "the actuated joints' torques [N m] (forces [N] for prismatic joints)",
+                         "wbc_tau")
+_CONTACT_FORCE = Argument("force", "contact_dim", "force the ground applies to the robot at each contact, its "
+                          "rows [force; moment about the contact point] in its task frame [N, N m]; 0 in swing",
+                          "wbc_force")
 
 FUNCTIONS: tuple[FunctionSpec, ...] = (
     FunctionSpec("lambda", (_Q,), (_LAMBDA,), "factor",
@@ -209,6 +241,11 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
                  "the law with (Omega + damping 1) in place of Omega, finite through singular poses",
                  "eqs. 37, 58, 62-72, 65, 39",
                  lambda ref, x: (ref.osc(x["a_des"], x["tau0"], x["damping"]),)),
+    FunctionSpec("wbc", (_Q, _QD, _STANCE, _A_DES_ROWS, _TAU0_ACTUATED), (_TAU_ACTUATED, _CONTACT_FORCE), "stance",
+                 "the whole-body law: the osc law on the contact and task rows, its base wrench balanced by "
+                 "the stance contacts' forces (least norm), returned as joint torques and contact forces",
+                 "eqs. 37, 58, 62-72, 65, 39; J_c,b^T f = Gamma_b",
+                 lambda ref, x: ref.whole_body(x["stance"], x["a_des"], x["tau0_actuated"])),
     FunctionSpec("pose", (_Q,), (_POS, _ROT), "none",
                  "the tip's position and rotation in the root frame", "eq. 2 (forward kinematics)",
                  lambda ref, x: (ref.position, ref.rotation)),
@@ -264,6 +301,7 @@ class GenerationOptions:
     functions: tuple[str, ...] = ()  # the keys of FUNCTIONS to generate; () for all of them
     stage_operations: int = STAGE_OPERATIONS  # longer functions are cut into stages (split.py); 0: never
     batch: bool = False  # also a lane-parallel twin NAME_<key>_batch of every function (lanes.py)
+    contacts: int = 0  # the first ``contacts`` task frames are contact frames (--contact): the whole-body law
 
     def __post_init__(self) -> None:
         _one_of("task frame", self.frame, TASK_FRAMES)
@@ -283,6 +321,10 @@ class GenerationOptions:
             object.__setattr__(self, "pivot_threshold", DEFAULT_PIVOT_THRESHOLD[self.real])
         if not 0.0 <= self.pivot_threshold < 1.0:
             raise UsageError(f"--pivot-threshold {self.pivot_threshold} must be in [0, 1)")
+        if not 0 <= self.contacts < len(self.tasks):
+            raise UsageError(f"{self.contacts} contact frames need at least one task frame (--tip) after them")
+        if self.functions and not self.contacts and any(BY_KEY[key].needs_contacts for key in self.functions):
+            raise UsageError("--functions wbc: the whole-body law needs contact frames (--contact FRAME)")
         if not isinstance(self.batch, bool):
             raise UsageError(f"batch must be True or False, got {self.batch!r}")
         if self.stage_operations < 0 or 0 < self.stage_operations < MIN_STAGE_OPERATIONS:
@@ -300,6 +342,17 @@ class GenerationOptions:
         return sum(len(task) for task in self.tasks)
 
     @property
+    def contact_dim(self) -> int:
+        """The contact frames' rows, the first of the stacked task vector."""
+        return sum(len(task) for task in self.tasks[:self.contacts])
+
+    @property
+    def contact_rows(self) -> list[tuple[int, int]]:
+        """Each contact frame's rows of the stacked task vector, ``(start, end)``."""
+        starts = [sum(len(task) for task in self.tasks[:k]) for k in range(self.contacts + 1)]
+        return list(zip(starts, starts[1:]))
+
+    @property
     def task_indices(self) -> list[int]:
         """The first (or only) task frame's rows among ``x y z rx ry rz``."""
         return [TASK_AXES.index(axis) for axis in self.task]
@@ -312,20 +365,22 @@ class GenerationOptions:
     def specs(self) -> tuple[FunctionSpec, ...]:
         """FUNCTIONS as generated with these options: the chosen ones, in FUNCTIONS' order;
         with a runtime payload, every function takes it right after ``q``."""
-        specs = tuple(spec for spec in FUNCTIONS if not self.functions or spec.key in self.functions)
+        specs = tuple(spec for spec in FUNCTIONS if (not self.functions or spec.key in self.functions)
+                      and (self.contacts or not spec.needs_contacts))
         if not self.payload:
             return specs
         return tuple(replace(spec, inputs=(spec.inputs[0], PAYLOAD, *spec.inputs[1:])) for spec in specs)
 
 
-def argument_shape(size: str, nq: int, nv: int, task_dim: int, tips: int = 1) -> list[int]:
+def argument_shape(size: str, nq: int, nv: int, task_dim: int, tips: int = 1, contacts: int = 0,
+                   contact_dim: int = 0) -> list[int]:
     """The manifest's shape of an argument: ``[]`` for a scalar, ``[k]`` or ``[rows, cols]``;
     with several task frames a point (``3``), rotation (``3x3``) or payload (``10``) is one per
     tip, ``[3, tips]``, ``[3, 3, tips]``, ``[10, tips]`` (column-major: tip k's after tip k−1's)."""
     per_tip = [] if tips == 1 else [tips]
     shapes = {"nq": [nq], "nv": [nv], "task_dim": [task_dim], "3": [3, *per_tip], "10": [10, *per_tip],
               "task_dim^2": [task_dim, task_dim], "task_dim*nv": [task_dim, nv], "3x3": [3, 3, *per_tip],
-              "scalar": []}
+              "scalar": [], "na": [nv - BASE_DOFS], "contacts": [contacts], "contact_dim": [contact_dim]}
     return shapes[size]
 
 
@@ -341,6 +396,7 @@ def size_words(size: str, name: str, tips: int = 1) -> str:
     NAME = name.upper()
     per_tip = "" if tips == 1 else f" * {NAME}_TIPS"
     words = {"task_dim^2": f"{NAME}_TASK_DIM * {NAME}_TASK_DIM", "task_dim*nv": f"{NAME}_TASK_DIM * {NAME}_NV",
+             "na": f"{NAME}_NA", "contacts": f"{NAME}_CONTACTS", "contact_dim": f"{NAME}_CONTACT_DIM",
              "3": "3" + per_tip, "10": "10" + per_tip, "3x3": "3 * 3" + per_tip, "scalar": "by value"}
     return words.get(size, f"{NAME}_{size.upper()}")
 
@@ -379,7 +435,9 @@ def api_reference() -> str:
         "",
         "With several task frames (`--tip` given k times) the task vector stacks the frames' rows,",
         "`NAME_TIPS` is k, and a position, rotation or payload is one per tip (`3 * NAME_TIPS`,",
-        "`3 * 3 * NAME_TIPS`, `10 * NAME_TIPS`). With `--batch`, each function also has a twin",
+        "`3 * 3 * NAME_TIPS`, `10 * NAME_TIPS`). With `--contact` frames (a floating base), the stack",
+        "starts with their rows and `NAME_wbc` exists; `NAME_NA` is NV − 6 (the actuated joints),",
+        "`NAME_CONTACTS` the contact frames and `NAME_CONTACT_DIM` their rows. With `--batch`, each function also has a twin",
         "`long NAME_F_batch(long count, <its arguments, each an array of count blocks>, int *status)`",
         "([generated-c.md](generated-c.md), \"Many robots per call\").",
         "",
@@ -403,6 +461,8 @@ _COMPARED_WORDS = {
     "always": "at every sampled pose",
     "well_conditioned": "where cond(Omega) <= 1e6",
     "damped_well_conditioned": "where cond(Omega + damping 1) <= 1e6",
+    "balanced": "where cond(Omega) <= 1e6 and the stance's Gram matrix J_c,b^T W J_c,b has cond <= 1e6 "
+                "(tests/test_legged.py also checks its torques in Pinocchio's rigid-contact dynamics)",
 }
 
 

@@ -143,7 +143,8 @@ def _run(args: argparse.Namespace) -> int:
                                 task=parse_task(tasks[0]), extra_tasks=tuple(parse_task(t) for t in tasks[1:]),
                                 payload=args.payload,
                                 algorithm=args.algorithm, functions=function_keys(args.functions),
-                                stage_operations=args.stage_operations, batch=args.batch)
+                                stage_operations=args.stage_operations, batch=args.batch,
+                                contacts=len(spec.contacts))
     say = (lambda *a, **k: None) if args.quiet else print
     progress = Progress(enabled=not args.quiet and sys.stderr.isatty())
     start = time.perf_counter()

@@ -19,6 +19,11 @@ def model_options(p: argparse.ArgumentParser, defaults: bool) -> None:
                    help="the frame (link, joint or other frame) whose task space is computed; give it "
                    "several times for several task frames at once (a --task or --tip-offset after a --tip "
                    "applies to that tip)")
+    p.add_argument("--contact", action=TipOption, metavar="FRAME",
+                   help="a frame that touches the ground (a foot), for the whole-body law (wbc): repeatable; a "
+                   "--task (position for a point foot; default all six rows, a flat foot) or --tip-offset after "
+                   "it applies to it. Contact frames come first in the stacked task vector, in the order given; "
+                   "needs a floating base")
     p.add_argument("--lock", nargs="+", action="extend", default=[], metavar="J[=V]",
                    help="joints held rigid at 0 or at V (rad or m); joints off the chain are locked too, "
                    "unless --free-branches")
@@ -76,21 +81,24 @@ def tip_groups(args: argparse.Namespace) -> list[dict]:
     groups: list[dict] = []
     before: dict = {}
     for kind, value in getattr(args, "tip_events", None) or []:
-        if kind == "tip":
-            groups.append({"tip": value})
+        if kind in ("tip", "contact"):
+            groups.append({"tip": value, "contact": kind == "contact"})
             continue
         target = groups[-1] if groups else before
         if kind in target:
-            where = f"--tip {target['tip']}" if "tip" in target else "the first tip"
+            where = f"--{'contact' if target.get('contact') else 'tip'} {target['tip']}" if "tip" in target \
+                else "the first tip"
             raise UsageError(f"--{kind.replace('_', '-')} given twice for {where}")
         target[kind] = value
-    if not groups:
-        return [before]
+    tips = [group for group in groups if not group["contact"]]
+    if not tips:
+        tips = [{"contact": False}]
     for kind, value in before.items():
-        if kind in groups[0]:
-            raise UsageError(f"--{kind.replace('_', '-')} given twice for --tip {groups[0]['tip']}")
-        groups[0][kind] = value
-    return groups
+        if kind in tips[0]:
+            raise UsageError(f"--{kind.replace('_', '-')} given twice for --tip {tips[0]['tip']}")
+        tips[0][kind] = value
+    # The stacked order: the contact frames, then the task frames.
+    return [group for group in groups if group["contact"]] + tips
 
 
 def task_texts(args: argparse.Namespace) -> list[str]:
@@ -106,6 +114,8 @@ def robot_spec(args: argparse.Namespace) -> RobotSpec:
     locks = tuple(parse_lock(item) for item in args.lock)
     gravity = tuple(float(g) for g in args.gravity) if args.gravity is not None else None
     groups = tip_groups(args)
+    contacts = tuple((g["tip"], tuple(g.get("tip_offset") or ())) for g in groups if g["contact"])
+    groups = [g for g in groups if not g["contact"]]
     offset = tuple(groups[0].get("tip_offset") or ())
     extra = tuple((g["tip"], tuple(g.get("tip_offset") or ())) for g in groups[1:])
     tip = groups[0].get("tip")
@@ -119,11 +129,12 @@ def robot_spec(args: argparse.Namespace) -> RobotSpec:
         example = EXAMPLES[args.example].spec()
         return RobotSpec(example.urdf, tip or example.tip, example.locks + locks, gravity, snap,
                          offset, armature, args.free_branches or example.free_branches,
-                         args.floating_base or example.floating_base, extra if tip else example.extra_tips)
+                         args.floating_base or example.floating_base, extra if tip else example.extra_tips,
+                         contacts if tip or contacts else example.contacts)
     if args.urdf is None:
         raise UsageError("a URDF file (or --example NAME) is required")
     return RobotSpec(args.urdf, tip or "", locks, gravity, snap, offset, armature, args.free_branches,
-                     args.floating_base, extra)
+                     args.floating_base, extra, contacts)
 
 
 def parse_armature(items: list[str]) -> tuple[tuple[str, float], ...]:

@@ -54,8 +54,10 @@ def verify(argv: list[str]) -> int:
     cond_max = args.cond_max if args.cond_max is not None else COND_MAX[real]
     if args.samples < 1:
         raise UsageError("--samples must be at least 1")
+    blocks = manifest.get("tips", [])
     options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]),
-                                extra_tasks=tuple(tuple(block["task"]) for block in manifest.get("tips", [])[1:]))
+                                extra_tasks=tuple(tuple(block["task"]) for block in blocks[1:]),
+                                contacts=sum(1 for block in blocks if block.get("contact")))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
     reference, against = reference_for(robot, options, bool(manifest.get("payload")))
     result = compare_with_reference(library, reference, args.samples, args.seed, cond_max)
@@ -71,16 +73,21 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
         tuple((entry["joint"], _locked_value(entry["value"])) for entry in manifest["locked"])
     armature = parse_armature(args.armature) if args.armature else \
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["armature"])
-    # Several task frames: the manifest's blocks (tip, axes, offset), in task order.
-    extra = tuple((block["tip"], tuple(block["tip_offset"])) for block in manifest.get("tips", [])[1:])
+    # Several task frames: the manifest's blocks (tip, axes, offset), in task order, the contacts first.
+    blocks = manifest.get("tips", [])
+    contacts = tuple((block["tip"], tuple(block["tip_offset"])) for block in blocks if block.get("contact"))
+    tips = [block for block in blocks if not block.get("contact")]
+    extra = tuple((block["tip"], tuple(block["tip_offset"])) for block in tips[1:])
     return RobotSpec(
         urdf=urdf,
         extra_tips=extra,
-        tip=args.tip or manifest["tip"],
+        contacts=contacts,
+        tip=args.tip or (tips[0]["tip"] if tips else manifest["tip"]),
         locks=locks,
         gravity=tuple(args.gravity) if args.gravity is not None else tuple(manifest["gravity"]),
         snap_tolerance=args.snap_angles if args.snap_angles is not None else float(manifest["snap_tolerance"]),
-        tip_offset=tuple(args.tip_offset) if args.tip_offset else tuple(manifest["tip_offset"]),
+        tip_offset=tuple(args.tip_offset) if args.tip_offset else
+        tuple(tips[0]["tip_offset"] if tips else manifest["tip_offset"]),
         armature=armature,
         free_branches=bool(manifest.get("free_branches")) if args.free_branches is None else args.free_branches,
         floating_base=manifest.get("floating_base") is not None if args.floating_base is None else args.floating_base,

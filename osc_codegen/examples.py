@@ -28,21 +28,23 @@ class Example:
     free_branches: bool = False
     floating_base: bool = False
     more_tips: tuple[tuple[str, str], ...] = ()  # (tip, task) of the second, third, ... task frame
+    contacts: tuple[tuple[str, str], ...] = ()  # (frame, task) of each contact frame (--contact)
 
     def spec(self) -> RobotSpec:
         return RobotSpec(urdf=example_urdf(self.urdf), tip=self.tip, locks=tuple((j, None) for j in self.locks),
                          free_branches=self.free_branches, floating_base=self.floating_base,
-                         extra_tips=tuple((tip, ()) for tip, _ in self.more_tips))
+                         extra_tips=tuple((tip, ()) for tip, _ in self.more_tips),
+                         contacts=tuple((frame, ()) for frame, _ in self.contacts))
 
     @property
     def tasks(self) -> tuple[str, ...]:
-        """Each task frame's task, in order (see catalog.parse_task)."""
-        return (self.task, *(task for _, task in self.more_tips))
+        """Each task frame's task, in the stacked order (the contacts first; see catalog.parse_task)."""
+        return (*(task for _, task in self.contacts), self.task, *(task for _, task in self.more_tips))
 
     def options(self, **more) -> GenerationOptions:
         """The generation options of ``--example NAME`` (each frame's task), with ``more`` set."""
         tasks = [parse_task(task) for task in self.tasks]
-        return GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), **more)
+        return GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=len(self.contacts), **more)
 
 
 #: The robots the tests cover; ``--example NAME`` generates any of them.
@@ -97,6 +99,9 @@ EXAMPLES: dict[str, Example] = {
                               more_tips=(("FR_foot", "position"), ("RL_foot", "position"), ("RR_foot", "position"),
                                          ("link06", "all")),
                               kind="several frames, floating base: quadruped feet and arm (18 rows)"),
+    "go2": Example("go2_description/urdf/go2.urdf", "base", floating_base=True,
+                   contacts=tuple((f"{leg}_foot", "position") for leg in ("FL", "FR", "RL", "RR")),
+                   kind="legged: four point feet in contact, the trunk's pose (the whole-body law, wbc)"),
     "anymal_kinova": Example("anymal_b_simple_description/robots/anymal-kinova.urdf", "j2s6s200_end_effector",
                              floating_base=True, kind="floating base: quadruped (legs locked) with a 6-DOF arm"),
 }

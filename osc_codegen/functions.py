@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 
 from . import operations
-from .catalog import FACTOR_OUTPUTS, FunctionSpec, GenerationOptions, casadi_name
+from .catalog import BASE_DOFS, FunctionSpec, GenerationOptions, casadi_name
 from .errors import ModelError
 from .frames import reframe
 from .model import Chain
@@ -45,13 +45,16 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     has the fewest operations."""
     m = options.task_dim
     _check_task_dimensions(chain, options)
+    if options.contacts and chain.base is None:
+        raise ModelError("contact frames balance a floating base, and this chain has none")
     if options.algorithm == "naive" and chain.base is not None:
         raise ModelError("--algorithm naive (the baseline) has no floating base: use the recursions (the default)")
     check_dynamics(chain, options)
     symbols = {"q": ca.SX.sym("q", chain.nq), "qd": ca.SX.sym("qd", chain.nv), "f": ca.SX.sym("f", m),
                "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", chain.nv),
                "payload": ca.SX.sym("payload", 10 * max(1, len(chain.tips))),
-               "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one")}
+               "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one"),
+               "stance": ca.SX.sym("stance", options.contacts), "tau0_actuated": ca.SX.sym("tau0", max(chain.nv - BASE_DOFS, 0))}
     framings = {"urdf": chain, "dh": reframe(chain)}
     if chain.tips:  # several task frames: the URDF's (frames.reframe places one tip)
         framings = {"urdf": chain}
@@ -72,6 +75,9 @@ def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
     if len(options.tasks) != max(1, len(chain.tips)):
         raise ModelError(f"{max(1, len(chain.tips))} task frames but {len(options.tasks)} task axis sets")
     views = [chain.for_tip(k) for k in range(len(chain.tips))] if chain.tips else [chain]
+    if options.payload and any(not view.path for view in views):
+        raise ModelError(f"--payload on '{next(v.tip for v in views if not v.path)}', a frame on the floating base: "
+                         "a payload there is part of the base's inertia (change the file's, or give it on a link)")
     for view, task in zip(views, options.tasks):
         n = len(view.path) + chain.v_offset  # the coordinates that move the tip
         if n < len(task):
@@ -99,9 +105,8 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
         # structural zero (a Jacobian entry, an axis of the pose) must still be written.
         outputs = [ca.densify(results[a.traced]) for a in spec.outputs]
         names = [a.name for a in spec.outputs]
-        if spec.factored:
-            outputs += [results[name] for name in FACTOR_OUTPUTS]
-            names += list(FACTOR_OUTPUTS)
+        outputs += [results[name] for name in spec.check_outputs]
+        names += list(spec.check_outputs)
         inputs = [a.name for a in spec.inputs] + ["one"]
         function = ca.Function(
             casadi_name(prefix, spec.key),

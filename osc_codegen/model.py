@@ -28,7 +28,7 @@ import numpy as np
 
 from . import arith, validate
 from . import mjcf as mjcf_model
-from .errors import ModelError
+from .errors import ModelError, UsageError
 
 Matrix3 = arith.Matrix3
 Vector3 = arith.Vector3
@@ -159,7 +159,8 @@ class Chain:
 
     With several task frames, ``tips`` lists them all (``tip``, ``tip_placement`` and
     ``path`` are then the first's): the links that carry any of them come first, in the
-    URDF's depth-first order, then the free branches. One tip leaves ``tips`` empty."""
+    URDF's depth-first order, then the free branches. One tip leaves ``tips`` empty, unless
+    it is on the floating base (its path is empty: the several frames' sweeps take it)."""
 
     name: str
     links: tuple[Link, ...]
@@ -169,8 +170,8 @@ class Chain:
     locked: tuple[tuple[str, "float | tuple[float, ...]"], ...]  # (joint, value) for every rigid joint, URDF order
     parents: tuple[int, ...] = ()  # () for a serial chain
     base: FloatingBase | None = None
-    tips: tuple[TipFrame, ...] = ()  # several task frames, in task order; () for one
-    path_indices: tuple[int, ...] = ()  # the links from the root to the tip; () for a serial chain: all of them
+    tips: tuple[TipFrame, ...] = ()  # several task frames (or one on the floating base), in task order; () for one
+    path_indices: tuple[int, ...] | None = None  # the links from the root to the tip; None: all of them (serial)
     exact_residues: bool = True  # constants within RESIDUE·ε made exact (False: --snap-angles 0)
 
     @property
@@ -183,8 +184,8 @@ class Chain:
 
     @property
     def path(self) -> "range | tuple[int, ...]":
-        """The links from the root to the tip body."""
-        return self.path_indices or range(self.n)
+        """The links from the root to the tip body: none where the tip is on the floating base."""
+        return range(self.n) if self.path_indices is None else self.path_indices
 
     @property
     def carrying(self) -> frozenset[int]:
@@ -268,11 +269,22 @@ class RobotSpec:
     free_branches: bool = False  # keep the joints off the chain free (after the chain's in q)
     floating_base: bool = False  # a free-flyer joint under the root body
     extra_tips: tuple[tuple[str, tuple[float, ...]], ...] = ()  # (frame, tip offset) of the 2nd, 3rd, ... task frame
+    contacts: tuple[tuple[str, tuple[float, ...]], ...] = ()  # (frame, offset) of each contact frame (--contact)
+
+    def __post_init__(self) -> None:
+        tips = {name for name, _ in ((self.tip, self.tip_offset), *self.extra_tips)}
+        both = [name for name, _ in self.contacts if name in tips]
+        if both:
+            raise UsageError(f"'{both[0]}' is given as --contact and as --tip: a frame is one or the other "
+                             "(both would make Omega singular)")
+        names = [name for name, _ in self.contacts]
+        if len(set(names)) != len(names):
+            raise UsageError(f"--contact {next(n for n in names if names.count(n) > 1)} is given twice")
 
     @property
     def tips(self) -> tuple[tuple[str, tuple[float, ...]], ...]:
-        """Every task frame and its offset, in task order."""
-        return ((self.tip, self.tip_offset), *self.extra_tips)
+        """Every task frame and its offset, in task order: the contact frames first."""
+        return (*self.contacts, (self.tip, self.tip_offset), *self.extra_tips)
 
 
 @dataclass(frozen=True)
@@ -332,10 +344,13 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         base_id = _floating_base_of(model, tip_frames, spec)
     model.gravity.linear = np.array(gravity, dtype=float)
     floating = base_id != 0
+    if spec.contacts and not floating:
+        raise ModelError(f"{spec.urdf}: --contact {spec.contacts[0][0]}: contact frames balance a floating base "
+                         "(--floating-base, a URDF floating joint or an MJCF free joint); a fixed robot has none")
     supports = [[j for j in model.supports[model.frames[f].parentJoint].tolist() if j not in (0, base_id)]
                 for f in tip_frames]
     for (name, _), support in zip(spec.tips, supports):
-        if not support:
+        if not support and not floating:
             raise ModelError(f"tip frame '{name}' is attached to the root: no moving joint between them")
     chain_ids = sorted(set().union(*supports))  # Pinocchio's ids are depth-first: the URDF's order
 
@@ -364,7 +379,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
                              in enumerate(zip(tips, spec.tips)))
     locked = tuple((model.names[j], _locked_value(model, j, q_ref, locks, rest)) for j in locked_ids)
     chain = _chain_from_reduced(reduced, reference_frames, gravity, locked, spec.snap_tolerance, floating)
-    chain = replace(chain, tip=spec.tip)
+    chain = replace(chain, tip=spec.tips[0][0])
     if chain.tips:
         chain = replace(chain, tips=tuple(replace(t, name=name) for t, (name, _) in zip(chain.tips, spec.tips)))
     validate.check_bodies(chain, spec.urdf, root)
@@ -743,12 +758,12 @@ def _rename_shadowed_frames(model) -> None:
 # From the reduced model to internal frames with the joint axis on +z
 
 
-def _path_indices(several: tuple[TipFrame, ...], serial: bool, length: int) -> tuple[int, ...]:
+def _path_indices(several: tuple[TipFrame, ...], serial: bool, length: int) -> tuple[int, ...] | None:
     """Chain.path_indices: the first tip's path with several tips; on a tree, the path's
-    links (depth-first order puts them first); () for a serial chain (all links)."""
+    links (depth-first order puts them first); None for a serial chain (all links)."""
     if several:
         return several[0].path
-    return () if serial else tuple(range(length))
+    return None if serial else tuple(range(length))
 
 
 def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked, snap_tolerance: float,
@@ -812,7 +827,8 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
         )
         alignments.append(alignment)
     def in_internal_frame(frame) -> Placement:
-        turn = arith.transpose(alignments[index[frame.parentJoint]])
+        """The frame in its body's internal frame; a frame on the floating base in the base's own."""
+        turn = arith.transpose(alignments[index[frame.parentJoint]]) if frame.parentJoint in index else arith.IDENTITY
         return _placement(arith.product(turn, arith.matrix(frame.placement.rotation)),
                           arith.apply(turn, arith.vector(frame.placement.translation)), snap_tolerance)
 
@@ -820,7 +836,7 @@ def _chain_from_reduced(reduced, tips: tuple[str, ...], gravity: Vector3, locked
     path_links = [k for j in path for k in links_of[j]]
     serial = parents == list(range(-1, len(entries) - 1)) and len(path_links) == len(entries)
     several = ()
-    if len(tips) > 1:
+    if len(tips) > 1 or not path_links:  # a frame on the floating base takes the several frames' sweeps
         several = tuple(TipFrame(tip, in_internal_frame(f), tuple(k for j in p for k in links_of[j]))
                         for tip, f, p in zip(tips, tip_frames, paths))
     return Chain(

@@ -346,7 +346,7 @@ def task_maps(chain: Chain, kin: Kinematics, art: ArticulatedBody,
     E_a`` by propagate_task_map; with a floating base also ``χ_{a,0}`` at BASE."""
     maps = []
     for path, E in tasks:
-        chi = {path[-1]: E}
+        chi = {path[-1] if path else BASE: E}  # a frame on the floating base: its map is already the base's
         for index in reversed(range(len(path))):
             j = path[index]
             parent = path[index - 1] if index > 0 else BASE
@@ -488,7 +488,7 @@ def free_tip_acceleration(
             g_body = ca.mtimes(path_kin.X[i].E, g_body)
     a_tip = transform_motion(path_kin.X_tip, a)
     g_tip = ca.mtimes(path_kin.X_tip.E, g_body if R_last is None else ca.mtimes(R_last.T, g))
-    v_tip = transform_motion(path_kin.X_tip, v_path[chain.path[-1]])
+    v_tip = transform_motion(path_kin.X_tip, end_velocity(chain, v_path, qd))
     return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
 
 
@@ -499,7 +499,13 @@ def bias_tip_acceleration(chain: Chain, kin: Kinematics, qd: ca.SX) -> TipMotion
     a = zero6()
     for i in chain.path:
         a = transform_motion(kin.X[i], a) + c[i]
-    return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, v[chain.path[-1]]))
+    return TipMotion(transform_motion(kin.X_tip, a), transform_motion(kin.X_tip, end_velocity(chain, v, qd)))
+
+
+def end_velocity(chain: Chain, v: list[Vec6], qd: ca.SX | None) -> Vec6:
+    """The velocity of the body that carries the tip: the path's last, or the floating base
+    where the tip is on it (an empty path)."""
+    return v[chain.path[-1]] if chain.path else base_velocity(chain, qd)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ then the formulas of docs/design.md, "Λ, μ and p from the factor of Ω (eqs. 1
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,6 +34,25 @@ class ReferenceValues:
     bias_acceleration: np.ndarray  # J̇ q̇
     position: np.ndarray  # the tip's position in the root frame
     rotation: np.ndarray  # root ← tip
+    contact_rows: tuple[tuple[int, int], ...] = ()  # each contact frame's rows, (start, end), the first ones
+
+    def row_weights(self, stance: np.ndarray) -> np.ndarray:
+        """Each contact row's weight: its contact's ``stance`` entry."""
+        return np.concatenate([np.full(end - start, float(stance[k])) for k, (start, end) in enumerate(self.contact_rows)])
+
+    def stance_gram(self, stance: np.ndarray) -> np.ndarray:
+        """``J_c,bᵀ W J_c,b``: the contacts' base columns, weighted by the stance."""
+        J_cb = self.jacobian[:self.contact_rows[-1][1], :6]
+        return J_cb.T @ (self.row_weights(stance)[:, None] * J_cb)
+
+    def whole_body(self, stance: np.ndarray, a_des: np.ndarray, tau0_actuated: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The whole-body law from Pinocchio's numbers: ``Γ`` the law (osc) with ``τ₀ = [0; τ₀,a]``,
+        ``f = W J_c,b (J_c,bᵀ W J_c,b)⁻¹ Γ_b``, ``τ = Γ_a − J_c,aᵀ f``."""
+        gamma = self.osc(a_des, np.concatenate([np.zeros(6), tau0_actuated]))
+        m_c = self.contact_rows[-1][1]
+        J_cb = self.jacobian[:m_c, :6]
+        force = self.row_weights(stance) * (J_cb @ np.linalg.solve(self.stance_gram(stance), gamma[:6]))
+        return gamma[6:] - self.jacobian[:m_c, 6:].T @ force, force
 
     def jtf(self, f: np.ndarray) -> np.ndarray:
         """``Jᵀ F``."""
@@ -64,15 +83,18 @@ class Reference:
     """Pinocchio evaluated on the reduced model of a :class:`~osc_codegen.model.LoadedRobot`."""
 
     def __init__(self, model, tip: "str | tuple[str, ...]", frame: str, task_rows: list | None = None,
-                 joint_order: tuple[str, ...] | None = None, precise: bool = False):
+                 joint_order: tuple[str, ...] | None = None, precise: bool = False,
+                 contact_rows: tuple[tuple[int, int], ...] = ()):
         """``tip``: the task frame, or several (a tuple, with ``task_rows`` one list each), stacked
         in that order. ``joint_order``: the names of the moving joints in osc-codegen's q (the
         chain's, then free branches'; a floating base is always first); Pinocchio's order if None.
-        ``precise``: the operational-space quantities solved at PRECISE_DIGITS (PreciseValues)."""
+        ``precise``: the operational-space quantities solved at PRECISE_DIGITS (PreciseValues).
+        ``contact_rows``: the contact frames' rows of the stacked task, for the whole-body law."""
         import pinocchio as pin
 
         self._pin = pin
         self.precise = precise
+        self.contact_rows = tuple(contact_rows)
         self.model = model
         self.data = model.createData()
         self.several = not isinstance(tip, str)
@@ -111,7 +133,7 @@ class Reference:
     @staticmethod
     def of(robot, options, precise: bool = False) -> "Reference":
         """The reference for a :class:`~osc_codegen.model.LoadedRobot` generated with ``options``."""
-        return Reference(*Reference.arguments(robot, options), precise)
+        return Reference(*Reference.arguments(robot, options), precise, tuple(options.contact_rows))
 
     @staticmethod
     def arguments(robot, options) -> tuple:
@@ -173,7 +195,8 @@ class Reference:
                 self.model.inertias[joint] = inertia
 
     def _values(self, q: np.ndarray, qd: np.ndarray) -> ReferenceValues:
-        return (assemble_precise if self.precise else assemble)(*self.joint_space(q, qd))
+        values = (assemble_precise if self.precise else assemble)(*self.joint_space(q, qd))
+        return replace(values, contact_rows=self.contact_rows) if self.contact_rows else values
 
     def joint_space(self, q: np.ndarray, qd: np.ndarray):
         """``(J, M, J̇ q̇, h, g, position, rotation)`` at ``(q, q̇)`` in osc-codegen's order: the

@@ -30,7 +30,7 @@ class MujocoReference(Reference):
     def __init__(self, robot, options):
         import mujoco
 
-        super().__init__(*Reference.arguments(robot, options))
+        super().__init__(*Reference.arguments(robot, options), contact_rows=tuple(options.contact_rows))
         self._mj = mujoco
         self.m = robot.mujoco.mujoco_model
         self.path = robot.spec.urdf

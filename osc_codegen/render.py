@@ -18,6 +18,7 @@ import jinja2
 
 from . import __version__
 from .catalog import (
+    BASE_DOFS,
     FACTOR_OUTPUTS,
     PAYLOAD_LAYOUT,
     RETURNS,
@@ -104,6 +105,8 @@ def render_package(
         "batch": options.batch,
         # The helpers each build calls, so that a subset such as ``--functions omega`` has no unused one.
         "checks_factor": factoring,
+        "checks_stance": any(b.spec.check == "stance" for b in built),
+        "contacts": [(options.contacts, options.contact_dim, chain.nv - BASE_DOFS)] if options.contacts else [],
         "fills_nan": options.batch or factoring,
         # The lane width by instruction set, in doubles (twice as many floats).
         "lanes": [(macro, width * (2 if options.real == "float" else 1)) for macro, width in BATCH_LANES],
@@ -191,12 +194,13 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
         "operations": kernel.operations,
         "inputs": [(a.name, sizes[a.name]) for a in spec.inputs],
         "outputs": [(a.name, sizes[a.name]) for a in spec.outputs],
-        "factors": [(n, options.task_dim) for n in FACTOR_OUTPUTS] if spec.factored else [],
+        "factors": [(n, options.task_dim if n in FACTOR_OUTPUTS else BASE_DOFS) for n in spec.check_outputs],
         # A full group's blocks where they lie; a last, partial group's copies, so that nothing
         # past count is read or written. The factor's outputs are locals either way.
-        "full_arguments": [f"osc_{n}" if n in FACTOR_OUTPUTS else f"{n} + osc_first * {size}"
+        "full_arguments": [f"osc_{n}" if n in spec.check_outputs else f"{n} + osc_first * {size}"
                            for n, size in kernel.inputs + kernel.results],
-        "part_arguments": [f"osc_{n}" if n in FACTOR_OUTPUTS else f"part_{n}" for n, _ in kernel.inputs + kernel.results],
+        "part_arguments": [f"osc_{n}" if n in spec.check_outputs else f"part_{n}"
+                           for n, _ in kernel.inputs + kernel.results],
         "kernel_parameters": parameters,
         "stage_parameters": ["w", *map(vectors, passed)],
         "stage_declaration": [f"{name}_lanes *w", *[f"const {name}_lanes *{vectors(n)}" for n in read],
@@ -206,7 +210,8 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
             [f"{a.name}[osc_robot]" if a.scalar else f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.inputs]
             + [f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.outputs]) + ")",
         # The scalar wrapper's refusal before any work, on this robot's damping.
-        "refuse_if": _damping_refused("damping[osc_robot]", real) if spec.check == "damped" else None,
+        "refuse_if": _refused(spec, "damping[osc_robot]", f"(stance + osc_robot * {options.contacts})", options),
+        "refuse_code": 2 if spec.check == "stance" else 1,
     }
 
 
@@ -300,7 +305,7 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "doub
 def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
     spec, f, real = b.spec, b.function, options.real
     NAME = name.upper()
-    results = [a.name for a in spec.outputs] + (list(FACTOR_OUTPUTS) if spec.factored else [])
+    results = [a.name for a in spec.outputs] + list(spec.check_outputs)
     return {
         "key": spec.key,
         "casadi_name": f.name(),
@@ -315,9 +320,10 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "res_pointers": results,
         "outputs": [(a.name, math.prod(_shape(a, chain, options))) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
-        "refuse_if": _damping_refused("damping", real) if spec.check == "damped" else None,
+        "refuse_if": _refused(spec, "damping", "stance", options),
+        "refuse_code": 2 if spec.check == "stance" else 1,
         # The relative pivot threshold the wrapper applies after the call.
-        "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check == "factor" else c_literal(0.0, real),
+        "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check in ("factor", "stance") else c_literal(0.0, real),
         "n_arg": max(1, int(f.sz_arg())),
         "n_res": max(1, int(f.sz_res())),
         # CasADi's generated code for an SX function keeps its work in local variables
@@ -402,6 +408,20 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
     }
 
 
+def _refused(spec, damping: str, stance: str, options: GenerationOptions) -> str | None:
+    """The C condition under which a function refuses its inputs before any work: a damping
+    that is not finite and > 0, a stance weight that is not finite and >= 0 (NaN fails every
+    comparison); None where it refuses nothing."""
+    if spec.check == "damped":
+        return _damping_refused(damping, options.real)
+    if spec.check == "stance":
+        largest = "FLT_MAX" if options.real == "float" else "DBL_MAX"
+        zero = c_literal(0.0, options.real)
+        return " || ".join(f"!({stance}[{k}] >= {zero}) || !({stance}[{k}] <= {largest})"
+                           for k in range(options.contacts))
+    return None
+
+
 def _damping_refused(damping: str, real: str) -> str:
     """The C condition under which a damped function refuses its damping before any work:
     not finite and > 0 (NaN fails both comparisons)."""
@@ -409,16 +429,19 @@ def _damping_refused(damping: str, real: str) -> str:
 
 
 def _tip_blocks(robot: LoadedRobot, options: GenerationOptions) -> list[dict]:
-    """Several task frames: each one's tip, axes, offset and rows of the stacked task vector."""
+    """Several task frames: each one's tip, axes, offset, rows of the stacked task vector, and
+    ``"contact": true`` on a contact frame (the first ``options.contacts``)."""
     blocks, start = [], 0
-    for (tip, offset), task in zip(robot.spec.tips, options.tasks):
-        blocks.append({"tip": tip, "task": list(task), "tip_offset": list(offset), "rows": [start, start + len(task)]})
+    for k, ((tip, offset), task) in enumerate(zip(robot.spec.tips, options.tasks)):
+        blocks.append({"tip": tip, "task": list(task), "tip_offset": list(offset), "rows": [start, start + len(task)],
+                       **({"contact": True} if k < options.contacts else {})})
         start += len(task)
     return blocks
 
 
 def _shape(argument, chain, options: GenerationOptions) -> list[int]:
-    return argument_shape(argument.size, chain.nq, chain.nv, options.task_dim, max(1, len(chain.tips)))
+    return argument_shape(argument.size, chain.nq, chain.nv, options.task_dim, max(1, len(chain.tips)),
+                          options.contacts, options.contact_dim)
 
 
 def c_literal(value: float, real: str) -> str:

@@ -16,7 +16,7 @@ import casadi as ca
 
 from . import kinematics, linalg, naive
 from . import recursions as rec
-from .catalog import TASK_AXES, GenerationOptions
+from .catalog import BASE_DOFS, TASK_AXES, GenerationOptions
 from .model import Chain
 from .spatial import Sym6, rotate_sym6, rotate_symmetric, vec6, zero6
 
@@ -288,10 +288,14 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
 
     def torques(task_force: ca.SX) -> ca.SX:
         forces = [zero6() for _ in range(chain.n)]
-        for piece, start, end in zip(pieces, offsets, offsets[1:]):
-            body = piece["path"][-1]
-            forces[body] = forces[body] + vec6(ca.mtimes(piece["E"].T, task_force[start:end]))
         base = zero6() if kin.base is not None else None
+        for piece, start, end in zip(pieces, offsets, offsets[1:]):
+            wrench = vec6(ca.mtimes(piece["E"].T, task_force[start:end]))
+            if not piece["path"]:  # a frame on the floating base: the wrench is on the base
+                base = base + wrench
+                continue
+            body = piece["path"][-1]
+            forces[body] = forces[body] + wrench
         return rec.torques_of_body_forces(chain, kin, forces, base)
 
     omega = rec.stacked_compliance(chain, kin, art, [(piece["path"], piece["E"]) for piece in pieces])
@@ -299,8 +303,36 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
     parts = TaskParts(omega, velocity, gravity, posture, torques, list(art.I), TaskBasis())
     jacobian = ca.vertcat(*[piece["J"] for piece in pieces])
     pose_outputs = {"tau": torques(symbols["f"]),
-                  "pos": ca.vertcat(*[piece["pos"] for piece in pieces]),
-                  "rot": ca.vertcat(*[ca.reshape(piece["rot"], 9, 1) for piece in pieces]),
-                  "J": ca.reshape(jacobian, m * chain.nv, 1),
-                  "a": ca.vertcat(*[piece["a"] for piece in pieces])}
-    return _results(chain, kin, parts, pose_outputs, symbols, one, tau0, m)
+                    "pos": ca.vertcat(*[piece["pos"] for piece in pieces]),
+                    "rot": ca.vertcat(*[ca.reshape(piece["rot"], 9, 1) for piece in pieces]),
+                    "J": ca.reshape(jacobian, m * chain.nv, 1),
+                    "a": ca.vertcat(*[piece["a"] for piece in pieces])}
+    traced = _results(chain, kin, parts, pose_outputs, symbols, one, tau0, m)
+    if options.contacts:
+        results = traced.results[False]
+        results.update(whole_body(results["osc_tau"], jacobian, options.contact_rows, symbols, one))
+    return traced
+
+
+def whole_body(law: ca.SX, J: ca.SX, contact_rows: list[tuple[int, int]], symbols: dict[str, ca.SX],
+               one) -> dict[str, ca.SX]:
+    """The whole-body law (docs/conventions.md, "Contacts and the whole-body law"): the osc law
+    on the stacked rows, ``Γ = Jᵀ(Λ a + μ + p) + (1 − Jᵀ J̄ᵀ) Sᵀ τ₀``, realised by the actuated
+    joints and the stance contacts' forces, ``Γ = Sᵀ τ + J_cᵀ f``. The base rows say
+    ``J_c,bᵀ f = Γ_b``. With ``W = diag(w)``, each contact's rows weighted by its ``stance``
+    entry (0 in swing, 1 in stance), ``f = W J_c,b (J_c,bᵀ W J_c,b)⁻¹ Γ_b`` is the solution of
+    least ``Σ |f_k|² / w_k`` (the least-norm one among the stance contacts where w is 0 or 1;
+    a swing contact's force is 0): one 6 × 6 factor, no comparison in the code. Then
+    ``τ = Γ_a − J_c,aᵀ f``. ``J`` is the stacked Jacobian, the contacts' rows first."""
+    base = ca.vertcat(ca.SX.zeros(BASE_DOFS), symbols["tau0_actuated"])
+    gamma = ca.substitute(law, symbols["tau0"], base)  # τ₀ = Sᵀ τ₀,a: nothing on the base
+    stance = symbols["stance"]
+    weights = [stance[k] for k, (start, end) in enumerate(contact_rows) for _ in range(start, end)]
+    m_c = contact_rows[-1][1]
+    J_cb = J[0:m_c, 0:BASE_DOFS]
+    gram = linalg.gram(J_cb, weights)
+    factor = linalg.cholesky(gram, one=one)
+    y = linalg.solve(factor, gamma[0:BASE_DOFS])
+    force = ca.vertcat(*[weights[r] * ca.dot(J_cb[r, :].T, y) for r in range(m_c)])
+    tau = gamma[BASE_DOFS:] - ca.mtimes(J[0:m_c, BASE_DOFS:].T, force)
+    return {"wbc_tau": tau, "wbc_force": force, "stance_pivots": factor.pivots, "stance_diag": ca.diag(gram)}

@@ -49,12 +49,18 @@ class Comparison:
 
 
 def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
-    """``‖value − reference‖ / ‖reference‖``; the absolute error where the reference is 0. The
-    norms are correctly rounded sums (math.fsum), so the measure is the same on every processor."""
+    """``‖value − reference‖ / ‖reference‖``; the absolute error where the reference is 0, or
+    round-off of 0 (a norm below ZERO_NORM: Pinocchio's J̇ q̇ of a frame on a floating base, whose
+    exact value is 0, comes out near 1e-15). The norms are correctly rounded sums (math.fsum),
+    so the measure is the same on every processor."""
     reference = np.asarray(reference, dtype=float)
     difference = np.asarray(value, dtype=float) - reference
     scale = math.sqrt(math.fsum(np.ravel(reference * reference)))
-    return math.sqrt(math.fsum(np.ravel(difference * difference))) / (scale if scale > 0.0 else 1.0)
+    return math.sqrt(math.fsum(np.ravel(difference * difference))) / (scale if scale > ZERO_NORM else 1.0)
+
+
+#: A reference norm below this is round-off of an exact zero, in every unit the package uses.
+ZERO_NORM = 1e-12
 
 
 class TracedFunctions:
@@ -91,6 +97,9 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
             "tau0": rng.normal(size=lib.nv) * 5.0,
             "damping": damping,
         }
+        if reference.contact_rows:  # each contact in stance three times in four; τ₀ on the actuated joints
+            inputs["stance"] = (rng.uniform(size=len(reference.contact_rows)) < 0.75).astype(float)
+            inputs["tau0_actuated"] = rng.normal(size=lib.nv - 6) * 5.0
         if with_payload:
             inputs["payload"] = reference.random_payload(rng)
         ref = reference.values(inputs["q"], inputs["qd"], inputs.get("payload"))
@@ -102,7 +111,8 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
         result.ill_conditioned += not well_conditioned
         result.conditioning.append((float(np.linalg.cond(ref.mass_matrix)), cond_omega))
         compare = {"always": True, "well_conditioned": well_conditioned,
-                   "damped_well_conditioned": damped_well_conditioned}
+                   "damped_well_conditioned": damped_well_conditioned,
+                   "balanced": well_conditioned and "stance" in inputs and balanced(ref, inputs["stance"], cond_max)}
         for key, names in inputs_of.items():
             spec = BY_KEY[key]
             if not compare[spec.compared_where]:
@@ -117,6 +127,11 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
                 target = np.asarray(target)
                 result.record(key, relative_error(np.reshape(value, target.shape, order="F"), target))
     return result
+
+
+def balanced(ref, stance: np.ndarray, cond_max: float) -> bool:
+    """The stance contacts can balance the base, with margin: cond(J_c,bᵀ W J_c,b) ≤ ``cond_max``."""
+    return bool(np.linalg.cond(ref.stance_gram(stance)) <= cond_max)
 
 
 def reference_for(robot, options, payload: bool = False) -> tuple[Reference, str]:

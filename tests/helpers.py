@@ -118,7 +118,8 @@ class Generator:
                   ) -> tuple[LoadedRobot, GenerationOptions, Package]:
         robot = load_robot(spec)
         options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, framing=framing,
-                                    stage_operations=stage_operations, extra_tasks=extra_tasks)
+                                    stage_operations=stage_operations, extra_tasks=extra_tasks,
+                                    contacts=len(spec.contacts))
         key = hashlib.sha256(repr((spec, options)).encode()).hexdigest()[:20]
         stored = self.root / f"package_{key}.pickle"
         with self._holding(stored.stem):

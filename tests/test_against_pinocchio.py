@@ -29,7 +29,7 @@ def _comparison(generator, robot, frame):
 
 @pytest.mark.parametrize("frame", FRAMES)
 @pytest.mark.parametrize("robot", ROBOTS)
-@pytest.mark.parametrize("key", [f.key for f in FUNCTIONS])
+@pytest.mark.parametrize("key", [f.key for f in FUNCTIONS if not f.needs_contacts])  # wbc: test_legged.py
 def test_function_matches_pinocchio(generator, robot, frame, key):
     result = _comparison(generator, robot, frame)
     assert result.samples == SAMPLES

@@ -174,7 +174,7 @@ def test_every_twin_agrees_with_its_scalar_function(batch, robot, compiler, buil
     built = batch[robot]
     library = built.libraries[(compiler, build)]
     manifest = built.package.manifest
-    assert set(manifest["functions"]) == {spec.key for spec in FUNCTIONS}
+    assert set(manifest["functions"]) == {spec.key for spec in FUNCTIONS if not spec.needs_contacts}
     for seed, (key, entry) in enumerate(sorted(manifest["functions"].items())):
         inputs = _inputs(entry, COUNT, seed, built.rest)
         codes, outputs = library.call_batch(key, COUNT, *inputs)
@@ -356,7 +356,7 @@ def test_twins_stack_use_is_static_and_bounded(batch, robot, tmp_path):
     built = batch[robot]
     usage = stack_usage(built.folder, built.package.manifest, tmp_path, flags=BUILDS["avx2"])  # raises on a dynamic frame
     twins = {key: size for key, size in usage.items() if key.endswith("_batch")}
-    assert set(twins) == {f"{spec.key}_batch" for spec in FUNCTIONS}
+    assert set(twins) == {f"{spec.key}_batch" for spec in FUNCTIONS if not spec.needs_contacts}
     assert max(twins.values()) <= TWIN_STACK[robot], twins
 
 

@@ -148,7 +148,7 @@ def test_cmake_builds_the_static_library(generator, tmp_path):
 def test_manifest_lists_every_function_with_its_operation_count(generator, robot):
     g = generator.example(robot)
     manifest = json.loads((g.folder / f"{g.package.name}.json").read_text())
-    assert list(manifest["functions"]) == sorted(f.key for f in FUNCTIONS)
+    assert list(manifest["functions"]) == sorted(f.key for f in FUNCTIONS if not f.needs_contacts)
     for key, entry in manifest["functions"].items():
         assert entry["symbol"] == f"{g.package.name}_{key}"
         assert entry["ops"] > 0

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from osc_codegen import frames
-from osc_codegen.catalog import FUNCTIONS, GenerationOptions, parse_task
+from osc_codegen.catalog import GenerationOptions, parse_task
 from osc_codegen.cli import main
 from osc_codegen.functions import build_functions
 from osc_codegen.model import RobotSpec, load_robot
@@ -46,7 +46,7 @@ def _traced_against(path: Path, task: str, precise: bool, samples: int = 20, **o
 @pytest.mark.parametrize("frame", ["world", pytest.param("local", marks=pytest.mark.full)])
 def test_ill_conditioned_robots_match_the_high_precision_reference(files, name, frame):
     result = _traced_against(*files[name], precise=True, frame=frame)
-    assert result.samples - result.ill_conditioned >= 15 and len(result.max_error) == len(FUNCTIONS)
+    assert result.samples - result.ill_conditioned >= 15 and len(result.max_error) == len(GenerationOptions().specs())
     assert max(result.max_error.values()) <= TOLERANCE, result.max_error
 
 

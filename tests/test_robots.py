@@ -21,7 +21,8 @@ from urdfs import random_chain
 
 SAMPLES = 200
 # The robots with several task frames run in test_several_frames.py.
-OTHERS = [name for name, example in EXAMPLES.items() if name not in ROBOTS and not example.more_tips]
+OTHERS = [name for name, example in EXAMPLES.items()
+          if name not in ROBOTS and not example.more_tips and not example.contacts]
 
 
 def _assert_matches(g, samples=SAMPLES, seed=0):

@@ -1,0 +1,209 @@
+"""Legged robots: the floating base as a task frame, contact frames, and the whole-body law
+(``wbc``) against Pinocchio's rigid-contact dynamics.
+
+The law's physics is checked, not only its formula: the generated joint torques (zeros on the
+base) go into the KKT system of Pinocchio's M, h and its contact Jacobians,
+
+    [ M    -J_sᵀ ] [ q̈ ]   [ Sᵀ τ - h ]
+    [ J_s   0    ] [ f ] = [ -J̇_s q̇  ],
+
+over the stance contacts s; every task row and every swing contact must then get its a_des,
+and the stance forces must be the generated f. Go2 of example-robot-data: four point feet.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from osc_codegen.catalog import GenerationOptions, parse_task
+from osc_codegen.cli import main
+from osc_codegen.errors import ModelError, UsageError
+from osc_codegen.examples import EXAMPLES
+from osc_codegen.model import RobotSpec, load_robot
+from osc_codegen.reference import Reference
+from osc_codegen.render import generate_package
+from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
+
+from helpers import assert_matches_pinocchio
+from urdfs import random_tree
+
+FEET = tuple(f"{leg}_foot" for leg in ("FL", "FR", "RL", "RR"))
+#: Every stance of four feet with at least three down (two feet never balance a trunk's six rows).
+STANCES = [s for s in itertools.product((0.0, 1.0), repeat=4) if sum(s) >= 3]
+
+
+@pytest.fixture(scope="module", params=["all", "rx,ry,rz"], ids=["trunk_pose", "trunk_orientation"])
+def go2(request, tmp_path_factory):
+    """Go2's whole-body law, four point feet and the trunk (its pose: 18 rows, no null space; its
+    orientation: 15 rows, a posture torque acts), compiled once per module."""
+    spec = replace(EXAMPLES["go2"].spec())
+    tasks = [parse_task("position")] * 4 + [parse_task(request.param)]
+    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=4, functions=("wbc",))
+    robot = load_robot(spec)
+    package = generate_package(robot, options, "go2")
+    folder = tmp_path_factory.mktemp("go2")
+    for name, text in package.files.items():
+        (folder / name).write_text(text)
+    library = compile_shared(folder, "go2", folder / "libgo2.so", "gcc", (*STRICT_FLAGS, "-O1"))
+    return GeneratedLibrary(library, package.manifest), Reference.of(robot, options), options
+
+
+def _state(reference: Reference, rng: np.random.Generator):
+    q = reference.random_configuration(rng)
+    return q, rng.uniform(-1.0, 1.0, 18)
+
+
+def _kkt(ref, stance, tau_actuated, contact_rows):
+    """q̈ and the stance forces of Pinocchio's rigid-contact dynamics under ``tau_actuated``."""
+    rows = [r for k, (a, b) in enumerate(contact_rows) if stance[k] for r in range(a, b)]
+    J_s, a_s = ref.jacobian[rows], ref.bias_acceleration[rows]
+    nv, m = ref.mass_matrix.shape[0], len(rows)
+    K = np.block([[ref.mass_matrix, -J_s.T], [J_s, np.zeros((m, m))]])
+    rhs = np.concatenate([np.concatenate([np.zeros(6), tau_actuated]) - ref.nonlinear, -a_s])
+    solution = np.linalg.solve(K, rhs)
+    return solution[:nv], solution[nv:], rows
+
+
+@pytest.mark.parametrize("stance", STANCES, ids=lambda s: "".join(str(int(v)) for v in s))
+def test_the_whole_body_law_gives_every_row_its_acceleration_under_rigid_contacts(go2, stance):
+    library, reference, options = go2
+    rng = np.random.default_rng(int(sum(v * 2 ** k for k, v in enumerate(stance))))
+    checked = 0
+    for _ in range(40):
+        q, qd = _state(reference, rng)
+        ref = reference.values(q, qd)
+        if np.linalg.cond(ref.omega) > 1e6:
+            continue
+        a_des = rng.normal(size=options.task_dim)
+        stance_rows = [r for k, (a, b) in enumerate(options.contact_rows) if stance[k] for r in range(a, b)]
+        a_des[stance_rows] = 0.0  # a stance foot held
+        tau0 = rng.normal(size=12) * 5.0
+        rc, (tau, force) = library.call("wbc", q, qd, np.array(stance), a_des, tau0)
+        assert rc == 0 and tau.shape == (12,) and force.shape == (12,)
+        qdd, f_stance, rows = _kkt(ref, stance, tau, options.contact_rows)
+        achieved = ref.jacobian @ qdd + ref.bias_acceleration
+        scale = 1.0 + np.abs(a_des).max()
+        np.testing.assert_allclose(achieved, a_des, rtol=0, atol=1e-9 * scale * np.linalg.cond(ref.omega))
+        np.testing.assert_allclose(force[rows], f_stance, rtol=0, atol=1e-9 * (1.0 + np.abs(f_stance).max()) * 10)
+        swing = [r for r in range(12) if r not in rows]
+        assert np.all(force[swing] == 0.0)
+        checked += 1
+    assert checked >= 30
+
+
+def test_the_contact_forces_are_the_least_norm_balance_of_the_base(go2):
+    library, reference, options = go2
+    rng = np.random.default_rng(3)
+    for stance in STANCES:
+        q, qd = _state(reference, rng)
+        ref = reference.values(q, qd)
+        J = ref.row_weights(np.array(stance))[:, None] * ref.jacobian[:12, :6]  # a swing foot's rows zero
+        rc, (tau, force) = library.call("wbc", q, qd, np.array(stance), rng.normal(size=options.task_dim),
+                                        rng.normal(size=12))
+        assert rc == 0
+        in_range = J @ np.linalg.lstsq(J, force, rcond=None)[0]  # f = J̃ y: its projection on range(J̃) is itself
+        np.testing.assert_allclose(in_range, force, rtol=0, atol=1e-9 * np.abs(force).max())
+
+
+def test_a_posture_torque_changes_the_torques_and_forces_but_no_row(go2):
+    library, reference, options = go2
+    rng = np.random.default_rng(4)
+    q, qd = _state(reference, rng)
+    ref = reference.values(q, qd)
+    stance, a_des = np.ones(4), rng.normal(size=options.task_dim)
+    _, (tau_a, f_a) = library.call("wbc", q, qd, stance, a_des, np.zeros(12))
+    _, (tau_b, f_b) = library.call("wbc", q, qd, stance, a_des, rng.normal(size=12) * 5.0)
+    qdd_a, _, _ = _kkt(ref, stance, tau_a, options.contact_rows)
+    qdd_b, _, _ = _kkt(ref, stance, tau_b, options.contact_rows)
+    np.testing.assert_allclose(ref.jacobian @ qdd_b, ref.jacobian @ qdd_a, rtol=0, atol=1e-8)
+    if options.task_dim < 18:  # a null space: τ₀ acts there
+        assert np.abs(tau_b - tau_a).max() > 1e-3 and np.abs(f_b - f_a).max() > 1e-3
+    else:
+        np.testing.assert_allclose(tau_b, tau_a, rtol=0, atol=1e-9 * np.abs(tau_a).max())
+
+
+@pytest.mark.parametrize("stance", [(1.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)],
+                         ids=["diagonal_pair", "one_foot", "flight"])
+def test_a_stance_that_cannot_balance_the_base_returns_2_and_nan(go2, stance):
+    library, reference, options = go2
+    rng = np.random.default_rng(5)
+    q, qd = _state(reference, rng)
+    rc, outputs = library.call("wbc", q, qd, np.array(stance), rng.normal(size=options.task_dim), np.zeros(12))
+    assert rc == 2 and all(np.all(np.isnan(v)) for v in outputs)
+
+
+def test_the_whole_body_law_matches_pinocchio_at_random_stances(go2):
+    library, reference, _ = go2
+    from osc_codegen.verify import compare_with_reference
+
+    result = compare_with_reference(library, reference, 60, seed=6)
+    assert result.compared["wbc"] >= 20 and not result.failed_calls, result
+    assert result.max_error["wbc"] <= 1e-9, result.max_error
+
+
+def _floating_tree(tmp_path_factory) -> RobotSpec:
+    urdf = tmp_path_factory.mktemp("legged") / "floating_tree.urdf"
+    urdf.write_text(random_tree(7, 61, ("revolute", "prismatic"), name="floating_tree", floating_root=True))
+    return RobotSpec(urdf, "base", free_branches=True)
+
+
+@pytest.mark.parametrize("frame", ["world", "local"])
+def test_the_floating_base_alone_is_a_task_frame(generator, tmp_path_factory, frame):
+    g = generator.spec(_floating_tree(tmp_path_factory), frame, f"floating_tree_base_{frame}", optimisation="-O1")
+    assert g.package.manifest["tip"] == "base" and g.library.nv == 13
+    assert_matches_pinocchio(g, 60, seed=7)
+
+
+@pytest.mark.parametrize("frame", ["world", "local"])
+def test_the_floating_base_among_other_task_frames(generator, tmp_path_factory, frame):
+    spec = replace(_floating_tree(tmp_path_factory), tip="tip", extra_tips=(("base", ()),))
+    g = generator.spec(spec, frame, f"floating_tree_tip_base_{frame}", parse_task("position"), "-O1",
+                       extra_tasks=(parse_task("all"),))
+    assert [block["tip"] for block in g.package.manifest["tips"]] == ["tip", "base"]
+    assert_matches_pinocchio(g, 60, seed=8)
+
+
+def test_a_frame_on_a_fixed_root_is_still_refused(tmp_path):
+    urdf = tmp_path / "fixed_tree.urdf"
+    urdf.write_text(random_tree(4, 62, name="fixed_tree", path=4))
+    with pytest.raises(ModelError, match="attached to the root"):
+        load_robot(RobotSpec(urdf, "base"))
+
+
+def test_a_frame_given_as_contact_and_as_tip_is_refused_by_name():
+    with pytest.raises(UsageError, match="'FL_foot' is given as --contact and as --tip"):
+        replace(EXAMPLES["go2"].spec(), tip="FL_foot")
+
+
+def test_contact_frames_need_a_floating_base(tmp_path):
+    urdf = tmp_path / "fixed_tree.urdf"
+    urdf.write_text(random_tree(4, 63, name="fixed_tree", path=4))
+    with pytest.raises(ModelError, match="contact frames balance a floating base"):
+        load_robot(RobotSpec(urdf, "tip", contacts=(("link2", ()),)))
+
+
+def test_the_whole_body_law_needs_contact_frames():
+    with pytest.raises(UsageError, match="needs contact frames"):
+        GenerationOptions(functions=("wbc",))
+
+
+def test_the_command_line_stacks_contacts_first(tmp_path, capsys):
+    out = tmp_path / "go2"
+    args = [str(EXAMPLES["go2"].spec().urdf), "--floating-base", "--tip", "base", "--task", "rx,ry,rz"]
+    for foot in FEET[:3]:
+        args += ["--contact", foot, "--task", "position"]
+    assert main([*args, "--functions", "wbc", "--out", str(out), "--quiet"]) == 0
+    import json
+
+    manifest = json.loads((out / "go2_description.json").read_text())
+    blocks = [(b["tip"], b.get("contact", False), b["rows"]) for b in manifest["tips"]]
+    assert blocks == [("FL_foot", True, [0, 3]), ("FR_foot", True, [3, 6]), ("RL_foot", True, [6, 9]),
+                      ("base", False, [9, 12])]
+    wbc = {a["name"]: a["shape"] for a in manifest["functions"]["wbc"]["arguments"]}
+    # The fourth leg carries no frame: locked, so 9 actuated joints.
+    assert wbc == {"q": [16], "qd": [15], "stance": [3], "a_des": [12], "tau0_actuated": [9], "tau": [9],
+                   "force": [9]}
