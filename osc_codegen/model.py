@@ -328,7 +328,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
     model, compiled = _read_model(parser_text, spec.urdf, root, mjcf)
     gravity, gravity_source = _gravity(spec, compiled)
     rest = dict(compiled.rest) if compiled is not None else {}
-    tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
+    tip_frames = _find_frames(model, spec)
     base_id = _floating_base_of(model, tip_frames, spec)  # Pinocchio's id of the floating base's joint (0: none)
     if spec.floating_base and not base_id:
         if model.existJointName(FREE_FLYER):
@@ -338,7 +338,7 @@ def load_robot(spec: RobotSpec) -> LoadedRobot:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once, on the first reading
             model, again = _read_model(parser_text, spec.urdf, root, mjcf, free_flyer=True)
-            tip_frames = [_find_frame(model, name, spec.urdf) for name, _ in spec.tips]
+            tip_frames = _find_frames(model, spec)
         compiled = None
         rest = dict(again.rest) if again is not None else {}
         base_id = _floating_base_of(model, tip_frames, spec)
@@ -574,12 +574,18 @@ def _culprit_line(errors: list[str], root, path: Path) -> str:
     return f"{path}"
 
 
-def _find_frame(model, tip: str, path: Path) -> int:
+def _find_frames(model, spec: RobotSpec) -> list[int]:
+    """Every task frame's id, in task order (the contact frames first), each named as given."""
+    return [_find_frame(model, name, spec.urdf, "contact" if k < len(spec.contacts) else "tip")
+            for k, (name, _) in enumerate(spec.tips)]
+
+
+def _find_frame(model, tip: str, path: Path, what: str = "tip") -> int:
     if not model.existFrame(tip):
         names = [f.name for f in model.frames]
         close = [n for n in names if tip.lower() in n.lower() or n.lower() in tip.lower()]
         hint = f"; similar: {', '.join(close[:5])}" if close else ""
-        raise ModelError(f"unknown tip frame '{tip}' in {path.name} (see --list-frames){hint}")
+        raise ModelError(f"unknown {what} frame '{tip}' in {path.name} (see --list-frames){hint}")
     return frame_id(model, tip, warn=True)
 
 

@@ -207,3 +207,172 @@ def test_the_command_line_stacks_contacts_first(tmp_path, capsys):
     # The fourth leg carries no frame: locked, so 9 actuated joints.
     assert wbc == {"q": [16], "qd": [15], "stance": [3], "a_des": [12], "tau0_actuated": [9], "tau": [9],
                    "force": [9]}
+
+
+@pytest.fixture(scope="module")
+def go2_twins(tmp_path_factory):
+    """Go2's law with its batch twin, in double (clang, libm's sin and cos per lane: bit for bit;
+    gcc with AVX2 vectors) and as a float build."""
+    robot = load_robot(EXAMPLES["go2"].spec())
+    root = tmp_path_factory.mktemp("go2_twins")
+    built = {}
+    for real, compiler, flags in (("double", "clang", ("-DGO2_SCALAR_TRIG",)), ("double", "gcc", ("-mavx2", "-mfma")),
+                                  ("float", "gcc", ())):
+        options = EXAMPLES["go2"].options(functions=("wbc",), batch=real == "double", real=real)
+        package = generate_package(robot, options, "go2")
+        folder = root / f"{real}_{compiler}"
+        folder.mkdir()
+        for name, text in package.files.items():
+            (folder / name).write_text(text)
+        library = compile_shared(folder, "go2", folder / "libgo2.so", compiler, (*STRICT_FLAGS, *flags, "-O1"))
+        built[real, compiler] = GeneratedLibrary(library, package.manifest)
+    return built, Reference.of(robot, EXAMPLES["go2"].options())
+
+
+#: Robots of the batch call given a stance that cannot hold the trunk, or a refused weight: code 2.
+UNBALANCED = {3: (1.0, 0.0, 0.0, 1.0), 4: (0.0, 0.0, 0.0, 0.0), 5: (1.0, 1.0, -0.5, 1.0), 6: (1.0, np.nan, 1.0, 1.0)}
+
+
+@pytest.mark.parametrize("compiler", ["clang", "gcc"])
+def test_the_whole_body_laws_twin_is_its_scalar_function_robot_by_robot(go2_twins, compiler):
+    built, reference = go2_twins
+    library = built["double", compiler]
+    count, rng = 13, np.random.default_rng(9)
+    q = np.stack([reference.random_configuration(rng) for _ in range(count)])
+    qd, a_des, tau0 = rng.uniform(-1, 1, (count, 18)), rng.normal(size=(count, 18)), rng.normal(size=(count, 12))
+    stance = rng.uniform(0.2, 2.0, (count, 4))  # weights: every foot in stance, sharing unequally
+    for k, s in UNBALANCED.items():
+        stance[k] = s
+    codes, (tau, force) = library.call_batch("wbc", count, q, qd, stance, a_des, tau0)
+    for k in range(count):
+        rc, (tau_k, force_k) = library.call("wbc", q[k], qd[k], stance[k], a_des[k], tau0[k])
+        assert codes[k] == rc == (2 if k in UNBALANCED else 0), k
+        if compiler == "clang" or rc:
+            assert tau[k].tobytes() == tau_k.tobytes() and force[k].tobytes() == force_k.tobytes(), k
+        else:
+            np.testing.assert_allclose(tau[k], tau_k, rtol=0, atol=1e-9 * (1 + np.abs(tau_k).max()))
+
+
+def test_stance_weights_share_the_force_as_the_weighted_least_norm(go2_twins):
+    built, reference = go2_twins
+    library, rng = built["double", "clang"], np.random.default_rng(10)
+    q, qd = _state(reference, rng)
+    ref = reference.values(q, qd)
+    stance, a_des, tau0 = np.array([0.5, 1.0, 2.0, 1.0]), rng.normal(size=18), rng.normal(size=12)
+    rc, (tau, force) = library.call("wbc", q, qd, stance, a_des, tau0)
+    expected_tau, expected_force = ref.whole_body(stance, a_des, tau0)
+    assert rc == 0
+    np.testing.assert_allclose(force, expected_force, rtol=0, atol=1e-9 * np.abs(expected_force).max())
+    np.testing.assert_allclose(tau, expected_tau, rtol=0, atol=1e-9 * np.abs(expected_tau).max())
+    # The weighted least norm: any other balance of the base costs more in sum |f_k|^2 / w_k.
+    J_cb, weights = ref.jacobian[:12, :6], ref.row_weights(stance)
+    null = np.linalg.svd(J_cb.T)[2][6:]  # forces that add no wrench on the base
+    cost = lambda f: float(np.sum(f * f / weights))  # noqa: E731
+    assert all(cost(force + 0.1 * n) > cost(force) for n in null)
+
+
+def test_the_float_build_of_the_law_stays_within_cond_times_float_epsilon(go2_twins):
+    built, reference = go2_twins
+    library, rng = built["float", "gcc"], np.random.default_rng(11)
+    from osc_codegen.verify import relative_error
+
+    checked = 0
+    for _ in range(60):
+        q, qd = _state(reference, rng)
+        ref = reference.values(q, qd)
+        stance = np.array(STANCES[checked % len(STANCES)])
+        if np.linalg.cond(ref.omega) > 1e6:
+            continue
+        cond = max(np.linalg.cond(ref.omega), np.linalg.cond(ref.mass_matrix), np.linalg.cond(ref.stance_gram(stance)))
+        a_des, tau0 = rng.normal(size=18), rng.normal(size=12)
+        rc, (tau, force) = library.call("wbc", q, qd, stance, a_des, tau0)
+        expected_tau, expected_force = ref.whole_body(stance, a_des, tau0)
+        assert rc == 0
+        error = max(relative_error(tau, expected_tau), relative_error(force, expected_force))
+        assert error <= 1e-6 * cond, (cond, error)
+        checked += 1
+    assert checked >= 30
+
+
+def test_the_stance_forces_are_pinocchios_constrained_dynamics(go2):
+    """The second route: Pinocchio's own RigidConstraintModel (CONTACT_3D at each stance foot)
+    with constraintDynamics, at states where the stance feet are at rest (q̇ in the null space of
+    their Jacobian: there a point's classical acceleration, which the law holds, and Pinocchio's
+    constraint agree). Its lambda_c is the force on the robot."""
+    import pinocchio as pin
+
+    library, reference, options = go2
+    model, data = reference.model, reference.model.createData()
+    rng = np.random.default_rng(12)
+    for stance in STANCES:
+        q, _ = _state(reference, rng)
+        ref = reference.values(q, np.zeros(18))
+        rows = [r for k, (a, b) in enumerate(options.contact_rows) if stance[k] for r in range(a, b)]
+        null = np.linalg.svd(ref.jacobian[rows])[2][len(rows):]  # velocities that leave the stance feet at rest
+        qd = null.T @ rng.normal(size=null.shape[0])
+        ref = reference.values(q, qd)
+        a_des = rng.normal(size=options.task_dim)
+        a_des[rows] = 0.0
+        rc, (tau, force) = library.call("wbc", q, qd, np.array(stance), a_des, np.zeros(12))
+        assert rc == 0
+        feet = [FEET[k] for k in range(4) if stance[k]]
+        constraints, constraint_data = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+        for foot in feet:
+            frame = model.frames[model.getFrameId(foot)]
+            constraints.append(pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, frame.parentJoint,
+                                                        frame.placement, pin.LOCAL_WORLD_ALIGNED))
+            constraint_data.append(constraints[-1].createData())
+        pin.initConstraintDynamics(model, data, constraints, constraint_data)
+        settings = pin.ProximalSettings(1e-14, 1e-12, 100)
+        tau_pin = reference.pinocchio_v(np.concatenate([np.zeros(6), tau]))
+        ddq = pin.constraintDynamics(model, data, reference.pinocchio_q(q), reference.pinocchio_v(qd), tau_pin,
+                                     constraints, constraint_data, settings)
+        np.testing.assert_allclose(data.lambda_c, force[rows], rtol=0, atol=1e-8 * np.abs(force).max())
+        achieved = ref.jacobian @ ddq[reference.perm] + ref.bias_acceleration
+        np.testing.assert_allclose(achieved, a_des, rtol=0, atol=1e-8 * (1 + np.abs(a_des).max()))
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("stance", [(1.0, 1.0), (1.0, 0.0), (0.0, 1.0)], ids=["both", "left", "right"])
+def test_talos_on_flat_feet_gets_every_row_under_rigid_contacts(tmp_path_factory, stance):
+    """Talos: two flat feet (six rows each) in contact, both hands and the trunk's orientation as
+    tasks; every stance of the two feet (one flat foot alone balances the base)."""
+    spec = RobotSpec(EXAMPLES["talos_hands_feet"].spec().urdf, "gripper_left_base_link", floating_base=True,
+                     extra_tips=(("gripper_right_base_link", ()), ("torso_2_link", ())),
+                     contacts=(("left_sole_link", ()), ("right_sole_link", ())))
+    tasks = [parse_task("all")] * 4 + [parse_task("rx,ry,rz")]
+    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=2, functions=("wbc",))
+    robot = load_robot(spec)
+    package = generate_package(robot, options, "talos")
+    folder = tmp_path_factory.mktemp("talos")
+    for name, text in package.files.items():
+        (folder / name).write_text(text)
+    library = GeneratedLibrary(compile_shared(folder, "talos", folder / "libtalos.so", "gcc", (*STRICT_FLAGS, "-O1")),
+                               package.manifest)
+    reference = Reference.of(robot, options)
+    rng = np.random.default_rng(13)
+    na = robot.chain.nv - 6
+    checked = 0
+    for _ in range(20):
+        q = reference.random_configuration(rng)
+        qd = rng.uniform(-0.5, 0.5, robot.chain.nv)
+        ref = reference.values(q, qd)
+        if np.linalg.cond(ref.omega) > 1e6:
+            continue
+        a_des = rng.normal(size=options.task_dim)
+        rows = [r for k, (a, b) in enumerate(options.contact_rows) if stance[k] for r in range(a, b)]
+        a_des[rows] = 0.0
+        rc, (tau, force) = library.call("wbc", q, qd, np.array(stance), a_des, rng.normal(size=na))
+        assert rc == 0 and tau.shape == (na,)
+        qdd, f_stance, rows = _kkt(ref, stance, tau, options.contact_rows)
+        np.testing.assert_allclose(ref.jacobian @ qdd + ref.bias_acceleration, a_des, rtol=0,
+                                   atol=1e-9 * (1 + np.abs(a_des).max()) * np.linalg.cond(ref.omega))
+        np.testing.assert_allclose(force[rows], f_stance, rtol=0, atol=1e-8 * (1 + np.abs(f_stance).max()))
+        checked += 1
+    assert checked >= 10
+
+
+def test_an_unknown_contact_frame_is_named_as_a_contact(capsys):
+    args = [str(EXAMPLES["go2"].spec().urdf), "--floating-base", "--contact", "FL_fot", "--tip", "base"]
+    assert main([*args, "--out", "unused"]) != 0
+    assert "unknown contact frame 'FL_fot' in go2.urdf" in capsys.readouterr().err
