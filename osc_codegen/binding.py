@@ -28,6 +28,9 @@ def _failure(key: str, functions: dict, finite: bool = True, code: int = 1) -> s
         return "an input is not finite (NaN or infinite), so every output is NaN; give finite q, qd and the rest"
     if BY_KEY[key].check == "damped":
         return "the damping must be finite and > 0"
+    if BY_KEY[key].check == "damped_stance" and code == 1:
+        return ("the damping must be finite and > 0, and Omega's contact rows (not damped) safely positive "
+                "definite: a contact frame at a singular pose (a stretched leg)")
     if code == 2:
         return ("the stance cannot balance the base: the contacts in stance (their weights, each finite and >= 0) "
                 "leave a direction of the base's wrench unbalanced (two diagonal point feet, one foot, flight)")

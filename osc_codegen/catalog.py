@@ -66,7 +66,8 @@ SIZES = ("nq", "nv", "task_dim", "3", "10", "task_dim^2", "task_dim*nv", "3x3", 
 #: ``none``: always 0. ``factor``: Ω's Cholesky pivots against the relative threshold.
 #: ``damped``: ``damping`` must be finite and > 0; the pivots then only need to be finite.
 #: ``stance``: ``factor``, then (code 2) the stance's Gram matrix's pivots against the same threshold.
-CHECKS = ("none", "factor", "damped", "stance")
+#: ``damped_stance``: ``damped`` (code 1), the contact rows' pivots as ``factor`` (code 1), then code 2 as ``stance``.
+CHECKS = ("none", "factor", "damped", "stance", "damped_stance")
 
 #: What each check returns, in words (the manifest and the API reference).
 RETURNS = {
@@ -75,12 +76,14 @@ RETURNS = {
     "damped": "0, or 1 where damping is not finite and > 0 or q is not finite (every output set to NaN)",
     "stance": "0; 1 where Omega is not safely positive definite; 2 where the stance contacts cannot balance the "
               "base (their base columns' Gram matrix has a pivot below the threshold); every output NaN where not 0",
+    "damped_stance": "0; 1 where damping is not finite and > 0, q is not finite, or Omega's contact rows are not "
+                     "safely positive definite; 2 as wbc's; every output NaN where not 0",
 }
 
 #: Where a function is compared with Pinocchio, by its check: an undamped factor only where
 #: cond(Ω) is bounded, a damped one where cond(Ω + damping·1) is.
 COMPARED_WHERE = {"none": "always", "factor": "well_conditioned", "damped": "damped_well_conditioned",
-                  "stance": "balanced"}
+                  "stance": "balanced", "damped_stance": "damped_balanced"}
 
 
 @dataclass(frozen=True)
@@ -142,7 +145,15 @@ class FunctionSpec:
     @property
     def check_outputs(self) -> tuple[str, ...]:
         """The extra outputs its return code is decided from (FACTOR_OUTPUTS, STANCE_OUTPUTS)."""
-        return (FACTOR_OUTPUTS if self.factored else ()) + (STANCE_OUTPUTS if self.check == "stance" else ())
+        stance = self.check in ("stance", "damped_stance")
+        return (FACTOR_OUTPUTS if self.factored else ()) + (STANCE_OUTPUTS if stance else ())
+
+    @property
+    def damping(self) -> str:
+        """Which rows of Ω its factor damps: ``none``, ``all`` (the damped twins), ``tasks``
+        (the whole-body law's damped twin: not the contact rows, which would let a stance
+        foot accelerate)."""
+        return {"damped": "all", "damped_stance": "tasks"}.get(self.check, "none")
 
     @property
     def needs_contacts(self) -> bool:
@@ -246,6 +257,12 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
                  "the stance contacts' forces (least norm), returned as joint torques and contact forces",
                  "eqs. 37, 58, 62-72, 65, 39; J_c,b^T f = Gamma_b",
                  lambda ref, x: ref.whole_body(x["stance"], x["a_des"], x["tau0_actuated"])),
+    FunctionSpec("wbc_damped", (_Q, _QD, _STANCE, _A_DES_ROWS, _TAU0_ACTUATED, _DAMPING),
+                 (replace(_TAU_ACTUATED, source="wbc_tau"), _CONTACT_FORCE), "damped_stance",
+                 "the whole-body law with damping added to the task rows of Omega (not to the contacts'), "
+                 "finite through the tasks' singular poses",
+                 "eqs. 37, 58, 62-72, 65, 39; J_c,b^T f = Gamma_b",
+                 lambda ref, x: ref.whole_body(x["stance"], x["a_des"], x["tau0_actuated"], x["damping"])),
     FunctionSpec("pose", (_Q,), (_POS, _ROT), "none",
                  "the tip's position and rotation in the root frame", "eq. 2 (forward kinematics)",
                  lambda ref, x: (ref.position, ref.rotation)),
@@ -463,6 +480,8 @@ _COMPARED_WORDS = {
     "damped_well_conditioned": "where cond(Omega + damping 1) <= 1e6",
     "balanced": "where cond(Omega) <= 1e6 and the stance's Gram matrix J_c,b^T W J_c,b has cond <= 1e6 "
                 "(tests/test_legged.py also checks its torques in Pinocchio's rigid-contact dynamics)",
+    "damped_balanced": "where cond(Omega + damping P) <= 1e6 (P: 1 on the task rows) and the stance's Gram "
+                       "matrix has cond <= 1e6",
 }
 
 

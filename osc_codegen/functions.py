@@ -100,7 +100,7 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
     traced = trace(chain, options, symbols, symbols["one"])
     built = []
     for spec in options.specs():
-        results = traced.results[spec.check == "damped"]
+        results = traced.results[spec.damping]
         # Dense: CasADi writes only the structural nonzeros of a sparse output, and a
         # structural zero (a Jacobian entry, an axis of the pose) must still be written.
         outputs = [ca.densify(results[a.traced]) for a in spec.outputs]

@@ -33,12 +33,15 @@ def branch_free_max(a, b):
     return 0.5 * (a + b + ca.sqrt((a - b) * (a - b)))
 
 
-def cholesky(W: ca.SX, min_pivot=None, one=1.0) -> Cholesky:
+def cholesky(W: ca.SX, min_pivot=None, one=1.0, floor_from: int = 0) -> Cholesky:
     """``L D Lᵀ`` factor of a symmetric positive definite matrix; one reciprocal per pivot.
 
     ``min_pivot`` (for ``Ω + d·1`` with ``d > 0``): every pivot of that matrix is at
     least ``d`` in exact arithmetic, so raising a pivot that rounding left below ``d``
-    back to ``d`` changes nothing but keeps the factor finite at singular poses."""
+    back to ``d`` changes nothing but keeps the factor finite at singular poses. With
+    ``floor_from`` = k only the pivots from row k on are raised: those of ``Ω + d·P``, ``P``
+    the identity on rows k.. and zero before, are the pivots of the Schur complement of the
+    first k rows plus ``d·1``, so they too are at least ``d``."""
 
     m = W.shape[0]
     L = ca.SX.eye(m)
@@ -47,7 +50,7 @@ def cholesky(W: ca.SX, min_pivot=None, one=1.0) -> Cholesky:
     pivots = []
     for j in range(m):
         d = W[j, j] - sum((L[j, k] * LD[j, k] for k in range(j)), ca.SX(0))
-        if min_pivot is not None:
+        if min_pivot is not None and j >= floor_from:
             d = branch_free_max(d, min_pivot)
         pivots.append(d)
         inv = one / d

@@ -45,10 +45,25 @@ class ReferenceValues:
         J_cb = self.jacobian[:self.contact_rows[-1][1], :6]
         return J_cb.T @ (self.row_weights(stance)[:, None] * J_cb)
 
-    def whole_body(self, stance: np.ndarray, a_des: np.ndarray, tau0_actuated: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The whole-body law from Pinocchio's numbers: ``Γ`` the law (osc) with ``τ₀ = [0; τ₀,a]``,
-        ``f = W J_c,b (J_c,bᵀ W J_c,b)⁻¹ Γ_b``, ``τ = Γ_a − J_c,aᵀ f``."""
-        gamma = self.osc(a_des, np.concatenate([np.zeros(6), tau0_actuated]))
+    def task_damping(self, damping: float) -> np.ndarray:
+        """``damping·P``: the damping on the task rows, none on the contacts'."""
+        m_c = self.contact_rows[-1][1]
+        return np.diag(np.concatenate([np.zeros(m_c), np.full(self.omega.shape[0] - m_c, damping)]))
+
+    def whole_body(self, stance: np.ndarray, a_des: np.ndarray, tau0_actuated: np.ndarray,
+                   damping: float | None = None) -> tuple[np.ndarray, ...]:
+        """The whole-body law from Pinocchio's numbers: ``Γ`` the law (osc) with ``τ₀ = [0; τ₀,a]``
+        (with ``damping``, ``Γ = τ₀ + Jᵀ (Ω + damping·P)⁻¹ (a − J M⁻¹ (τ₀ − h) − J̇ q̇)``, P the task
+        rows), ``f = W J_c,b (J_c,bᵀ W J_c,b)⁻¹ Γ_b``, ``τ = Γ_a − J_c,aᵀ f``."""
+        tau0 = np.concatenate([np.zeros(6), tau0_actuated])
+        if damping is None:
+            gamma = self.osc(a_des, tau0)
+        else:
+            J = self.jacobian
+            if J.shape[0] == J.shape[1]:  # no null space: τ₀ has no effect (the generated law leaves it out)
+                tau0 = np.zeros_like(tau0)
+            free = J @ np.linalg.solve(self.mass_matrix, tau0 - self.nonlinear) + self.bias_acceleration
+            gamma = tau0 + J.T @ np.linalg.solve(self.omega + self.task_damping(damping), a_des - free)
         m_c = self.contact_rows[-1][1]
         J_cb = self.jacobian[:m_c, :6]
         force = self.row_weights(stance) * (J_cb @ np.linalg.solve(self.stance_gram(stance), gamma[:6]))

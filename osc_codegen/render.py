@@ -104,8 +104,8 @@ def render_package(
         "zero": c_literal(0.0, options.real),
         "batch": options.batch,
         # The helpers each build calls, so that a subset such as ``--functions omega`` has no unused one.
-        "checks_factor": factoring,
-        "checks_stance": any(b.spec.check == "stance" for b in built),
+        "pivot_checks": _pivot_checks(built, name.upper()),
+        "balances_stance": any(b.spec.check in ("stance", "damped_stance") for b in built),
         "contacts": [(options.contacts, options.contact_dim, chain.nv - BASE_DOFS)] if options.contacts else [],
         "fills_nan": options.batch or factoring,
         # The lane width by instruction set, in doubles (twice as many floats).
@@ -210,8 +210,7 @@ def _batch_context(b: BuiltFunction, chain, name: str, options: GenerationOption
             [f"{a.name}[osc_robot]" if a.scalar else f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.inputs]
             + [f"{a.name} + osc_robot * {sizes[a.name]}" for a in spec.outputs]) + ")",
         # The scalar wrapper's refusal before any work, on this robot's damping.
-        "refuse_if": _refused(spec, "damping[osc_robot]", f"(stance + osc_robot * {options.contacts})", options),
-        "refuse_code": 2 if spec.check == "stance" else 1,
+        "refusals": _refusals(spec, "damping[osc_robot]", f"(stance + osc_robot * {options.contacts})", options),
     }
 
 
@@ -320,10 +319,11 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "res_pointers": results,
         "outputs": [(a.name, math.prod(_shape(a, chain, options))) for a in spec.outputs],
         # The C condition under which the inputs are refused before any work.
-        "refuse_if": _refused(spec, "damping", "stance", options),
-        "refuse_code": 2 if spec.check == "stance" else 1,
+        "refusals": _refusals(spec, "damping", "stance", options),
         # The relative pivot threshold the wrapper applies after the call.
-        "threshold": f"{NAME}_PIVOT_THRESHOLD" if spec.check in ("factor", "stance") else c_literal(0.0, real),
+        "checks": _checks(spec, NAME, real),
+        # The arrays the checks read, declared in pairs (pivots and diagonal) as the call fills them.
+        "check_arrays": list(dict.fromkeys(tuple(c["arrays"]) for c in _checks(spec, NAME, real))),
         "n_arg": max(1, int(f.sz_arg())),
         "n_res": max(1, int(f.sz_res())),
         # CasADi's generated code for an SX function keeps its work in local variables
@@ -408,18 +408,51 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
     }
 
 
-def _refused(spec, damping: str, stance: str, options: GenerationOptions) -> str | None:
-    """The C condition under which a function refuses its inputs before any work: a damping
-    that is not finite and > 0, a stance weight that is not finite and >= 0 (NaN fails every
-    comparison); None where it refuses nothing."""
-    if spec.check == "damped":
-        return _damping_refused(damping, options.real)
-    if spec.check == "stance":
+def _refusals(spec, damping: str, stance: str, options: GenerationOptions) -> list[tuple[str, int]]:
+    """The C conditions under which a function refuses its inputs before any work, each with
+    its return code, in order: a damping that is not finite and > 0 (1), a stance weight that
+    is not finite and >= 0 (2; NaN fails every comparison)."""
+    refusals = []
+    if spec.check in ("damped", "damped_stance"):
+        refusals.append((_damping_refused(damping, options.real), 1))
+    if spec.check in ("stance", "damped_stance"):
         largest = "FLT_MAX" if options.real == "float" else "DBL_MAX"
         zero = c_literal(0.0, options.real)
-        return " || ".join(f"!({stance}[{k}] >= {zero}) || !({stance}[{k}] <= {largest})"
-                           for k in range(options.contacts))
-    return None
+        refusals.append((" || ".join(f"!({stance}[{k}] >= {zero}) || !({stance}[{k}] <= {largest})"
+                                     for k in range(options.contacts)), 2))
+    return refusals
+
+
+#: The pivot checks of the C wrappers: the helper's name, how many pivots it reads and what it checks.
+PIVOT_CHECKS = {
+    "factor_ok": ("TASK_DIM", "1 where every pivot of the Cholesky factor of Omega is finite and above\n"
+                  "   `threshold` times Omega's largest diagonal entry, 0 otherwise (NaN fails)."),
+    "contacts_ok": ("CONTACT_DIM", "The same for the contact rows alone, the first CONTACT_DIM (wbc_damped: they "
+                    "are\n   not damped)."),
+    "stance_ok": ("6", "The same for the 6 x 6 Gram matrix of the stance contacts' base columns (wbc's code 2)."),
+}
+
+
+def _checks(spec, NAME: str, real: str) -> list[dict]:
+    """The pivot checks a function's wrapper makes after the call, in order: the helper, the
+    arrays it reads (name, size), the relative threshold and the code where it fails. A damped
+    factor's pivots need only be finite and positive (threshold 0)."""
+    threshold, zero = f"{NAME}_PIVOT_THRESHOLD", c_literal(0.0, real)
+    factor = [("pivots", f"{NAME}_TASK_DIM"), ("omega_diag", f"{NAME}_TASK_DIM")]
+    stance = [("stance_pivots", "6"), ("stance_diag", "6")]
+    checks = {"none": [], "factor": [("factor_ok", factor, threshold, 1)], "damped": [("factor_ok", factor, zero, 1)],
+              "stance": [("factor_ok", factor, threshold, 1), ("stance_ok", stance, threshold, 2)],
+              "damped_stance": [("factor_ok", factor, zero, 1), ("contacts_ok", factor, threshold, 1),
+                                ("stance_ok", stance, threshold, 2)]}[spec.check]
+    return [{"helper": helper, "arrays": arrays, "threshold": value, "code": code}
+            for helper, arrays, value, code in checks]
+
+
+def _pivot_checks(built, NAME: str) -> list[tuple[str, str, str]]:
+    """The pivot-check helpers some wrapper calls, in PIVOT_CHECKS' order: (name, count, comment)."""
+    used = {check["helper"] for b in built for check in _checks(b.spec, NAME, "double")}
+    return [(helper, count if count == "6" else f"{NAME}_{count}", comment)
+            for helper, (count, comment) in PIVOT_CHECKS.items() if helper in used]
 
 
 def _damping_refused(damping: str, real: str) -> str:

@@ -23,10 +23,12 @@ from .spatial import Sym6, rotate_sym6, rotate_symmetric, vec6, zero6
 
 @dataclass(frozen=True)
 class Trace:
-    """Every output expression: ``results[False]`` with Ω itself, ``results[True]`` with
-    ``Ω + damping·1``; and how many bodies eq. 58 carried as columns (None: naive route)."""
+    """Every output expression by the rows of Ω its factor damps (catalog.FunctionSpec.damping):
+    ``results["none"]`` with Ω itself, ``results["all"]`` with ``Ω + damping·1``, and, with
+    contact frames, ``results["tasks"]`` with ``Ω + damping·P`` (P: 1 on the task rows only);
+    and how many bodies eq. 58 carried as columns (None: naive route)."""
 
-    results: dict[bool, dict[str, ca.SX]]
+    results: dict[str, dict[str, ca.SX]]
     columns: int | None
 
 
@@ -86,7 +88,7 @@ def _results(chain: Chain, kin: kinematics.Kinematics, parts: "TaskParts", pose_
     for damped in (False, True):
         factor = linalg.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
             else linalg.cholesky(parts.omega, one=one)
-        traced[damped] = {
+        traced["all" if damped else "none"] = {
             "lambda": ca.reshape(basis.inverse_to_task(factor), m * m, 1),
             "omega": ca.reshape(basis.matrix_to_task(parts.omega), m * m, 1),
             "mu": -basis.to_task(linalg.solve(factor, parts.velocity)),
@@ -309,9 +311,23 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
                     "a": ca.vertcat(*[piece["a"] for piece in pieces])}
     traced = _results(chain, kin, parts, pose_outputs, symbols, one, tau0, m)
     if options.contacts:
-        results = traced.results[False]
+        results = traced.results["none"]
         results.update(whole_body(results["osc_tau"], jacobian, options.contact_rows, symbols, one))
+        traced.results["tasks"] = _task_damped(parts, jacobian, options, symbols, one, tau0)
     return traced
+
+
+def _task_damped(parts: "TaskParts", jacobian: ca.SX, options: GenerationOptions, symbols: dict[str, ca.SX], one,
+                 tau0: ca.SX | None) -> dict[str, ca.SX]:
+    """The whole-body law with ``Ω + damping·P``, P the identity on the task rows and zero on
+    the contacts': a damped contact row would let a stance foot accelerate. The contact rows'
+    pivots stay Ω's (checked against the threshold); the task rows' are at least the damping."""
+    m, m_c, damping = options.task_dim, options.contact_dim, symbols["damping"]
+    P = ca.diag(ca.vertcat(ca.DM.zeros(m_c), ca.DM.ones(m - m_c)))
+    factor = linalg.cholesky(parts.omega + damping * P, min_pivot=damping, one=one, floor_from=m_c)
+    law = (tau0 if tau0 is not None else 0) + parts.torques(linalg.solve(factor, symbols["a_des"] - parts.posture))
+    return {"pivots": factor.pivots, "omega_diag": ca.diag(parts.omega),
+            **whole_body(law, jacobian, options.contact_rows, symbols, one)}
 
 
 def whole_body(law: ca.SX, J: ca.SX, contact_rows: list[tuple[int, int]], symbols: dict[str, ca.SX],

@@ -112,7 +112,9 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
         result.conditioning.append((float(np.linalg.cond(ref.mass_matrix)), cond_omega))
         compare = {"always": True, "well_conditioned": well_conditioned,
                    "damped_well_conditioned": damped_well_conditioned,
-                   "balanced": well_conditioned and "stance" in inputs and balanced(ref, inputs["stance"], cond_max)}
+                   "balanced": well_conditioned and "stance" in inputs and balanced(ref, inputs["stance"], cond_max),
+                   "damped_balanced": "stance" in inputs and balanced(ref, inputs["stance"], cond_max)
+                   and np.linalg.cond(ref.omega + ref.task_damping(damping)) <= cond_max}
         for key, names in inputs_of.items():
             spec = BY_KEY[key]
             if not compare[spec.compared_where]:

@@ -42,7 +42,8 @@ def go2(request, tmp_path_factory):
     orientation: 15 rows, a posture torque acts), compiled once per module."""
     spec = replace(EXAMPLES["go2"].spec())
     tasks = [parse_task("position")] * 4 + [parse_task(request.param)]
-    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=4, functions=("wbc",))
+    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=4,
+                                functions=("wbc", "wbc_damped"))
     robot = load_robot(spec)
     package = generate_package(robot, options, "go2")
     folder = tmp_path_factory.mktemp("go2")
@@ -141,8 +142,41 @@ def test_the_whole_body_law_matches_pinocchio_at_random_stances(go2):
     from osc_codegen.verify import compare_with_reference
 
     result = compare_with_reference(library, reference, 60, seed=6)
-    assert result.compared["wbc"] >= 20 and not result.failed_calls, result
-    assert result.max_error["wbc"] <= 1e-9, result.max_error
+    assert min(result.compared["wbc"], result.compared["wbc_damped"]) >= 20 and not result.failed_calls, result
+    assert max(result.max_error.values()) <= 1e-9, result.max_error
+
+
+def test_the_damped_law_holds_the_stance_feet_and_gives_way_on_the_tasks(go2):
+    """Damping on the task rows only: with a large damping the tasks lag their a_des, but every
+    stance foot is still held exactly (its row is not damped), and the damping going to 0 gives
+    the undamped law."""
+    library, reference, options = go2
+    rng = np.random.default_rng(14)
+    stance = np.ones(4)
+    q, qd = _state(reference, rng)
+    ref = reference.values(q, qd)
+    a_des = rng.normal(size=options.task_dim)
+    a_des[:12] = 0.0
+    tau0 = rng.normal(size=12)
+    rc, (tau, _) = library.call("wbc_damped", q, qd, stance, a_des, tau0, 1.0)
+    assert rc == 0
+    qdd, _, _ = _kkt(ref, stance, tau, options.contact_rows)
+    achieved = ref.jacobian @ qdd + ref.bias_acceleration
+    np.testing.assert_allclose(achieved[:12], 0.0, rtol=0, atol=1e-9)
+    assert np.abs(achieved[12:] - a_des[12:]).max() > 1e-3
+    _, undamped = library.call("wbc", q, qd, stance, a_des, tau0)
+    _, nearly = library.call("wbc_damped", q, qd, stance, a_des, tau0, 1e-12)
+    for got, want in zip(nearly, undamped):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("damping, stance, code", [(0.0, (1.0, 1.0, 1.0, 1.0), 1), (np.nan, (1.0, 1.0, 1.0, 1.0), 1),
+                                                   (1e-3, (1.0, -1.0, 1.0, 1.0), 2), (1e-3, (1.0, 0.0, 0.0, 1.0), 2)])
+def test_the_damped_law_refuses_what_it_cannot_use(go2, damping, stance, code):
+    library, reference, options = go2
+    q, qd = _state(reference, np.random.default_rng(15))
+    rc, outputs = library.call("wbc_damped", q, qd, np.array(stance), np.zeros(options.task_dim), np.zeros(12), damping)
+    assert rc == code and all(np.all(np.isnan(v)) for v in outputs)
 
 
 def _floating_tree(tmp_path_factory) -> RobotSpec:
@@ -218,7 +252,7 @@ def go2_twins(tmp_path_factory):
     built = {}
     for real, compiler, flags in (("double", "clang", ("-DGO2_SCALAR_TRIG",)), ("double", "gcc", ("-mavx2", "-mfma")),
                                   ("float", "gcc", ())):
-        options = EXAMPLES["go2"].options(functions=("wbc",), batch=real == "double", real=real)
+        options = EXAMPLES["go2"].options(functions=("wbc", "wbc_damped"), batch=real == "double", real=real)
         package = generate_package(robot, options, "go2")
         folder = root / f"{real}_{compiler}"
         folder.mkdir()
@@ -243,14 +277,18 @@ def test_the_whole_body_laws_twin_is_its_scalar_function_robot_by_robot(go2_twin
     stance = rng.uniform(0.2, 2.0, (count, 4))  # weights: every foot in stance, sharing unequally
     for k, s in UNBALANCED.items():
         stance[k] = s
-    codes, (tau, force) = library.call_batch("wbc", count, q, qd, stance, a_des, tau0)
-    for k in range(count):
-        rc, (tau_k, force_k) = library.call("wbc", q[k], qd[k], stance[k], a_des[k], tau0[k])
-        assert codes[k] == rc == (2 if k in UNBALANCED else 0), k
-        if compiler == "clang" or rc:
-            assert tau[k].tobytes() == tau_k.tobytes() and force[k].tobytes() == force_k.tobytes(), k
-        else:
-            np.testing.assert_allclose(tau[k], tau_k, rtol=0, atol=1e-9 * (1 + np.abs(tau_k).max()))
+    damping = rng.uniform(1e-4, 1e-2, count)
+    damping[7] = -1.0  # refused: code 1
+    for key, extra in (("wbc", ()), ("wbc_damped", (damping,))):
+        codes, (tau, force) = library.call_batch(key, count, q, qd, stance, a_des, tau0, *extra)
+        for k in range(count):
+            rc, (tau_k, force_k) = library.call(key, q[k], qd[k], stance[k], a_des[k], tau0[k], *(e[k] for e in extra))
+            expected = 2 if k in UNBALANCED else 1 if extra and k == 7 else 0
+            assert codes[k] == rc == expected, (key, k)
+            if compiler == "clang" or rc:
+                assert tau[k].tobytes() == tau_k.tobytes() and force[k].tobytes() == force_k.tobytes(), (key, k)
+            else:
+                np.testing.assert_allclose(tau[k], tau_k, rtol=0, atol=1e-9 * (1 + np.abs(tau_k).max()))
 
 
 def test_stance_weights_share_the_force_as_the_weighted_least_norm(go2_twins):
