@@ -185,14 +185,14 @@ def _floating_tree(tmp_path_factory) -> RobotSpec:
     return RobotSpec(urdf, "base", free_branches=True)
 
 
-@pytest.mark.parametrize("frame", ["world", "local"])
+@pytest.mark.parametrize("frame", ["world", pytest.param("local", marks=pytest.mark.full)])
 def test_the_floating_base_alone_is_a_task_frame(generator, tmp_path_factory, frame):
     g = generator.spec(_floating_tree(tmp_path_factory), frame, f"floating_tree_base_{frame}", optimisation="-O1")
     assert g.package.manifest["tip"] == "base" and g.library.nv == 13
     assert_matches_pinocchio(g, 60, seed=7)
 
 
-@pytest.mark.parametrize("frame", ["world", "local"])
+@pytest.mark.parametrize("frame", [pytest.param("world", marks=pytest.mark.full), "local"])
 def test_the_floating_base_among_other_task_frames(generator, tmp_path_factory, frame):
     spec = replace(_floating_tree(tmp_path_factory), tip="tip", extra_tips=(("base", ()),))
     g = generator.spec(spec, frame, f"floating_tree_tip_base_{frame}", parse_task("position"), "-O1",
@@ -258,7 +258,8 @@ def go2_twins(tmp_path_factory):
         folder.mkdir()
         for name, text in package.files.items():
             (folder / name).write_text(text)
-        library = compile_shared(folder, "go2", folder / "libgo2.so", compiler, (*STRICT_FLAGS, *flags, "-O1"))
+        # -O0: the twins' C and arithmetic are what is checked (tests/test_batch.py builds its twins so too).
+        library = compile_shared(folder, "go2", folder / "libgo2.so", compiler, (*STRICT_FLAGS, *flags, "-O0"))
         built[real, compiler] = GeneratedLibrary(library, package.manifest)
     return built, Reference.of(robot, EXAMPLES["go2"].options())
 

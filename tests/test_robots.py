@@ -23,13 +23,16 @@ SAMPLES = 200
 # The robots with several task frames run in test_several_frames.py.
 OTHERS = [name for name, example in EXAMPLES.items()
           if name not in ROBOTS and not example.more_tips and not example.contacts]
+#: Tiago with every branch free (48 joints) costs a minute and a quarter; its tree is checked by
+#: baxter_free_branches and pr2_free_branches by default, and it under -m full.
+SLOW = ("tiago_free_branches",)
 
 
 def _assert_matches(g, samples=SAMPLES, seed=0):
     return assert_matches_pinocchio(g, samples, seed)
 
 
-@pytest.mark.parametrize("robot", OTHERS)
+@pytest.mark.parametrize("robot", [pytest.param(r, marks=pytest.mark.full) if r in SLOW else r for r in OTHERS])
 def test_robot_matches_pinocchio(generator, robot):
     _assert_matches(generator.example(robot, "world", "-O1"))
 
@@ -100,8 +103,9 @@ RANDOM_CHAINS = [
 ]
 
 
-@pytest.mark.parametrize("frame", ["world", "local"])
-@pytest.mark.parametrize("n,seed,task,kinds", RANDOM_CHAINS)
+@pytest.mark.parametrize("n,seed,task,kinds,frame", [
+    pytest.param(*chain, frame, marks=pytest.mark.full) if (chain[0], frame) == (16, "local") else (*chain, frame)
+    for chain in RANDOM_CHAINS for frame in ("world", "local")])  # the longest chain's local frame: -m full
 def test_random_chain_of_mixed_joints_matches_pinocchio(generator, tmp_path_factory, n, seed, task, kinds, frame):
     urdf = tmp_path_factory.mktemp("random") / f"chain{n}.urdf"
     urdf.write_text(random_chain(n, seed=seed, kinds=kinds, name=f"mixed{n}"))

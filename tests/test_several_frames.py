@@ -29,7 +29,8 @@ ALL = parse_task("all")
 POSITION = parse_task("position")
 
 
-@pytest.mark.parametrize("robot,frame", [("pr2_two_hands", "world"), ("pr2_two_hands", "local"),
+@pytest.mark.parametrize("robot,frame", [("pr2_two_hands", "world"),
+                                         pytest.param("pr2_two_hands", "local", marks=pytest.mark.full),
                                          ("baxter_two_hands", "world"),
                                          pytest.param("b1_z1_feet_arm", "world", marks=pytest.mark.full)])
 def test_several_frames_match_pinocchio(generator, robot, frame):
