@@ -35,6 +35,8 @@ def _failure(key: str, functions: dict, finite: bool = True, code: int = 1) -> s
         return ("the stance cannot balance the base: the contacts in stance (their weights, each finite and >= 0) "
                 "leave a direction of the base's wrench unbalanced (two diagonal point feet, one foot, flight)")
     hint = f"; {key}_damped stays finite there" if f"{key}_damped" in functions else ""
+    if hint and BY_KEY[key].check == "stance":
+        hint += " unless a contact frame is at the singular pose (its rows are not damped)"
     return f"Omega = J M^-1 J^T is not safely positive definite at this q (a singular pose){hint}"
 
 
@@ -150,8 +152,11 @@ class Robot:
             if failed.size:
                 shown = ", ".join(str(k) for k in failed[:20])
                 shown += f" and {failed.size - 20} more" if failed.size > 20 else ""
-                raise OscError(f"{entry['batch_symbol']}: robot(s) {shown} of {codes.size} returned non-zero codes: "
-                               f"{_failure(key, self.manifest['functions'], _finite(inputs), codes[failed[0]])}")
+                first = [np.asarray(x)[failed[0]] if np.ndim(x) == len(a["shape"]) + 1 else x
+                         for x, a in zip(inputs, arguments)]  # the first failed robot's own inputs
+                raise OscError(f"{entry['batch_symbol']}: robot(s) {shown} of {codes.size} returned non-zero codes "
+                               f"(robot {failed[0]}: code {codes[failed[0]]}): "
+                               f"{_failure(key, self.manifest['functions'], _finite(first), codes[failed[0]])}")
             return outputs
         checked = [self._checked(key, a, value) for a, value in zip(arguments, inputs)]
         rc, outputs = self._library.call(key, *checked)

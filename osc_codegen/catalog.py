@@ -74,10 +74,12 @@ RETURNS = {
     "none": "0",
     "factor": "0, or 1 where Omega is not safely positive definite (every output set to NaN)",
     "damped": "0, or 1 where damping is not finite and > 0 or q is not finite (every output set to NaN)",
-    "stance": "0; 1 where Omega is not safely positive definite; 2 where the stance contacts cannot balance the "
-              "base (their base columns' Gram matrix has a pivot below the threshold); every output NaN where not 0",
-    "damped_stance": "0; 1 where damping is not finite and > 0, q is not finite, or Omega's contact rows are not "
-                     "safely positive definite; 2 as wbc's; every output NaN where not 0",
+    "stance": "0; 2 where a stance weight is negative or not finite (checked first); 1 where Omega is not safely "
+              "positive definite; 2 where the stance contacts cannot balance the base (their base columns' Gram "
+              "matrix has a pivot below the threshold); every output NaN where not 0",
+    "damped_stance": "0; 1 where damping is not finite and > 0 (checked first), 2 where a stance weight is negative "
+                     "or not finite; 1 where q is not finite or Omega's contact rows are not safely positive definite; "
+                     "2 where the stance cannot balance the base; every output NaN where not 0",
 }
 
 #: Where a function is compared with Pinocchio, by its check: an undamped factor only where
@@ -143,10 +145,19 @@ class FunctionSpec:
         return self.check != "none"
 
     @property
+    def refuses_damping(self) -> bool:
+        """It takes a damping, and refuses one that is not finite and > 0 (code 1)."""
+        return self.check in ("damped", "damped_stance")
+
+    @property
+    def balances_stance(self) -> bool:
+        """It balances the base by the stance contacts' forces: code 2 where they cannot."""
+        return self.check in ("stance", "damped_stance")
+
+    @property
     def check_outputs(self) -> tuple[str, ...]:
         """The extra outputs its return code is decided from (FACTOR_OUTPUTS, STANCE_OUTPUTS)."""
-        stance = self.check in ("stance", "damped_stance")
-        return (FACTOR_OUTPUTS if self.factored else ()) + (STANCE_OUTPUTS if stance else ())
+        return (FACTOR_OUTPUTS if self.factored else ()) + (STANCE_OUTPUTS if self.balances_stance else ())
 
     @property
     def damping(self) -> str:
@@ -206,7 +217,9 @@ _STANCE = Argument("stance", "contacts", "per contact frame, its weight: 0 in sw
 _A_DES_ROWS = Argument("a_des", "task_dim", "commanded acceleration of every row, the contact frames' first "
                        "[m/s^2; rad/s^2] in the task frame: 0 holds a stance contact")
 _TAU0_ACTUATED = Argument("tau0_actuated", "na", "posture torque of the actuated joints, applied in the null "
-                          "space of every row", default="zeros")
+                          "space of every row (none where TASK_DIM = NV: then it has no effect)", default="zeros")
+_TASK_DAMPING = replace(_DAMPING, doc="added to Omega's task rows' diagonal (not the contacts') before inverting; "
+                        "finite, > 0")
 _TAU_ACTUATED = Argument("tau", "na", "the actuated joints' torques [N m] (forces [N] for prismatic joints)",
                          "wbc_tau")
 _CONTACT_FORCE = Argument("force", "contact_dim", "force the ground applies to the robot at each contact, its "
@@ -257,8 +270,8 @@ FUNCTIONS: tuple[FunctionSpec, ...] = (
                  "the stance contacts' forces (least norm), returned as joint torques and contact forces",
                  "eqs. 37, 58, 62-72, 65, 39; J_c,b^T f = Gamma_b",
                  lambda ref, x: ref.whole_body(x["stance"], x["a_des"], x["tau0_actuated"])),
-    FunctionSpec("wbc_damped", (_Q, _QD, _STANCE, _A_DES_ROWS, _TAU0_ACTUATED, _DAMPING),
-                 (replace(_TAU_ACTUATED, source="wbc_tau"), _CONTACT_FORCE), "damped_stance",
+    FunctionSpec("wbc_damped", (_Q, _QD, _STANCE, _A_DES_ROWS, _TAU0_ACTUATED, _TASK_DAMPING),
+                 (_TAU_ACTUATED, _CONTACT_FORCE), "damped_stance",
                  "the whole-body law with damping added to the task rows of Omega (not to the contacts'), "
                  "finite through the tasks' singular poses",
                  "eqs. 37, 58, 62-72, 65, 39; J_c,b^T f = Gamma_b",
@@ -338,10 +351,13 @@ class GenerationOptions:
             object.__setattr__(self, "pivot_threshold", DEFAULT_PIVOT_THRESHOLD[self.real])
         if not 0.0 <= self.pivot_threshold < 1.0:
             raise UsageError(f"--pivot-threshold {self.pivot_threshold} must be in [0, 1)")
+        if not isinstance(self.contacts, int) or isinstance(self.contacts, bool):
+            raise UsageError(f"contacts must be a whole number of task frames, got {self.contacts!r}")
         if not 0 <= self.contacts < len(self.tasks):
             raise UsageError(f"{self.contacts} contact frames need at least one task frame (--tip) after them")
         if self.functions and not self.contacts and any(BY_KEY[key].needs_contacts for key in self.functions):
-            raise UsageError("--functions wbc: the whole-body law needs contact frames (--contact FRAME)")
+            wanted = ", ".join(key for key in self.functions if BY_KEY[key].needs_contacts)
+            raise UsageError(f"--functions {wanted}: the whole-body law needs contact frames (--contact FRAME)")
         if not isinstance(self.batch, bool):
             raise UsageError(f"batch must be True or False, got {self.batch!r}")
         if self.stage_operations < 0 or 0 < self.stage_operations < MIN_STAGE_OPERATIONS:

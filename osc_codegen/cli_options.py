@@ -101,24 +101,39 @@ def tip_groups(args: argparse.Namespace) -> list[dict]:
     return [group for group in groups if group["contact"]] + tips
 
 
-def task_texts(args: argparse.Namespace) -> list[str]:
-    """Each task frame's ``--task`` (default all, or the example's for its tip)."""
+def frame_groups(args: argparse.Namespace) -> list[dict]:
+    """Every task frame in the stacked order, the contacts first: ``tip`` (None where no
+    ``--tip`` names one and no example does), ``task`` (text), ``tip_offset`` and ``contact``.
+    With ``--example``, its contact frames stand unless a ``--contact`` is given, and its task
+    frames unless a ``--tip`` is; a ``--task`` or ``--tip-offset`` given before any ``--tip``
+    belongs to the first task frame, the example's included."""
     groups = tip_groups(args)
-    if args.example and len(groups) == 1 and "tip" not in groups[0]:  # the example's own task frames
-        tasks = EXAMPLES[args.example].tasks
-        return [groups[0].get("task", tasks[0]), *tasks[1:]]
-    return [group.get("task", "all") for group in groups]
+    contacts = [g for g in groups if g["contact"]]
+    tips = [g for g in groups if not g["contact"]]
+    if args.example:
+        example = EXAMPLES[args.example]
+        if not contacts:
+            contacts = [{"tip": frame, "task": task, "contact": True} for frame, task in example.contacts]
+        if "tip" not in tips[0]:  # the example's own task frames, the options given apply to the first
+            first = {"tip": example.tip, "task": example.task, "contact": False, **tips[0]}
+            tips = [first, *({"tip": tip, "task": task, "contact": False} for tip, task in example.more_tips)]
+    return [{"task": "all", "tip_offset": None, **g, "tip": g.get("tip")} for g in contacts + tips]
+
+
+def task_texts(args: argparse.Namespace) -> list[str]:
+    """Each task frame's ``--task`` (default all, or the example's), in the stacked order."""
+    return [group["task"] for group in frame_groups(args)]
 
 
 def robot_spec(args: argparse.Namespace) -> RobotSpec:
     locks = tuple(parse_lock(item) for item in args.lock)
     gravity = tuple(float(g) for g in args.gravity) if args.gravity is not None else None
-    groups = tip_groups(args)
-    contacts = tuple((g["tip"], tuple(g.get("tip_offset") or ())) for g in groups if g["contact"])
+    groups = frame_groups(args)
+    contacts = tuple((g["tip"], tuple(g["tip_offset"] or ())) for g in groups if g["contact"])
     groups = [g for g in groups if not g["contact"]]
-    offset = tuple(groups[0].get("tip_offset") or ())
-    extra = tuple((g["tip"], tuple(g.get("tip_offset") or ())) for g in groups[1:])
-    tip = groups[0].get("tip")
+    offset = tuple(groups[0]["tip_offset"] or ())
+    extra = tuple((g["tip"], tuple(g["tip_offset"] or ())) for g in groups[1:])
+    tip = groups[0]["tip"]
     armature = parse_armature(args.armature)
     snap = float(args.snap_angles)
     if not 0.0 <= snap < 1e-3:
@@ -127,10 +142,9 @@ def robot_spec(args: argparse.Namespace) -> RobotSpec:
         if args.urdf is not None:
             raise UsageError("give either a URDF file or --example, not both")
         example = EXAMPLES[args.example].spec()
-        return RobotSpec(example.urdf, tip or example.tip, example.locks + locks, gravity, snap,
-                         offset, armature, args.free_branches or example.free_branches,
-                         args.floating_base or example.floating_base, extra if tip else example.extra_tips,
-                         contacts if tip or contacts else example.contacts)
+        return RobotSpec(example.urdf, tip, example.locks + locks, gravity, snap, offset, armature,
+                         args.free_branches or example.free_branches, args.floating_base or example.floating_base,
+                         extra, contacts)
     if args.urdf is None:
         raise UsageError("a URDF file (or --example NAME) is required")
     return RobotSpec(args.urdf, tip or "", locks, gravity, snap, offset, armature, args.free_branches,

@@ -55,7 +55,7 @@ def verify(argv: list[str]) -> int:
     if args.samples < 1:
         raise UsageError("--samples must be at least 1")
     blocks = manifest.get("tips", [])
-    options = GenerationOptions(frame=manifest["frame"], task=tuple(manifest["task"]),
+    options = GenerationOptions(frame=manifest["frame"], task=tuple(blocks[0]["task"] if blocks else manifest["task"]),
                                 extra_tasks=tuple(tuple(block["task"]) for block in blocks[1:]),
                                 contacts=sum(1 for block in blocks if block.get("contact")))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
@@ -75,6 +75,11 @@ def _spec_from_manifest(args: argparse.Namespace, manifest: dict):
         tuple((entry["joint"], float(entry["value"])) for entry in manifest["armature"])
     # Several task frames: the manifest's blocks (tip, axes, offset), in task order, the contacts first.
     blocks = manifest.get("tips", [])
+    if getattr(args, "contact", None):
+        raise UsageError("verify reads the contact frames from the folder's manifest: leave out --contact")
+    flags = [bool(block.get("contact")) for block in blocks]
+    if flags != sorted(flags, reverse=True):
+        raise UsageError(f"{args.folder}: the manifest's contact frames are not the first task frames")
     contacts = tuple((block["tip"], tuple(block["tip_offset"])) for block in blocks if block.get("contact"))
     tips = [block for block in blocks if not block.get("contact")]
     extra = tuple((block["tip"], tuple(block["tip_offset"])) for block in tips[1:])

@@ -54,7 +54,7 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
                "a_des": ca.SX.sym("a_des", m), "tau0": ca.SX.sym("tau0", chain.nv),
                "payload": ca.SX.sym("payload", 10 * max(1, len(chain.tips))),
                "damping": ca.SX.sym("damping"), "one": ca.SX.sym("one"),
-               "stance": ca.SX.sym("stance", options.contacts), "tau0_actuated": ca.SX.sym("tau0", max(chain.nv - BASE_DOFS, 0))}
+               "stance": ca.SX.sym("stance", options.contacts), "tau0_actuated": ca.SX.sym("tau0_actuated", max(chain.nv - BASE_DOFS, 0))}
     framings = {"urdf": chain, "dh": reframe(chain)}
     if chain.tips:  # several task frames: the URDF's (frames.reframe places one tip)
         framings = {"urdf": chain}

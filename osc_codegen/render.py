@@ -30,6 +30,7 @@ from .catalog import (
     lane_kernel_name,
     size_words,
 )
+from .errors import UsageError
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel, transpose_stages, vectors
 from .mjcf import state_layout
@@ -75,6 +76,9 @@ def render_package(
     """The C header, the C source, the manifest and a CMakeLists.txt for one robot
     (and, with ``report``, a Markdown summary ``REPORT.md``); ``accuracy``: what generation
     measured (verify.check_at_generation), recorded in the manifest (None: not checked)."""
+    if options.contacts != len(robot.spec.contacts):
+        raise UsageError(f"the options stack {options.contacts} contact frames and the robot {len(robot.spec.contacts)} "
+                         "(GenerationOptions.contacts is len(RobotSpec.contacts))")
     chain = robot.chain
     manifest = build_manifest(robot, built, options, name, accuracy)
     factoring = any(b.spec.factored for b in built)
@@ -82,14 +86,15 @@ def render_package(
         "name": name,
         "NAME": name.upper(),
         "robot": c_comment(chain.name),
-        "tip": c_comment(chain.tip),
+        "tip": c_comment(robot.spec.tip),
         "frame": options.frame,
         "algorithm": options.algorithm,
         "nq": chain.nq,
         "nv": chain.nv,
         "task_dim": options.task_dim,
-        "task": " ".join(options.task),
-        "blocks": [(f"{b['rows'][0]}-{b['rows'][1] - 1}", c_comment(b["tip"]), " ".join(b["task"]))
+        "task": " ".join(options.tasks[options.contacts]),
+        "blocks": [(f"{b['rows'][0]}-{b['rows'][1] - 1}", c_comment(b["tip"]), " ".join(b["task"]),
+                    "contact" if b.get("contact") else "tip")
                    for b in (_tip_blocks(robot, options) if chain.tips else [])],
         "pivot_threshold": c_literal(options.pivot_threshold, options.real),
         "joints": [(_coordinate_label(chain, k), c_comment(link.joint), _kind_label(chain, k))
@@ -104,8 +109,8 @@ def render_package(
         "zero": c_literal(0.0, options.real),
         "batch": options.batch,
         # The helpers each build calls, so that a subset such as ``--functions omega`` has no unused one.
-        "pivot_checks": _pivot_checks(built, name.upper()),
-        "balances_stance": any(b.spec.check in ("stance", "damped_stance") for b in built),
+        "pivot_checks": _pivot_checks(built, name.upper(), options.real),
+        "balances_stance": any(b.spec.balances_stance for b in built),
         "contacts": [(options.contacts, options.contact_dim, chain.nv - BASE_DOFS)] if options.contacts else [],
         "fills_nan": options.batch or factoring,
         # The lane width by instruction set, in doubles (twice as many floats).
@@ -257,7 +262,7 @@ def _report_context(robot: LoadedRobot, built: tuple[BuiltFunction, ...], manife
         "pinocchio_version": manifest["versions"]["pinocchio"],
         "urdf_file": md(manifest["urdf"]["file"]),
         "urdf_sha256": manifest["urdf"]["sha256"],
-        "tip": md(chain.tip),
+        "tip": md(robot.spec.tip),
         "tip_offset": " ".join(repr(v) for v in manifest["tip_offset"]),
         "gravity": " ".join(repr(g) for g in manifest["gravity"]),
         "joints": [{"name": md(link.joint), "kind": link.kind, "armature": repr(link.armature)}
@@ -357,11 +362,11 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
         "nq": chain.nq,
         "nv": chain.nv,
         "task_dim": options.task_dim,
-        "task": list(options.task),
+        "task": list(options.tasks[options.contacts]),  # the first --tip frame's, as "tip" and "tip_offset"
         "joints": list(chain.joints),
         "floating_base": chain.base.joint if chain.base is not None else None,
         "free_branches": [link.joint for k, link in enumerate(chain.links) if k not in chain.carrying],
-        "tip": chain.tip,
+        "tip": robot.spec.tip,
         "frame": options.frame,
         "gravity": list(chain.gravity),
         "gravity_source": robot.gravity_source,
@@ -413,9 +418,9 @@ def _refusals(spec, damping: str, stance: str, options: GenerationOptions) -> li
     its return code, in order: a damping that is not finite and > 0 (1), a stance weight that
     is not finite and >= 0 (2; NaN fails every comparison)."""
     refusals = []
-    if spec.check in ("damped", "damped_stance"):
+    if spec.refuses_damping:
         refusals.append((_damping_refused(damping, options.real), 1))
-    if spec.check in ("stance", "damped_stance"):
+    if spec.balances_stance:
         largest = "FLT_MAX" if options.real == "float" else "DBL_MAX"
         zero = c_literal(0.0, options.real)
         refusals.append((" || ".join(f"!({stance}[{k}] >= {zero}) || !({stance}[{k}] <= {largest})"
@@ -448,9 +453,9 @@ def _checks(spec, NAME: str, real: str) -> list[dict]:
             for helper, arrays, value, code in checks]
 
 
-def _pivot_checks(built, NAME: str) -> list[tuple[str, str, str]]:
+def _pivot_checks(built, NAME: str, real: str) -> list[tuple[str, str, str]]:
     """The pivot-check helpers some wrapper calls, in PIVOT_CHECKS' order: (name, count, comment)."""
-    used = {check["helper"] for b in built for check in _checks(b.spec, NAME, "double")}
+    used = {check["helper"] for b in built for check in _checks(b.spec, NAME, real)}
     return [(helper, count if count == "6" else f"{NAME}_{count}", comment)
             for helper, (count, comment) in PIVOT_CHECKS.items() if helper in used]
 

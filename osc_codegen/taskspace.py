@@ -95,14 +95,20 @@ def _results(chain: Chain, kin: kinematics.Kinematics, parts: "TaskParts", pose_
             "p": -basis.to_task(linalg.solve(factor, parts.gravity)),
             "mu_beside_lambda": -basis.solve_beside_inverse(factor, parts.velocity),
             "p_beside_lambda": -basis.solve_beside_inverse(factor, parts.gravity),
-            "osc_tau": (tau0 if tau0 is not None else 0)
-            + parts.torques(linalg.solve(factor, basis.to_basis(symbols["a_des"]) - parts.posture)),
+            "osc_tau": control_law(parts, factor, symbols["a_des"], tau0),
             "g": rec.joint_gravity_torques(chain, kin, parts.inertias),
             "pivots": factor.pivots,
             "omega_diag": ca.diag(parts.omega),
             **pose_outputs,
         }
     return Trace(traced, parts.columns)
+
+
+def control_law(parts: "TaskParts", factor: linalg.Cholesky, a_des: ca.SX, tau0: ca.SX | None) -> ca.SX:
+    """``τ = τ₀ + Jᵀ Ω⁻¹ (a_des − β̇(τ₀))`` with ``factor`` the factor of Ω (or of a damped Ω)
+    (docs/design.md, "The control law without forming Λ"); no τ₀ where there is no null space."""
+    return (tau0 if tau0 is not None else 0) + parts.torques(linalg.solve(factor, parts.basis.to_basis(a_des)
+                                                                          - parts.posture))
 
 
 @dataclass(frozen=True)
@@ -325,7 +331,7 @@ def _task_damped(parts: "TaskParts", jacobian: ca.SX, options: GenerationOptions
     m, m_c, damping = options.task_dim, options.contact_dim, symbols["damping"]
     P = ca.diag(ca.vertcat(ca.DM.zeros(m_c), ca.DM.ones(m - m_c)))
     factor = linalg.cholesky(parts.omega + damping * P, min_pivot=damping, one=one, floor_from=m_c)
-    law = (tau0 if tau0 is not None else 0) + parts.torques(linalg.solve(factor, symbols["a_des"] - parts.posture))
+    law = control_law(parts, factor, symbols["a_des"], tau0)
     return {"pivots": factor.pivots, "omega_diag": ca.diag(parts.omega),
             **whole_body(law, jacobian, options.contact_rows, symbols, one)}
 

@@ -50,8 +50,8 @@ class Comparison:
 
 def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
     """``‖value − reference‖ / ‖reference‖``; the absolute error where the reference is 0, or
-    round-off of 0 (a norm below ZERO_NORM: Pinocchio's J̇ q̇ of a frame on a floating base, whose
-    exact value is 0, comes out near 1e-15). The norms are correctly rounded sums (math.fsum),
+    round-off of 0 (a norm below ZERO_NORM: Pinocchio's J̇ q̇ of the base frame in local rows,
+    whose exact value is 0, comes out near 1e-15). The norms are correctly rounded sums (math.fsum),
     so the measure is the same on every processor."""
     reference = np.asarray(reference, dtype=float)
     difference = np.asarray(value, dtype=float) - reference

@@ -81,7 +81,12 @@ def test_the_centre_of_pressure_stays_inside_each_sole(measured):
 
 
 def test_the_forces_push_and_stay_inside_the_friction_cone(measured):
-    weight_per_foot = 93.336 * 9.81 / 2  # Talos' 93.336 kg
+    import pinocchio as pin
+
+    from osc_codegen.examples import example_urdf
+
+    mass = pin.computeTotalMass(pin.buildModelFromUrdf(str(example_urdf("talos_data/robots/talos_full_v2.urdf"))))
+    weight_per_foot = float(mass) * 9.81 / 2
     for who in ("law", "contact"):
         assert measured[f"{who}_normal_min"] > 0.8 * weight_per_foot, (who, measured[f"{who}_normal_min"])
         assert measured[f"{who}_ratio_max"] < 1.0, (who, measured[f"{who}_ratio_max"])  # MuJoCo's friction 1

@@ -40,7 +40,7 @@ STANCES = [s for s in itertools.product((0.0, 1.0), repeat=4) if sum(s) >= 3]
 def go2(request, tmp_path_factory):
     """Go2's whole-body law, four point feet and the trunk (its pose: 18 rows, no null space; its
     orientation: 15 rows, a posture torque acts), compiled once per module."""
-    spec = replace(EXAMPLES["go2"].spec())
+    spec = EXAMPLES["go2"].spec()
     tasks = [parse_task("position")] * 4 + [parse_task(request.param)]
     options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=4,
                                 functions=("wbc", "wbc_damped"))
@@ -103,10 +103,15 @@ def test_the_contact_forces_are_the_least_norm_balance_of_the_base(go2):
         q, qd = _state(reference, rng)
         ref = reference.values(q, qd)
         J = ref.row_weights(np.array(stance))[:, None] * ref.jacobian[:12, :6]  # a swing foot's rows zero
-        rc, (tau, force) = library.call("wbc", q, qd, np.array(stance), rng.normal(size=options.task_dim),
-                                        rng.normal(size=12))
+        a_des, tau0 = rng.normal(size=options.task_dim), rng.normal(size=12)
+        rc, (tau, force) = library.call("wbc", q, qd, np.array(stance), a_des, tau0)
         assert rc == 0
-        in_range = J @ np.linalg.lstsq(J, force, rcond=None)[0]  # f = J̃ y: its projection on range(J̃) is itself
+        # The balance: the forces' base wrench is the law's, J_c,b^T f = Gamma_b.
+        gamma = ref.osc(a_des, np.concatenate([np.zeros(6), tau0]))
+        np.testing.assert_allclose(ref.jacobian[:12, :6].T @ force, gamma[:6], rtol=0,
+                                   atol=1e-9 * np.abs(gamma[:6]).max())
+        # The least norm: f = J̃ y lies in the range of J̃, where its projection leaves it unchanged.
+        in_range = J @ np.linalg.lstsq(J, force, rcond=None)[0]
         np.testing.assert_allclose(in_range, force, rtol=0, atol=1e-9 * np.abs(force).max())
 
 
@@ -116,6 +121,7 @@ def test_a_posture_torque_changes_the_torques_and_forces_but_no_row(go2):
     q, qd = _state(reference, rng)
     ref = reference.values(q, qd)
     stance, a_des = np.ones(4), rng.normal(size=options.task_dim)
+    a_des[:12] = 0.0  # the feet held
     _, (tau_a, f_a) = library.call("wbc", q, qd, stance, a_des, np.zeros(12))
     _, (tau_b, f_b) = library.call("wbc", q, qd, stance, a_des, rng.normal(size=12) * 5.0)
     qdd_a, _, _ = _kkt(ref, stance, tau_a, options.contact_rows)
@@ -241,6 +247,45 @@ def test_the_command_line_stacks_contacts_first(tmp_path, capsys):
     # The fourth leg carries no frame: locked, so 9 actuated joints.
     assert wbc == {"q": [16], "qd": [15], "stance": [3], "a_des": [12], "tau0_actuated": [9], "tau": [9],
                    "force": [9]}
+    assert (manifest["tip"], manifest["task"]) == ("base", ["rx", "ry", "rz"])  # the first --tip frame's
+    # verify reads the contacts back from the manifest and compares the law with Pinocchio.
+    capsys.readouterr()
+    assert main(["verify", str(out), "--urdf", args[0], "--samples", "40"]) == 0
+    assert "go2_description_wbc" in capsys.readouterr().out
+    # The binding says what code 2 means.
+    import osc_codegen
+    from osc_codegen.errors import OscError
+
+    robot = osc_codegen.load(out)
+    q = np.r_[0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 1.0, [0.0, 0.8, -1.6] * 3]
+    tau, force = robot.wbc(q, np.zeros(15), [1.0, 1.0, 1.0], np.zeros(12))
+    assert force[2::3].sum() > 0.0  # the ground pushes up
+    with pytest.raises(OscError, match="the stance cannot balance the base"):
+        robot.wbc(q, np.zeros(15), [1.0, 0.0, 0.0], np.zeros(12))
+
+
+def test_an_examples_task_frames_take_the_options_given_before_any_tip():
+    from osc_codegen.cli import parser
+    from osc_codegen.cli_options import robot_spec, task_texts
+
+    args = parser().parse_args(["--example", "go2", "--task", "rx,ry,rz"])
+    assert [name for name, _ in robot_spec(args).tips] == [*FEET, "base"]
+    assert task_texts(args) == ["position"] * 4 + ["rx,ry,rz"]  # the trunk's, not the first foot's
+    args = parser().parse_args(["--example", "go2", "--tip", "imu"])  # the example's contacts stand
+    assert [name for name, _ in robot_spec(args).contacts] == list(FEET) and task_texts(args)[-1] == "all"
+
+
+def test_every_function_of_a_robot_with_contacts_matches_pinocchio():
+    """Go2's stack with contacts through every catalogue function, as traced (CasADi evaluates the
+    expressions the C is printed from; the compiled law is compared above)."""
+    from osc_codegen.functions import build_functions
+    from osc_codegen.verify import TracedFunctions, compare_with_reference
+
+    robot, options = load_robot(EXAMPLES["go2"].spec()), EXAMPLES["go2"].options()
+    traced = TracedFunctions(build_functions(robot.chain, options, "go2"), robot.chain.nv, options.task_dim)
+    result = compare_with_reference(traced, Reference.of(robot, options), 40, seed=16)
+    assert set(result.max_error) == {spec.key for spec in options.specs()} and not result.failed_calls, result
+    assert max(result.max_error.values()) <= 1e-9, result.max_error
 
 
 @pytest.fixture(scope="module")
@@ -290,6 +335,7 @@ def test_the_whole_body_laws_twin_is_its_scalar_function_robot_by_robot(go2_twin
                 assert tau[k].tobytes() == tau_k.tobytes() and force[k].tobytes() == force_k.tobytes(), (key, k)
             else:
                 np.testing.assert_allclose(tau[k], tau_k, rtol=0, atol=1e-9 * (1 + np.abs(tau_k).max()))
+                np.testing.assert_allclose(force[k], force_k, rtol=0, atol=1e-9 * (1 + np.abs(force_k).max()))
 
 
 def test_stance_weights_share_the_force_as_the_weighted_least_norm(go2_twins):
@@ -316,11 +362,11 @@ def test_the_float_build_of_the_law_stays_within_cond_times_float_epsilon(go2_tw
     from osc_codegen.verify import relative_error
 
     checked = 0
-    for _ in range(60):
+    for _ in range(100):
         q, qd = _state(reference, rng)
         ref = reference.values(q, qd)
         stance = np.array(STANCES[checked % len(STANCES)])
-        if np.linalg.cond(ref.omega) > 1e6:
+        if np.linalg.cond(ref.omega) > 1e3:  # verify's bound for a float build
             continue
         cond = max(np.linalg.cond(ref.omega), np.linalg.cond(ref.mass_matrix), np.linalg.cond(ref.stance_gram(stance)))
         a_des, tau0 = rng.normal(size=18), rng.normal(size=12)

@@ -64,8 +64,17 @@ def test_the_feet_stay_down_and_slip_less_than_two_millimetres(measured):
     assert max(measured["drift"]) > 1e-3  # the centres rolled: the slip is not the centres' travel
 
 
+def _mass(urdf: str) -> float:
+    """The robot's total mass, as Pinocchio reads the file."""
+    import pinocchio as pin
+
+    from osc_codegen.examples import example_urdf
+
+    return float(pin.computeTotalMass(pin.buildModelFromUrdf(str(example_urdf(urdf)))))
+
+
 def test_the_forces_push_and_stay_inside_the_friction_cone(measured):
-    weight_per_foot = 16.085 * 9.81 / 4  # Go2's 16.085 kg
+    weight_per_foot = _mass("go2_description/urdf/go2.urdf") * 9.81 / 4
     for who in ("law", "contact"):
         assert measured[f"{who}_normal_min"] > 0.5 * weight_per_foot, (who, measured[f"{who}_normal_min"])
         assert measured[f"{who}_ratio_max"] < 1.0, (who, measured[f"{who}_ratio_max"])  # MuJoCo's friction 1
