@@ -461,3 +461,26 @@ def test_an_unknown_contact_frame_is_named_as_a_contact(capsys):
     args = [str(EXAMPLES["go2"].spec().urdf), "--floating-base", "--contact", "FL_fot", "--tip", "base"]
     assert main([*args, "--out", "unused"]) != 0
     assert "unknown contact frame 'FL_fot' in go2.urdf" in capsys.readouterr().err
+
+
+def test_the_damped_law_checks_the_contact_rows_against_the_pivot_threshold(tmp_path):
+    """The contact rows are not damped, so their pivots are checked as an undamped factor's: with a
+    pivot threshold no contact row meets (0.999 of Omega's largest diagonal entry), wbc_damped
+    refuses (code 1) a state that the default threshold accepts."""
+    robot = load_robot(EXAMPLES["go2"].spec())
+    rng = np.random.default_rng(17)
+    reference = Reference.of(robot, EXAMPLES["go2"].options())
+    q, qd = _state(reference, rng)
+    codes = []
+    for threshold in (None, 0.999):
+        options = EXAMPLES["go2"].options(functions=("wbc_damped",), pivot_threshold=threshold)
+        package = generate_package(robot, options, "go2")
+        folder = tmp_path / f"threshold_{threshold}"
+        folder.mkdir()
+        for name, text in package.files.items():
+            (folder / name).write_text(text)
+        library = GeneratedLibrary(compile_shared(folder, "go2", folder / "libgo2.so", "gcc", (*STRICT_FLAGS, "-O0")),
+                                   package.manifest)
+        rc, outputs = library.call("wbc_damped", q, qd, np.ones(4), np.zeros(18), np.zeros(12), 1e-3)
+        codes.append(rc)
+    assert codes == [0, 1] and all(np.all(np.isnan(v)) for v in outputs)
