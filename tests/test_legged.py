@@ -484,3 +484,28 @@ def test_the_damped_law_checks_the_contact_rows_against_the_pivot_threshold(tmp_
         rc, outputs = library.call("wbc_damped", q, qd, np.ones(4), np.zeros(18), np.zeros(12), 1e-3)
         codes.append(rc)
     assert codes == [0, 1] and all(np.all(np.isnan(v)) for v in outputs)
+
+
+def test_an_mjcf_quadruped_on_its_foot_sites_matches_mujoco():
+    """MJCF as MuJoCo users write it: four foot sites as contacts and the trunk's pose, the law
+    against MuJoCo's own dynamics of the file (traced: CasADi evaluates what the C is printed from)."""
+    import warnings
+
+    from osc_codegen.functions import build_functions
+    from osc_codegen.verify import TracedFunctions, compare_with_reference, reference_for
+
+    from helpers import DATA
+
+    feet = tuple((f"foot_{leg}", ()) for leg in ("fr", "fl", "rr", "rl"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the file's damping and actuators, which test_mjcf.py checks are said
+        robot = load_robot(RobotSpec(DATA / "mjcf_quadruped.xml", "trunk", contacts=feet))
+    tasks = [parse_task("position")] * 4 + [parse_task("all")]
+    options = GenerationOptions(task=tasks[0], extra_tasks=tuple(tasks[1:]), contacts=4,
+                                functions=("wbc", "wbc_damped", "jacobian"))
+    traced = TracedFunctions(build_functions(robot.chain, options, "quadruped"), robot.chain.nv, options.task_dim)
+    reference, against = reference_for(robot, options)
+    assert against.startswith("MuJoCo")
+    result = compare_with_reference(traced, reference, 40, seed=18)
+    assert min(result.compared["wbc"], result.compared["wbc_damped"]) >= 15 and not result.failed_calls, result
+    assert max(result.max_error.values()) <= 1e-9, result.max_error
