@@ -1,7 +1,7 @@
-"""What benchmarks/run.py and benchmarks/batch.py share: Pinocchio's model of a robot as
-C++, the head of the C++ timing program and Pinocchio's routes in it, the headers'
-location (the ``bench`` extra's cmeel prefix), and the machine's one-line description
-that every table and plot names."""
+"""What benchmarks/run.py, benchmarks/batch.py and benchmarks/legged.py share: Pinocchio's
+model of a robot as C++, the head of the C++ timing program and Pinocchio's routes in it, the
+headers' location (the ``bench`` extra's cmeel prefix), the machine's one-line description
+that every table and plot names, and how the tables are handed out."""
 
 from __future__ import annotations
 
@@ -192,3 +192,10 @@ def machine() -> str:
         pass
     gcc = subprocess.run(["gcc", "-dumpfullversion"], capture_output=True, text=True).stdout.strip()
     return f"{cpu}, {os.cpu_count()} cores, gcc {gcc}"
+
+
+def publish(text: str, markdown: Path | None) -> None:
+    """The tables printed, and written to ``markdown`` too where one is named (``--markdown``)."""
+    print(text)
+    if markdown:
+        markdown.write_text(text + "\n")

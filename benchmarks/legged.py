@@ -506,10 +506,7 @@ def main() -> int:
             print(f"[{label}] checking and timing ...", file=sys.stderr)
             saved["results"][label] = {**run_program(binary, info, args.runs), "seconds": seconds}
         (args.build / "legged_results.json").write_text(json.dumps(saved, indent=1))
-    text = tables(saved)
-    print(text)
-    if args.markdown:
-        args.markdown.write_text(text + "\n")
+    common.publish(tables(saved), args.markdown)
     return 0
 
 

@@ -60,6 +60,7 @@ from common import (  # noqa: E402  (benchmarks/common.py, beside this file)
     matrix,
     model_source,
     numbers,
+    publish,
     se3,
 )
 
@@ -788,10 +789,7 @@ def main() -> int:
             plot = args.markdown.parent / "docs" / "scaling.png"
             plot.parent.mkdir(exist_ok=True)
             scaling_plot(rows, plot, machine())
-    text = "\n".join(sections)
-    print(text)
-    if args.markdown:
-        args.markdown.write_text(text + "\n")
+    publish("\n".join(sections), args.markdown)
     return 0
 
 

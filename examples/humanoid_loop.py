@@ -14,7 +14,7 @@ half-sitting angles, the head and the grippers' fingers (mimic joints) at 0: the
 every chain, so the law sees them as rigid. Only ``wbc``, ``pose``, ``jacobian`` and ``joint_gravity`` (for the posture torque's
 gravity share) are generated.
 
-MuJoCo simulates the same URDF, edited in its spec as examples/legged_loop.py does for Go2:
+MuJoCo simulates the same URDF, edited in its spec as for Go2 (examples/mujoco_legs.py):
 meshes dropped, every joint the package locked removed (its child body turned by the locked
 angle, the mimic equalities on it dropped), the URDF's joint damping and dry friction zeroed
 (Pinocchio's model, hence the law's, has neither), a free joint under the pelvis, a box under
@@ -38,37 +38,20 @@ tangential to normal ratios.
 
 from __future__ import annotations
 
-import argparse
-import importlib.util
 import math
-import re
 import subprocess
 import sys
-import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-import osc_codegen
 from osc_codegen.examples import example_urdf
 
-
-def _legged_loop():
-    """examples/legged_loop.py, for its rotation vector and its maps between MuJoCo's state
-    and the package's (registered under its name: its dataclasses look their module up)."""
-    if "legged_loop" in sys.modules:
-        return sys.modules["legged_loop"]
-    spec = importlib.util.spec_from_file_location("legged_loop", Path(__file__).resolve().with_name("legged_loop.py"))
-    module = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-legged_loop = _legged_loop()
-rotation_vector = legged_loop.rotation_vector
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # mujoco_legs.py, beside this file
+import mujoco_legs  # noqa: E402
+from mujoco_legs import rotation_vector  # noqa: E402
 
 URDF = "talos_data/robots/talos_full_v2.urdf"
 FEET = ("left_sole_link", "right_sole_link")
@@ -148,9 +131,8 @@ class LoopResult:
         hand = np.linalg.norm(self.hand[after, :, 0] - self.hand[after, :, 1], axis=1)
         for name, e in (("hand", hand), ("torso", np.linalg.norm(self.torso_error[after], axis=1)),
                         ("base", np.linalg.norm(self.base_error[after], axis=1))):
-            out[f"{name}_rms"] = float(np.sqrt(np.mean(e ** 2)))
-            out[f"{name}_max"] = float(np.max(e))
-        out["slip"] = [float(v) for v in np.max(np.linalg.norm(self.slip, axis=2), axis=0)]
+            out.update(mujoco_legs.rms_max(name, e))
+        out["slip"] = mujoco_legs.largest_per_foot(self.slip)
         out["foot_rotation"] = [float(v) for v in np.max(self.foot_rotation, axis=0)]
         for name, cop in (("cop", self.cop), ("law_cop", self.law_cop)):
             c = cop[after]
@@ -158,19 +140,13 @@ class LoopResult:
             out[f"{name}_margin"] = float(margin.min())
             out[f"{name}_x"] = [float(c[..., 0].min()), float(c[..., 0].max())]
             out[f"{name}_y"] = [float(c[..., 1].min()), float(c[..., 1].max())]
-        f = self.law_force[after]
-        out["law_normal_min"] = float(f[..., 2].min())
-        out["law_ratio_max"] = float((np.linalg.norm(f[..., :2], axis=2) / f[..., 2]).max())
         c = self.contact_force[after]
-        out["contact_normal_min"] = float(c[..., 2].min())
-        out["contact_ratio_max"] = float((np.linalg.norm(c[..., :2], axis=2) / c[..., 2]).max())
-        out["tau_max"] = float(np.abs(self.tau[after]).max())
+        out.update(mujoco_legs.force_measurements(self.law_force[after], c[..., 2], c[..., :2], self.tau[after],
+                                                  self.sink[after], self.lost_contacts))
         arm = np.array([i for i, joint in enumerate(self.joints) if joint.startswith("arm_")])
         travel = np.abs(self.joint_travel[after])
         out["lower_body_travel"] = float(np.delete(travel, arm, axis=1).max())
         out["arm_travel"] = float(travel[:, arm].max())
-        out["sink_max"] = float(self.sink[after].max())
-        out["lost_contacts"] = self.lost_contacts
         return out
 
 
@@ -200,14 +176,7 @@ def mujoco_model(robot, s: LoopSettings, base_height: float) -> mujoco.MjModel:
     ``<dynamics>``, which Pinocchio's model leaves out) zeroed; a free joint under the pelvis
     at ``base_height``, a box under each sole, the ground, and a motor on each joint that
     moves."""
-    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", example_urdf(URDF).read_text(),
-                  flags=re.S)
-    text = text.replace("</robot>", '<mujoco><compiler fusestatic="false" discardvisual="false" '
-                        'balanceinertia="false"/></mujoco></robot>')
-    spec = mujoco.MjSpec.from_string(text)
-    spec.option.timestep = s.timestep
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    spec = mujoco_legs.imported_spec(URDF, s.timestep)
     locked = {entry["joint"]: entry["value"] for entry in robot.manifest["locked"]}
     for equality in list(spec.equalities):
         if equality.name1 in locked or equality.name2 in locked:
@@ -221,25 +190,14 @@ def mujoco_model(robot, s: LoopSettings, base_height: float) -> mujoco.MjModel:
         mujoco.mju_mulQuat(turned, np.asarray(body.quat, dtype=float), _axis_angle_quat(joint.axis, value))
         body.quat = turned
         spec.delete(joint)
-    for joint in spec.joints:  # the law knows neither limits nor the URDF's damping and dry friction
-        joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
-        joint.damping = np.zeros_like(joint.damping)
-        joint.frictionloss = 0.0
-    joints = [j.name for j in spec.joints]
-    base = spec.body(BASE)
-    base.pos = [0.0, 0.0, base_height]
-    base.add_freejoint(name="root")
-    contact = {"condim": 3, "friction": [s.friction, 0.0, 0.0], "solref": list(s.solref)}
-    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0], **contact)
+    joints = mujoco_legs.free_joints(spec)
+    contact = mujoco_legs.float_over_ground(spec, BASE, base_height, s.friction, s.solref)
     thickness = 0.01  # half; the box's underside is the sole frame's xy plane
     for foot in FEET:  # the feet touch the ground only, not each other
         spec.body(foot).add_geom(name=foot, type=mujoco.mjtGeom.mjGEOM_BOX, contype=0, conaffinity=1,
                                  size=[0.5 * (SOLE_X[1] - SOLE_X[0]), SOLE_Y, thickness],
                                  pos=[0.5 * (SOLE_X[0] + SOLE_X[1]), 0.0, thickness], **contact)
-    for joint in joints:
-        spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gear=[1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    mujoco_legs.add_motors(spec, joints)
     return spec.compile()
 
 
@@ -251,42 +209,15 @@ def posture_q(robot) -> np.ndarray:
     return q
 
 
-class TalosScene:
-    """MuJoCo's model and data of Talos and the maps between its state and the package's
-    (legged_loop's: the same free joint and joints by name)."""
-
-    base_rotation = legged_loop.Go2Scene.base_rotation
-    state = legged_loop.Go2Scene.state
-    set_state = legged_loop.Go2Scene.set_state
+class TalosScene(mujoco_legs.Scene):
+    """MuJoCo's model and data of Talos at the posture, the maps between its state and the
+    package's, and its task frames' bodies (``frames``, the manifest's order)."""
 
     def __init__(self, robot, s: LoopSettings):
         positions, _ = robot.pose(posture_q(robot))
-        self.m = mujoco_model(robot, s, -positions[2, :2].mean())  # the soles on the ground
-        self.d = mujoco.MjData(self.m)
-        if self.m.nu != robot.nv - 6 or self.m.nv != robot.nv:
-            raise ValueError(f"MuJoCo's model has {self.m.nv} DOFs, the package {robot.nv}")
-        joints = [self.m.joint(j) for j in robot.joints]  # MuJoCo's joints in the manifest's order
-        self.qposadr = np.array([j.qposadr[0] for j in joints])
-        self.dofadr = np.array([j.dofadr[0] for j in joints])
-        self.actuators = np.array([self.m.actuator(j).id for j in robot.joints])
-        free = self.m.joint("root")
-        self.fq, self.fv = free.qposadr[0], free.dofadr[0]
-        self.feet = [self.m.geom(f).id for f in FEET]
-        self.frames = [self.m.body(tip["tip"]).id for tip in robot.manifest["tips"]]
-        self.ground = self.m.geom("ground").id
-        self.d.qpos[self.qposadr] = posture_q(robot)[7:]
-        mujoco.mj_forward(self.m, self.d)
-
-    def foot_contacts(self) -> list[list[int]]:
-        """Each foot's contacts with the ground (their indices in d.contact)."""
-        found: list[list[int]] = [[] for _ in self.feet]
-        for c in range(self.d.ncon):
-            con = self.d.contact[c]
-            if self.ground in (con.geom1, con.geom2):
-                other = con.geom2 if con.geom1 == self.ground else con.geom1
-                if other in self.feet:
-                    found[self.feet.index(other)].append(c)
-        return found
+        m = mujoco_model(robot, s, -positions[2, :2].mean())  # the soles on the ground
+        super().__init__(robot, m, FEET, posture_q(robot)[7:])
+        self.frames = [m.body(tip["tip"]).id for tip in robot.manifest["tips"]]
 
     def frame_jacobian(self, k: int, dot: bool = False) -> np.ndarray:
         """The 6 x nv Jacobian [linear; angular] of task frame ``k`` (its body's origin, world
@@ -315,15 +246,9 @@ def model_check(robot, s: LoopSettings = LoopSettings(), samples: int = 5, seed:
     rng = np.random.default_rng(seed)
     rows = _task_rows(robot)
     worst = 0.0
-    saved = m.opt.disableflags
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    try:
+    with scene.contacts_off():
         for _ in range(samples):
-            quaternion = rng.normal(size=4)
-            q = np.concatenate([rng.normal(size=3), quaternion / np.linalg.norm(quaternion),
-                                posture_q(robot)[7:] + rng.uniform(-0.3, 0.3, robot.nv - 6)])
-            qd = rng.uniform(-1.0, 1.0, robot.nv)
-            a_des = rng.uniform(-2.0, 2.0, robot.task_dim)
+            q, qd, a_des = mujoco_legs.random_state(rng, robot, posture_q(robot)[7:])
             tau, force = robot.wbc(q, qd, np.ones(2), a_des, rng.uniform(-5.0, 5.0, robot.nv - 6))
             scene.set_state(q, qd)
             d.ctrl[:] = 0.0
@@ -343,9 +268,6 @@ def model_check(robot, s: LoopSettings = LoopSettings(), samples: int = 5, seed:
             for k, body in enumerate(scene.frames):
                 worst = max(worst, np.abs(positions[:, k] - d.xpos[body]).max() / np.abs(d.xpos[body]).max(),
                             np.abs(rotations[:, :, k] - d.xmat[body].reshape(3, 3)).max())
-    finally:
-        m.opt.disableflags = saved
-        d.qfrc_applied[:] = 0.0
     return float(worst)
 
 
@@ -445,7 +367,7 @@ def simulate(robot, s: LoopSettings = LoopSettings()) -> LoopResult:
                 tau0 = null_space_gravity(jacobian, robot.joint_gravity(q)) + kp0 * (q_posture - q[7:]) - kd0 * qd[6:]
                 tau, force = robot.wbc(q, qd, stance, np.concatenate([*a_feet, a_hand, a_torso, a_base]), tau0)
                 d.ctrl[scene.actuators] = tau
-            contacts = scene.foot_contacts()
+            contacts = scene.ground_contacts()
             lost += sum(1 for c in contacts if not c)
             mujoco.mj_step2(m, d)  # forces, then the step
         # MuJoCo's contact forces of the last step's contacts, per foot: total and centre of pressure
@@ -487,15 +409,10 @@ def simulate(robot, s: LoopSettings = LoopSettings()) -> LoopResult:
 def plot(result: LoopResult, path: Path) -> None:
     """The hand's circle and error, the trunk's and pelvis' errors, the soles' slip and
     rotation, the centres of pressure in the soles and the normal forces."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt, fig, axes = mujoco_legs.figure((15, 8.5))
     t, s = result.time, result.settings
     after = t >= s.settle
     r = result.measurements()
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
     ax = axes[0, 0]
     start = result.hand[after][0, :, 1]
     for column, style, label in ((1, "k--", "reference"), (0, "C0", "gripper")):
@@ -541,30 +458,9 @@ def plot(result: LoopResult, path: Path) -> None:
                  f"{min(r['cop_margin'], r['law_cop_margin']) * 1e2:.1f} cm from an edge")
     ax.invert_xaxis()  # seen from above, the robot's left on the left
     ax.legend(fontsize=8, loc="lower center")
-    ax = axes[1, 1]
-    for i, foot in enumerate(FEET):
-        ax.plot(t, result.contact_force[:, i, 2], f"C{i}", lw=1.2, label=foot)
-        ax.plot(t, result.law_force[:, i, 2], "k--", lw=0.6)
-    low, high = result.contact_force[after, :, 2].min(), result.contact_force[after, :, 2].max()
-    ax.set_ylim(low - 0.2 * (high - low) - 1.0, high + 0.2 * (high - low) + 1.0)
-    ax.set(xlabel="t [s]", ylabel="normal force [N]", title="normal forces, MuJoCo's (dashed: the law's)")
-    ax.legend(fontsize=8)
-    ax = axes[1, 2]
-    for i, foot in enumerate(FEET):
-        ax.plot(t, np.linalg.norm(result.contact_force[:, i, :2], axis=1), f"C{i}", lw=1.2, label=foot)
-        ax.plot(t, np.linalg.norm(result.law_force[:, i, :2], axis=1), "k--", lw=0.6)
-    ax.set_ylim(0.0, 1.2 * max(np.linalg.norm(result.contact_force[after, :, :2], axis=2).max(),
-                               np.linalg.norm(result.law_force[after, :, :2], axis=2).max()))
-    ax.set(xlabel="t [s]", ylabel="|f_t| [N]",
-           title=f"tangential forces: |f_t|/f_n <= {max(r['law_ratio_max'], r['contact_ratio_max']):.3f}, "
-                 f"cone {s.friction:g}")
-    ax.legend(fontsize=8)
-    for a in axes.flat:
-        a.grid(alpha=0.3)
-    fig.suptitle("Talos in MuJoCo on two flat feet, the generated whole-body law at 1 kHz")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    mujoco_legs.force_panels(axes[1, 1], axes[1, 2], result, result.contact_force[..., 2],
+                             result.contact_force[..., :2], (0.2, 1.0), FEET)
+    mujoco_legs.save(plt, fig, axes, "Talos in MuJoCo on two flat feet, the generated whole-body law at 1 kHz", path)
 
 
 def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
@@ -572,8 +468,7 @@ def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
     slip = "  ".join(f"{foot.split('_')[0]} {v * 1e3:.3f}" for foot, v in zip(FEET, r["slip"]))
     turned = "  ".join(f"{foot.split('_')[0]} {v * 1e3:.3f}" for foot, v in zip(FEET, r["foot_rotation"]))
     lines = [
-        f"Talos in MuJoCo, {s.duration:g} s (steps of {s.timestep * 1e3:g} ms, the law every "
-        f"{s.control_period * 1e3:g} ms); after the {s.settle:g} s stand:",
+        mujoco_legs.summary_head("Talos", s),
         f"  gripper error (circle r {s.radius * 1e2:g} cm, {s.frequency:g} Hz)  RMS {r['hand_rms'] * 1e3:.4f} mm, "
         f"max {r['hand_max'] * 1e3:.4f} mm",
         f"  trunk orientation error  RMS {r['torso_rms'] * 1e3:.4f} mrad, max {r['torso_max'] * 1e3:.4f} mrad",
@@ -585,8 +480,7 @@ def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
         f"{r['cop_y'][1] * 1e3:.1f} mm; the law's x {r['law_cop_x'][0] * 1e3:.1f} ... {r['law_cop_x'][1] * 1e3:.1f} mm,"
         f" y {r['law_cop_y'][0] * 1e3:.1f} ... {r['law_cop_y'][1] * 1e3:.1f} mm; margin to the edge "
         f"{r['cop_margin'] * 1e3:.1f} mm (MuJoCo), {r['law_cop_margin'] * 1e3:.1f} mm (law)",
-        f"  normal force >= {r['law_normal_min']:.1f} N (law), {r['contact_normal_min']:.1f} N (MuJoCo); "
-        f"|f_t|/f_n <= {r['law_ratio_max']:.4f} (law), {r['contact_ratio_max']:.4f} (MuJoCo), cone {s.friction:g}",
+        mujoco_legs.force_line(r, s.friction),
         f"  largest torque {r['tau_max']:.1f} N m; joints' travel from the posture: legs and torso "
         f"{r['lower_body_travel'] * 1e3:.1f} mrad, arm {r['arm_travel'] * 1e3:.0f} mrad; "
         f"steps with a foot off the ground: {r['lost_contacts']}",
@@ -598,31 +492,7 @@ def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--duration", type=float, default=LoopSettings.duration)
-    p.add_argument("--plot", type=Path, default=None, help="write the task, slip, pressure and force plots here")
-    args = p.parse_args(argv)
-    settings = LoopSettings(duration=args.duration)
-    try:
-        with tempfile.TemporaryDirectory() as workdir:
-            start = time.perf_counter()
-            folder = generate(Path(workdir) / "talos")
-            generated = time.perf_counter()
-            robot = osc_codegen.load(folder)
-            compiled = time.perf_counter()
-            residual = model_check(robot, settings)
-            result = simulate(robot, settings)
-            simulated = time.perf_counter()
-    except (subprocess.CalledProcessError, osc_codegen.OscError, osc_codegen.OscCodegenError) as err:
-        print(f"humanoid_loop: {err}", file=sys.stderr)
-        return 1
-    print(summary(result.measurements(), settings, residual))
-    print(f"  times: generation {generated - start:.1f} s, compile (or cache) {compiled - generated:.1f} s, "
-          f"check and simulation {simulated - compiled:.1f} s")
-    if args.plot:
-        plot(result, args.plot)
-        print(f"  plot: {args.plot}")
-    return 0
+    return mujoco_legs.main(sys.modules[__name__], "talos", "write the task, slip, pressure and force plots here", argv, times=True)
 
 
 if __name__ == "__main__":

@@ -25,20 +25,18 @@ as drift); the law's and MuJoCo's contact forces against the friction cone.
 
 from __future__ import annotations
 
-import argparse
 import math
-import re
 import subprocess
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-import osc_codegen
-from osc_codegen.examples import example_urdf
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # mujoco_legs.py, beside this file
+import mujoco_legs  # noqa: E402
+from mujoco_legs import rotation_vector  # noqa: E402
 
 URDF = "go2_description/urdf/go2.urdf"
 FEET = ("FL_foot", "FR_foot", "RL_foot", "RR_foot")
@@ -92,20 +90,11 @@ class LoopResult:
         after = self.time >= self.settings.settle
         out: dict[str, float | list[float]] = {}
         for name, series in (("height", self.height), ("roll", self.roll), ("pitch", self.pitch)):
-            e = series[after, 0] - series[after, 1]
-            out[f"{name}_rms"] = float(np.sqrt(np.mean(e ** 2)))
-            out[f"{name}_max"] = float(np.max(np.abs(e)))
-        for name, series in (("slip", self.slip), ("drift", self.drift)):
-            out[name] = [float(v) for v in np.max(np.linalg.norm(series, axis=2), axis=0)]
-        f = self.law_force[after]
-        out["law_normal_min"] = float(f[..., 2].min())
-        out["law_ratio_max"] = float((np.linalg.norm(f[..., :2], axis=2) / f[..., 2]).max())
+            out.update(mujoco_legs.rms_max(name, series[after, 0] - series[after, 1]))
+        out["slip"], out["drift"] = mujoco_legs.largest_per_foot(self.slip), mujoco_legs.largest_per_foot(self.drift)
         c = self.contact_force[after]
-        out["contact_normal_min"] = float(c[..., 0].min())
-        out["contact_ratio_max"] = float((np.linalg.norm(c[..., 1:], axis=2) / c[..., 0]).max())
-        out["tau_max"] = float(np.abs(self.tau[after]).max())
-        out["sink_max"] = float(self.sink[after].max())
-        out["lost_contacts"] = self.lost_contacts
+        out.update(mujoco_legs.force_measurements(self.law_force[after], c[..., 0], c[..., 1:], self.tau[after],
+                                                  self.sink[after], self.lost_contacts))
         return out
 
 
@@ -121,38 +110,14 @@ def mujoco_model(s: LoopSettings, base_height: float) -> mujoco.MjModel:
     bodies, inertias as written), edited in its spec rather than through a saved MJCF, which
     would round the inertias to six digits: a free joint under the trunk at ``base_height``,
     a sphere at each foot frame, the ground, and a motor on each joint."""
-    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", example_urdf(URDF).read_text(),
-                  flags=re.S)
-    text = text.replace("</robot>", '<mujoco><compiler fusestatic="false" discardvisual="false" '
-                        'balanceinertia="false"/></mujoco></robot>')
-    spec = mujoco.MjSpec.from_string(text)
-    spec.option.timestep = s.timestep
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    contact = {"condim": 3, "friction": [s.friction, 0.0, 0.0], "solref": list(s.solref)}
-    joints = [j.name for j in spec.joints]
-    for joint in spec.joints:  # the law knows neither joint limits nor torque limits
-        joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
-    trunk = spec.body(TRUNK)
-    trunk.pos = [0.0, 0.0, base_height]
-    trunk.add_freejoint(name="root")
-    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0], **contact)
+    spec = mujoco_legs.imported_spec(URDF, s.timestep)
+    joints = mujoco_legs.free_joints(spec)
+    contact = mujoco_legs.float_over_ground(spec, TRUNK, base_height, s.friction, s.solref)
     for foot in FEET:
         spec.body(foot).add_geom(name=foot, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[s.foot_radius, 0.0, 0.0],
                                  **contact)
-    for joint in joints:
-        spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gear=[1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    mujoco_legs.add_motors(spec, joints)
     return spec.compile()
-
-
-def rotation_vector(R: np.ndarray) -> np.ndarray:
-    """The rotation vector ``e`` with ``exp([e]×) = R``."""
-    c = max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0)))
-    angle = math.acos(c)
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return axis * (0.5 if angle < 1e-6 else angle / (2.0 * math.sin(angle)))
 
 
 def _rx(a: float) -> np.ndarray:
@@ -203,62 +168,22 @@ def roll_pitch(R: np.ndarray) -> tuple[float, float]:
     return math.atan2(R[2, 1], R[2, 2]), math.asin(max(-1.0, min(1.0, -R[2, 0])))
 
 
-class Go2Scene:
-    """MuJoCo's model and data of Go2 and the maps between its state and the package's."""
+class Go2Scene(mujoco_legs.Scene):
+    """MuJoCo's model and data of Go2, standing, and the maps between its state and the package's."""
 
     def __init__(self, robot, s: LoopSettings):
         q = np.zeros(robot.nq)
         q[6] = 1.0
         q[7:] = np.tile(STAND, 4)
         positions, _ = robot.pose(q)
-        self.m = mujoco_model(s, s.foot_radius - positions[2, :4].mean())  # the feet touching the ground
-        self.d = mujoco.MjData(self.m)
-        joints = [self.m.joint(j) for j in robot.joints]  # MuJoCo's joints in the manifest's order
-        self.qposadr = np.array([j.qposadr[0] for j in joints])
-        self.dofadr = np.array([j.dofadr[0] for j in joints])
-        self.actuators = np.array([self.m.actuator(j).id for j in robot.joints])
-        free = self.m.joint("root")
-        self.fq, self.fv = free.qposadr[0], free.dofadr[0]
-        self.feet = [self.m.geom(f).id for f in FEET]
-        self.foot_bodies = [self.m.body(f).id for f in FEET]
-        self.ground = self.m.geom("ground").id
-        self.d.qpos[self.qposadr] = np.tile(STAND, 4)
-        mujoco.mj_forward(self.m, self.d)
-
-    def base_rotation(self) -> np.ndarray:
-        R = np.empty(9)
-        mujoco.mju_quat2Mat(R, self.d.qpos[self.fq + 3:self.fq + 7])
-        return R.reshape(3, 3)
-
-    def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """The package's (q, qd) of MuJoCo's qpos and qvel: the quaternion's w last, the base's
-        linear velocity turned from world into base axes, the joints by name."""
-        qpos, qvel, fq, fv = self.d.qpos, self.d.qvel, self.fq, self.fv
-        q = np.concatenate([qpos[fq:fq + 3], qpos[[fq + 4, fq + 5, fq + 6, fq + 3]], qpos[self.qposadr]])
-        qd = np.concatenate([self.base_rotation().T @ qvel[fv:fv + 3], qvel[fv + 3:fv + 6], qvel[self.dofadr]])
-        return q, qd
-
-    def set_state(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> None:
-        """MuJoCo's qpos, qvel (and qacc) of the package's q, qd (and q̈, the derivative of qd:
-        the base's world acceleration is R (v̇ + ω × v))."""
-        d, fq, fv = self.d, self.fq, self.fv
-        d.qpos[fq:fq + 3], d.qpos[fq + 3:fq + 7], d.qpos[self.qposadr] = q[:3], q[[6, 3, 4, 5]], q[7:]
-        R = self.base_rotation()
-        d.qvel[fv:fv + 3], d.qvel[fv + 3:fv + 6], d.qvel[self.dofadr] = R @ qd[:3], qd[3:6], qd[6:]
-        if qdd is not None:
-            d.qacc[fv:fv + 3] = R @ (qdd[:3] + np.cross(qd[3:6], qd[:3]))
-            d.qacc[fv + 3:fv + 6], d.qacc[self.dofadr] = qdd[3:6], qdd[6:]
+        m = mujoco_model(s, s.foot_radius - positions[2, :4].mean())  # the feet touching the ground
+        super().__init__(robot, m, FEET, np.tile(STAND, 4))
+        self.foot_bodies = [m.body(f).id for f in FEET]
 
     def foot_contacts(self) -> list[int | None]:
-        """Each foot's contact with the ground (its index in d.contact), None where it has none."""
-        found: list[int | None] = [None] * len(self.feet)
-        for c in range(self.d.ncon):
-            con = self.d.contact[c]
-            if self.ground in (con.geom1, con.geom2):
-                other = con.geom2 if con.geom1 == self.ground else con.geom1
-                if other in self.feet:
-                    found[self.feet.index(other)] = c
-        return found
+        """Each foot's contact with the ground (its index in d.contact), None where it has none
+        (a sphere on a plane touches it at one point)."""
+        return [found[-1] if found else None for found in self.ground_contacts()]
 
 
 def model_check(robot, s: LoopSettings = LoopSettings(), samples: int = 5, seed: int = 0) -> float:
@@ -271,14 +196,9 @@ def model_check(robot, s: LoopSettings = LoopSettings(), samples: int = 5, seed:
     rng = np.random.default_rng(seed)
     jacp = np.zeros((3, m.nv))
     worst = 0.0
-    saved = m.opt.disableflags
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    try:
+    with scene.contacts_off():
         for _ in range(samples):
-            quaternion = rng.normal(size=4)
-            q = np.concatenate([rng.normal(size=3), quaternion / np.linalg.norm(quaternion),
-                                np.tile(STAND, 4) + rng.uniform(-0.3, 0.3, 12)])
-            qd, a_des = rng.uniform(-1.0, 1.0, robot.nv), rng.uniform(-2.0, 2.0, robot.task_dim)
+            q, qd, a_des = mujoco_legs.random_state(rng, robot, np.tile(STAND, 4))
             tau, force = robot.wbc(q, qd, np.ones(4), a_des)
             qdd = np.linalg.solve(robot.jacobian(q), a_des - robot.bias_acceleration(q, qd))
             scene.set_state(q, qd, qdd)
@@ -289,8 +209,6 @@ def model_check(robot, s: LoopSettings = LoopSettings(), samples: int = 5, seed:
                 mujoco.mj_jac(m, d, jacp, None, d.xpos[body], body)
                 expected += jacp.T @ force[3 * k:3 * k + 3]
             worst = max(worst, np.abs(d.qfrc_inverse - expected).max() / np.abs(expected).max())
-    finally:
-        m.opt.disableflags = saved
     return float(worst)
 
 
@@ -352,13 +270,8 @@ def simulate(robot, s: LoopSettings = LoopSettings()) -> LoopResult:
 
 def plot(result: LoopResult, path: Path) -> None:
     """Trunk height, roll and pitch against the reference, the feet's slip and the normal forces."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt, fig, axes = mujoco_legs.figure((14, 7.5))
     t = result.time
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5))
     for ax, (name, series, scale, unit) in zip(axes[0], (("height", result.height, 1e2, "cm"),
                                                         ("roll", result.roll, 1.0, "rad"),
                                                         ("pitch", result.pitch, 1.0, "rad"))):
@@ -376,31 +289,9 @@ def plot(result: LoopResult, path: Path) -> None:
     ax.set(xlabel="t [s]", ylabel="slip [mm]",
            title=f"contact-point slip (max {max(r['slip']) * 1e3:.2f} mm, target < 2 mm)")
     ax.legend(fontsize=8)
-    ax = axes[1, 1]
-    for i, foot in enumerate(FEET):
-        ax.plot(t, result.contact_force[:, i, 0], f"C{i}", lw=1.2, label=foot)
-        ax.plot(t, result.law_force[:, i, 2], "k--", lw=0.6)
-    after = t >= result.settings.settle  # the first contact's transient would set the scale
-    low, high = result.contact_force[after, :, 0].min(), result.contact_force[after, :, 0].max()
-    ax.set_ylim(low - 0.1 * (high - low), high + 0.1 * (high - low))
-    ax.set(xlabel="t [s]", ylabel="normal force [N]", title="normal forces, MuJoCo's (dashed: the law's)")
-    ax.legend(fontsize=8)
-    ax = axes[1, 2]
-    for i, foot in enumerate(FEET):
-        ax.plot(t, np.linalg.norm(result.contact_force[:, i, 1:], axis=1), f"C{i}", lw=1.2, label=foot)
-        ax.plot(t, np.linalg.norm(result.law_force[:, i, :2], axis=1), "k--", lw=0.6)
-    ax.set_ylim(0.0, 1.2 * max(np.linalg.norm(result.contact_force[after, :, 1:], axis=2).max(),
-                               np.linalg.norm(result.law_force[after, :, :2], axis=2).max()))
-    ax.set(xlabel="t [s]", ylabel="|f_t| [N]",
-           title=f"tangential forces: |f_t|/f_n <= {max(r['law_ratio_max'], r['contact_ratio_max']):.3f}, "
-                 f"cone {result.settings.friction:g}")
-    ax.legend(fontsize=8)
-    for a in axes.flat:
-        a.grid(alpha=0.3)
-    fig.suptitle("Go2 in MuJoCo, the generated whole-body law at 1 kHz")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    mujoco_legs.force_panels(axes[1, 1], axes[1, 2], result, result.contact_force[..., 0],
+                             result.contact_force[..., 1:], (0.1, 0.0), FEET)
+    mujoco_legs.save(plt, fig, axes, "Go2 in MuJoCo, the generated whole-body law at 1 kHz", path)
 
 
 def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
@@ -408,16 +299,13 @@ def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
     feet = "  ".join(f"{foot[:2]} {v * 1e3:.3f}" for foot, v in zip(FEET, r["slip"]))
     rolled = "  ".join(f"{foot[:2]} {v * 1e3:.2f}" for foot, v in zip(FEET, r["drift"]))
     lines = [
-        f"Go2 in MuJoCo, {s.duration:g} s (steps of {s.timestep * 1e3:g} ms, the law every "
-        f"{s.control_period * 1e3:g} ms); after the {s.settle:g} s stand:",
+        mujoco_legs.summary_head("Go2", s),
         f"  trunk height error  RMS {r['height_rms'] * 1e3:.4f} mm, max {r['height_max'] * 1e3:.4f} mm",
         f"  roll error          RMS {r['roll_rms'] * 1e3:.4f} mrad, max {r['roll_max'] * 1e3:.4f} mrad",
         f"  pitch error         RMS {r['pitch_rms'] * 1e3:.4f} mrad, max {r['pitch_max'] * 1e3:.4f} mrad",
         f"  slip at the contact point [mm]: {feet} (target < 2)",
         f"  foot centres' travel, rolling [mm]: {rolled}; deepest sink {r['sink_max'] * 1e3:.3f} mm",
-        f"  normal force >= {r['law_normal_min']:.1f} N (law), {r['contact_normal_min']:.1f} N (MuJoCo); "
-        f"|f_t|/f_n <= {r['law_ratio_max']:.4f} (law), {r['contact_ratio_max']:.4f} (MuJoCo), "
-        f"cone {s.friction:g}",
+        mujoco_legs.force_line(r, s.friction),
         f"  largest torque {r['tau_max']:.2f} N m; steps with a foot off the ground: {r['lost_contacts']}",
     ]
     if residual is not None:
@@ -426,24 +314,7 @@ def summary(r: dict, s: LoopSettings, residual: float | None = None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--duration", type=float, default=LoopSettings.duration)
-    p.add_argument("--plot", type=Path, default=None, help="write the trunk, slip and force plots to this PNG")
-    args = p.parse_args(argv)
-    settings = LoopSettings(duration=args.duration)
-    try:
-        with tempfile.TemporaryDirectory() as workdir:
-            robot = osc_codegen.load(generate(Path(workdir) / "go2"))
-            residual = model_check(robot, settings)
-            result = simulate(robot, settings)
-    except (subprocess.CalledProcessError, osc_codegen.OscError, osc_codegen.OscCodegenError) as err:
-        print(f"legged_loop: {err}", file=sys.stderr)
-        return 1
-    print(summary(result.measurements(), settings, residual))
-    if args.plot:
-        plot(result, args.plot)
-        print(f"  plot: {args.plot}")
-    return 0
+    return mujoco_legs.main(sys.modules[__name__], "go2", "write the trunk, slip and force plots to this PNG", argv)
 
 
 if __name__ == "__main__":

@@ -169,3 +169,47 @@ def assert_law_gives_commanded_acceleration(g: Generated, samples: int, seed: in
             assert np.linalg.norm(achieved - a_des) <= 1e-8 * max(1.0, np.linalg.norm(a_des)), (q, achieved, a_des)
         checked += 1
     assert checked >= 0.8 * samples
+
+
+def load_example(name: str):
+    """examples/NAME.py as a module, registered under NAME before it runs: its dataclasses look
+    their module up in ``sys.modules``."""
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location(name, REPO / "examples" / f"{name}.py")
+    example = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    return example
+
+
+def example_loop(name: str, folder: Path):
+    """A MuJoCo loop example (examples/NAME.py, with ``generate``) and its package, generated into
+    ``folder`` with only the functions the example calls, compiled and loaded."""
+    import osc_codegen
+
+    example = load_example(name)
+    return example, osc_codegen.load(example.generate(folder))
+
+
+def example_mass(urdf: str) -> float:
+    """An example URDF's total mass, as Pinocchio reads the file."""
+    import pinocchio as pin
+
+    from osc_codegen.examples import example_urdf
+
+    return float(pin.computeTotalMass(pin.buildModelFromUrdf(str(example_urdf(urdf)))))
+
+
+def example_measurements(loop) -> dict:
+    """The measurements of an example_loop's own run (its LoopSettings as they are)."""
+    example, robot = loop
+    return example.simulate(robot, example.LoopSettings()).measurements()
+
+
+def assert_rms_max_within(measured: dict, bounds: dict[str, tuple[float, float]]) -> None:
+    """Each NAME's ``NAME_rms`` and ``NAME_max`` in a loop's measurements within ``bounds[NAME]``,
+    (RMS, max)."""
+    for name, (rms, peak) in bounds.items():
+        assert measured[f"{name}_rms"] <= rms, (name, measured[f"{name}_rms"])
+        assert measured[f"{name}_max"] <= peak, (name, measured[f"{name}_max"])

@@ -10,15 +10,10 @@ under ``-m full``."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 import numpy as np
 import pytest
 
-import osc_codegen
-
-from helpers import REPO
+from helpers import assert_rms_max_within, example_loop, example_mass, example_measurements
 
 pytestmark = pytest.mark.full
 
@@ -36,26 +31,16 @@ ROTATION_BOUND = 1e-3  # rad
 COP_MARGIN = 28e-3  # m
 
 
-def _example():
-    """examples/humanoid_loop.py as a module (registered first: its dataclasses look it up)."""
-    spec = importlib.util.spec_from_file_location("humanoid_loop", REPO / "examples" / "humanoid_loop.py")
-    example = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    return example
-
-
 @pytest.fixture(scope="module")
 def loop(tmp_path_factory):
     """The example module and Talos' package, generated with only the functions it calls."""
-    example = _example()
-    return example, osc_codegen.load(example.generate(tmp_path_factory.mktemp("talos") / "talos"))
+    return example_loop("humanoid_loop", tmp_path_factory.mktemp("talos") / "talos")
 
 
 @pytest.fixture(scope="module")
 def measured(loop):
     """The example's own run (5 s)."""
-    example, robot = loop
-    return example.simulate(robot, example.LoopSettings()).measurements()
+    return example_measurements(loop)
 
 
 def test_mujocos_model_is_the_one_the_law_was_generated_from(loop):
@@ -64,9 +49,7 @@ def test_mujocos_model_is_the_one_the_law_was_generated_from(loop):
 
 
 def test_the_hand_tracks_its_circle_and_the_trunk_and_pelvis_hold(measured):
-    for name, (rms, peak) in (("hand", HAND_BOUND), ("torso", TORSO_BOUND), ("base", BASE_BOUND)):
-        assert measured[f"{name}_rms"] <= rms, (name, measured[f"{name}_rms"])
-        assert measured[f"{name}_max"] <= peak, (name, measured[f"{name}_max"])
+    assert_rms_max_within(measured, {"hand": HAND_BOUND, "torso": TORSO_BOUND, "base": BASE_BOUND})
 
 
 def test_the_soles_stay_down_flat_and_slip_less_than_two_millimetres(measured):
@@ -81,12 +64,7 @@ def test_the_centre_of_pressure_stays_inside_each_sole(measured):
 
 
 def test_the_forces_push_and_stay_inside_the_friction_cone(measured):
-    import pinocchio as pin
-
-    from osc_codegen.examples import example_urdf
-
-    mass = pin.computeTotalMass(pin.buildModelFromUrdf(str(example_urdf("talos_data/robots/talos_full_v2.urdf"))))
-    weight_per_foot = float(mass) * 9.81 / 2
+    weight_per_foot = example_mass("talos_data/robots/talos_full_v2.urdf") * 9.81 / 2
     for who in ("law", "contact"):
         assert measured[f"{who}_normal_min"] > 0.8 * weight_per_foot, (who, measured[f"{who}_normal_min"])
         assert measured[f"{who}_ratio_max"] < 1.0, (who, measured[f"{who}_ratio_max"])  # MuJoCo's friction 1

@@ -6,15 +6,10 @@ enough to catch the trunk's feedforward left out."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 import numpy as np
 import pytest
 
-import osc_codegen
-
-from helpers import REPO
+from helpers import assert_rms_max_within, example_loop, example_mass, example_measurements
 
 #: The trunk's errors after the stand: (RMS, max). Measured over the example's 5 s (height
 #: 4.5 and 8.2 um, roll 22 and 45 urad, pitch 27 and 54 urad), with about twice the margin.
@@ -25,26 +20,16 @@ PITCH_BOUND = (60e-6, 120e-6)  # rad
 SLIP_BOUND = 2e-3  # m
 
 
-def _example():
-    """examples/legged_loop.py as a module (registered first: its dataclasses look it up)."""
-    spec = importlib.util.spec_from_file_location("legged_loop", REPO / "examples" / "legged_loop.py")
-    example = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    return example
-
-
 @pytest.fixture(scope="module")
 def loop(tmp_path_factory):
     """The example module and Go2's package, generated with only the functions it calls."""
-    example = _example()
-    return example, osc_codegen.load(example.generate(tmp_path_factory.mktemp("go2") / "go2"))
+    return example_loop("legged_loop", tmp_path_factory.mktemp("go2") / "go2")
 
 
 @pytest.fixture(scope="module")
 def measured(loop):
     """The example's own run (5 s): the slip creeps with time, so a shorter run would flatter it."""
-    example, robot = loop
-    return example.simulate(robot, example.LoopSettings()).measurements()
+    return example_measurements(loop)
 
 
 def test_mujocos_model_is_the_one_the_law_was_generated_from(loop):
@@ -53,9 +38,7 @@ def test_mujocos_model_is_the_one_the_law_was_generated_from(loop):
 
 
 def test_the_trunk_tracks_its_sway_within_the_measured_bounds(measured):
-    for name, (rms, peak) in (("height", HEIGHT_BOUND), ("roll", ROLL_BOUND), ("pitch", PITCH_BOUND)):
-        assert measured[f"{name}_rms"] <= rms, (name, measured[f"{name}_rms"])
-        assert measured[f"{name}_max"] <= peak, (name, measured[f"{name}_max"])
+    assert_rms_max_within(measured, {"height": HEIGHT_BOUND, "roll": ROLL_BOUND, "pitch": PITCH_BOUND})
 
 
 def test_the_feet_stay_down_and_slip_less_than_two_millimetres(measured):
@@ -64,17 +47,8 @@ def test_the_feet_stay_down_and_slip_less_than_two_millimetres(measured):
     assert max(measured["drift"]) > 1e-3  # the centres rolled: the slip is not the centres' travel
 
 
-def _mass(urdf: str) -> float:
-    """The robot's total mass, as Pinocchio reads the file."""
-    import pinocchio as pin
-
-    from osc_codegen.examples import example_urdf
-
-    return float(pin.computeTotalMass(pin.buildModelFromUrdf(str(example_urdf(urdf)))))
-
-
 def test_the_forces_push_and_stay_inside_the_friction_cone(measured):
-    weight_per_foot = _mass("go2_description/urdf/go2.urdf") * 9.81 / 4
+    weight_per_foot = example_mass("go2_description/urdf/go2.urdf") * 9.81 / 4
     for who in ("law", "contact"):
         assert measured[f"{who}_normal_min"] > 0.5 * weight_per_foot, (who, measured[f"{who}_normal_min"])
         assert measured[f"{who}_ratio_max"] < 1.0, (who, measured[f"{who}_ratio_max"])  # MuJoCo's friction 1
