@@ -57,7 +57,7 @@ def verify(argv: list[str]) -> int:
     blocks = manifest.get("tips", [])
     options = GenerationOptions(frame=manifest["frame"], task=tuple(blocks[0]["task"] if blocks else manifest["task"]),
                                 extra_tasks=tuple(tuple(block["task"]) for block in blocks[1:]),
-                                contacts=sum(1 for block in blocks if block.get("contact")))
+                                contacts=len(spec.contacts))
     library = GeneratedLibrary(build_library(args.folder.resolve(), manifest, args.compiler), manifest)
     reference, against = reference_for(robot, options, bool(manifest.get("payload")))
     result = compare_with_reference(library, reference, args.samples, args.seed, cond_max)

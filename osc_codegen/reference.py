@@ -36,18 +36,23 @@ class ReferenceValues:
     rotation: np.ndarray  # root ← tip
     contact_rows: tuple[tuple[int, int], ...] = ()  # each contact frame's rows, (start, end), the first ones
 
+    @property
+    def contact_dim(self) -> int:
+        """The contact frames' rows, the first of the stack."""
+        return self.contact_rows[-1][1]
+
     def row_weights(self, stance: np.ndarray) -> np.ndarray:
         """Each contact row's weight: its contact's ``stance`` entry."""
         return np.concatenate([np.full(end - start, float(stance[k])) for k, (start, end) in enumerate(self.contact_rows)])
 
     def stance_gram(self, stance: np.ndarray) -> np.ndarray:
         """``J_c,bᵀ W J_c,b``: the contacts' base columns, weighted by the stance."""
-        J_cb = self.jacobian[:self.contact_rows[-1][1], :6]
+        J_cb = self.jacobian[:self.contact_dim, :6]
         return J_cb.T @ (self.row_weights(stance)[:, None] * J_cb)
 
     def task_damping(self, damping: float) -> np.ndarray:
         """``damping·P``: the damping on the task rows, none on the contacts'."""
-        m_c = self.contact_rows[-1][1]
+        m_c = self.contact_dim
         return np.diag(np.concatenate([np.zeros(m_c), np.full(self.omega.shape[0] - m_c, damping)]))
 
     def whole_body(self, stance: np.ndarray, a_des: np.ndarray, tau0_actuated: np.ndarray,
@@ -64,7 +69,7 @@ class ReferenceValues:
                 tau0 = np.zeros_like(tau0)
             free = J @ np.linalg.solve(self.mass_matrix, tau0 - self.nonlinear) + self.bias_acceleration
             gamma = tau0 + J.T @ np.linalg.solve(self.omega + self.task_damping(damping), a_des - free)
-        m_c = self.contact_rows[-1][1]
+        m_c = self.contact_dim
         J_cb = self.jacobian[:m_c, :6]
         force = self.row_weights(stance) * (J_cb @ np.linalg.solve(self.stance_gram(stance), gamma[:6]))
         return gamma[6:] - self.jacobian[:m_c, 6:].T @ force, force

@@ -310,6 +310,7 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
     spec, f, real = b.spec, b.function, options.real
     NAME = name.upper()
     results = [a.name for a in spec.outputs] + list(spec.check_outputs)
+    checks = _checks(spec, NAME, real)
     return {
         "key": spec.key,
         "casadi_name": f.name(),
@@ -326,9 +327,9 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         # The C condition under which the inputs are refused before any work.
         "refusals": _refusals(spec, "damping", "stance", options),
         # The relative pivot threshold the wrapper applies after the call.
-        "checks": _checks(spec, NAME, real),
+        "checks": checks,
         # The arrays the checks read, declared in pairs (pivots and diagonal) as the call fills them.
-        "check_arrays": list(dict.fromkeys(tuple(c["arrays"]) for c in _checks(spec, NAME, real))),
+        "check_arrays": list(dict.fromkeys(tuple(c["arrays"]) for c in checks)),
         "n_arg": max(1, int(f.sz_arg())),
         "n_res": max(1, int(f.sz_res())),
         # CasADi's generated code for an SX function keeps its work in local variables
@@ -428,36 +429,37 @@ def _refusals(spec, damping: str, stance: str, options: GenerationOptions) -> li
     return refusals
 
 
-#: The pivot checks of the C wrappers: the helper's name, how many pivots it reads and what it checks.
+#: The pivot checks of the C wrappers, in the order they are emitted: what each helper checks.
 PIVOT_CHECKS = {
-    "factor_ok": ("TASK_DIM", "1 where every pivot of the Cholesky factor of Omega is finite and above\n"
-                  "   `threshold` times Omega's largest diagonal entry, 0 otherwise (NaN fails)."),
-    "contacts_ok": ("CONTACT_DIM", "The same for the contact rows alone, the first CONTACT_DIM (wbc_damped: they "
-                    "are\n   not damped)."),
-    "stance_ok": ("6", "The same for the 6 x 6 Gram matrix of the stance contacts' base columns (wbc's code 2)."),
+    "factor_ok": "1 where every pivot of the Cholesky factor of Omega is finite and above\n"
+                 "   `threshold` times Omega's largest diagonal entry, 0 otherwise (NaN fails).",
+    "contacts_ok": "The same for the contact rows alone, the first CONTACT_DIM (wbc_damped: they are\n"
+                   "   not damped).",
+    "stance_ok": "The same for the 6 x 6 Gram matrix of the stance contacts' base columns (wbc's code 2).",
 }
 
 
 def _checks(spec, NAME: str, real: str) -> list[dict]:
     """The pivot checks a function's wrapper makes after the call, in order: the helper, the
-    arrays it reads (name, size), the relative threshold and the code where it fails. A damped
-    factor's pivots need only be finite and positive (threshold 0)."""
+    arrays it reads (name, size), how many pivots it checks, the relative threshold and the
+    code where it fails. A damped factor's pivots need only be finite and positive (threshold 0)."""
     threshold, zero = f"{NAME}_PIVOT_THRESHOLD", c_literal(0.0, real)
-    factor = [("pivots", f"{NAME}_TASK_DIM"), ("omega_diag", f"{NAME}_TASK_DIM")]
-    stance = [("stance_pivots", "6"), ("stance_diag", "6")]
-    checks = {"none": [], "factor": [("factor_ok", factor, threshold, 1)], "damped": [("factor_ok", factor, zero, 1)],
-              "stance": [("factor_ok", factor, threshold, 1), ("stance_ok", stance, threshold, 2)],
-              "damped_stance": [("factor_ok", factor, zero, 1), ("contacts_ok", factor, threshold, 1),
-                                ("stance_ok", stance, threshold, 2)]}[spec.check]
-    return [{"helper": helper, "arrays": arrays, "threshold": value, "code": code}
-            for helper, arrays, value, code in checks]
+    rows, contact_rows, base = f"{NAME}_TASK_DIM", f"{NAME}_CONTACT_DIM", str(BASE_DOFS)
+    factor = [("pivots", rows), ("omega_diag", rows)]
+    stance = [("stance_pivots", base), ("stance_diag", base)]
+    checks = {"none": [], "factor": [("factor_ok", factor, rows, threshold, 1)],
+              "damped": [("factor_ok", factor, rows, zero, 1)],
+              "stance": [("factor_ok", factor, rows, threshold, 1), ("stance_ok", stance, base, threshold, 2)],
+              "damped_stance": [("factor_ok", factor, rows, zero, 1), ("contacts_ok", factor, contact_rows, threshold, 1),
+                                ("stance_ok", stance, base, threshold, 2)]}[spec.check]
+    return [{"helper": helper, "arrays": arrays, "count": count, "threshold": value, "code": code}
+            for helper, arrays, count, value, code in checks]
 
 
 def _pivot_checks(built, NAME: str, real: str) -> list[tuple[str, str, str]]:
     """The pivot-check helpers some wrapper calls, in PIVOT_CHECKS' order: (name, count, comment)."""
-    used = {check["helper"] for b in built for check in _checks(b.spec, NAME, real)}
-    return [(helper, count if count == "6" else f"{NAME}_{count}", comment)
-            for helper, (count, comment) in PIVOT_CHECKS.items() if helper in used]
+    counts = {check["helper"]: check["count"] for b in built for check in _checks(b.spec, NAME, real)}
+    return [(helper, counts[helper], comment) for helper, comment in PIVOT_CHECKS.items() if helper in counts]
 
 
 def _damping_refused(damping: str, real: str) -> str:

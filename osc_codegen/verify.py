@@ -112,9 +112,10 @@ def compare_with_reference(lib: "GeneratedLibrary | TracedFunctions", reference:
         result.conditioning.append((float(np.linalg.cond(ref.mass_matrix)), cond_omega))
         compare = {"always": True, "well_conditioned": well_conditioned,
                    "damped_well_conditioned": damped_well_conditioned,
-                   "balanced": well_conditioned and "stance" in inputs and balanced(ref, inputs["stance"], cond_max),
-                   "damped_balanced": "stance" in inputs and balanced(ref, inputs["stance"], cond_max)
-                   and np.linalg.cond(ref.omega + ref.task_damping(damping)) <= cond_max}
+                   "balanced": False, "damped_balanced": False}
+        if "stance" in inputs and balanced(ref, inputs["stance"], cond_max):
+            compare["balanced"] = well_conditioned
+            compare["damped_balanced"] = bool(np.linalg.cond(ref.omega + ref.task_damping(damping)) <= cond_max)
         for key, names in inputs_of.items():
             spec = BY_KEY[key]
             if not compare[spec.compared_where]:
