@@ -689,9 +689,9 @@ def build_and_run_tips(build: Path, program: str, label: str, flags: tuple[str, 
 
 
 #: (generated function, Pinocchio's contender, the ratio aimed at, what Pinocchio computes)
-TIPS_PAIRS = (("gen_omega", "pin_delassus", 5.0, "`computeDelassusMatrix`, 4 × CONTACT_6D, LOCAL"),
-              ("gen_lambda", "pin_delassus_llt", 2.0, "`computeDelassusMatrix` + `LLT` solve of the identity"),
-              ("gen_dynamics", "pin_minv_dynamics", 3.0, "the stacked Minv route (see below)"),
+TIPS_PAIRS = (("gen_omega", "pin_delassus", 4.0, "`computeDelassusMatrix`, 4 × CONTACT_6D, LOCAL"),
+              ("gen_lambda", "pin_delassus_llt", 3.0, "`computeDelassusMatrix` + `LLT` solve of the identity"),
+              ("gen_dynamics", "pin_minv_dynamics", 4.0, "the stacked Minv route (see below)"),
               ("gen_dynamics", "pin_aba_dynamics", None, "an O(n) route: Delassus, two `aba`, J, J̇q̇ (see below)"))
 
 

@@ -33,6 +33,8 @@ ALGORITHMS = ("recursive", "naive")
 REALS = ("double", "float")
 #: Internal frames traced: the URDF's, the DH-like ones (frames.py), or both, the cheaper kept per function.
 FRAMINGS = ("auto", "urdf", "dh")
+#: The forms of the generated code (compact.py): "auto" picks by the rule of functions.compact_form.
+FORMS = ("auto", "straight", "compact")
 #: Pivot thresholds relative to Ω's largest diagonal entry: well above rounding
 #: (1e-16 in double, 6e-8 in float), well below any usable pose.
 DEFAULT_PIVOT_THRESHOLD = {"double": 1e-12, "float": 1e-6}
@@ -40,6 +42,9 @@ DEFAULT_PIVOT_THRESHOLD = {"double": 1e-12, "float": 1e-6}
 #: (split.py). gcc -O2 compiles a block of this size in about 2 s; below it nothing changes
 #: (every function of a 7-joint arm is a third of it). 0 turns the cutting off.
 STAGE_OPERATIONS = 10000
+#: ``--form auto``: a function whose straight-line form has more operations takes the
+#: compact form (docs/generated-c.md, "The compact form": measured on Baxter, b1-z1 and Talos).
+COMPACT_OPERATIONS = 12000
 #: The smallest stage that is allowed (0 turns staging off).
 MIN_STAGE_OPERATIONS = 1000
 #: A runtime payload's ten numbers: mass [kg], centre of mass in the tip frame [m], and the
@@ -332,12 +337,14 @@ class GenerationOptions:
     stage_operations: int = STAGE_OPERATIONS  # longer functions are cut into stages (split.py); 0: never
     batch: bool = False  # also a lane-parallel twin NAME_<key>_batch of every function (lanes.py)
     contacts: int = 0  # the first ``contacts`` task frames are contact frames (--contact): the whole-body law
+    form: str = "auto"  # one of FORMS: straight-line code, or the regular steps as called kernels (compact.py)
 
     def __post_init__(self) -> None:
         _one_of("task frame", self.frame, TASK_FRAMES)
         _one_of("real type", self.real, REALS)
         _one_of("algorithm", self.algorithm, ALGORITHMS)
         _one_of("internal frames", self.framing, FRAMINGS)
+        _one_of("code form", self.form, FORMS)
         object.__setattr__(self, "task", tuple(self.task))
         object.__setattr__(self, "extra_tasks", tuple(tuple(t) for t in self.extra_tasks))
         object.__setattr__(self, "functions", tuple(self.functions))

@@ -12,7 +12,16 @@ import warnings
 from pathlib import Path
 
 from . import __version__
-from .catalog import ALGORITHMS, REALS, STAGE_OPERATIONS, TASK_FRAMES, GenerationOptions, parse_task
+from .catalog import (
+    ALGORITHMS,
+    COMPACT_OPERATIONS,
+    FORMS,
+    REALS,
+    STAGE_OPERATIONS,
+    TASK_FRAMES,
+    GenerationOptions,
+    parse_task,
+)
 from .cli_options import TipOption, function_keys, model_options, robot_spec, task_texts
 from .errors import OscCodegenError, UsageError
 from .examples import EXAMPLES
@@ -65,6 +74,12 @@ def parser() -> argparse.ArgumentParser:
                    f"(default {STAGE_OPERATIONS}; 0: never): the compiler's time then grows linearly with "
                    "the robot instead of quadratically, at some 10%% of run time (only long chains and "
                    "trees reach it)")
+    p.add_argument("--form", choices=FORMS, default="auto",
+                   help="straight: every operation a statement of its own; compact: the sweeps' regular "
+                   "steps (a task map through a body, a block of the stacked Omega or of its factor) as "
+                   "small functions called again and again, a fraction of the C and of the compile time "
+                   f"for a humanoid; auto (default): compact for a function of more than {COMPACT_OPERATIONS:,} "
+                   "operations (docs/generated-c.md)")
     p.add_argument("--batch", action="store_true",
                    help="also generate NAME_F_batch(count, ..., status) for every function F: count robots "
                    "per call, block k of every array robot k's, several robots per SIMD vector (GNU C "
@@ -143,7 +158,7 @@ def _run(args: argparse.Namespace) -> int:
                                 task=parse_task(tasks[0]), extra_tasks=tuple(parse_task(t) for t in tasks[1:]),
                                 payload=args.payload,
                                 algorithm=args.algorithm, functions=function_keys(args.functions),
-                                stage_operations=args.stage_operations, batch=args.batch,
+                                stage_operations=args.stage_operations, batch=args.batch, form=args.form,
                                 contacts=len(spec.contacts))
     say = (lambda *a, **k: None) if args.quiet else print
     progress = Progress(enabled=not args.quiet and sys.stderr.isatty())

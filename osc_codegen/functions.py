@@ -12,7 +12,8 @@ from dataclasses import dataclass, replace
 import casadi as ca
 
 from . import operations
-from .catalog import BASE_DOFS, FunctionSpec, GenerationOptions, casadi_name
+from .catalog import BASE_DOFS, COMPACT_OPERATIONS, FunctionSpec, GenerationOptions, casadi_name
+from .compact import Calls, CompactFunction, Flattened, compose, recording
 from .errors import ModelError
 from .frames import reframe
 from .model import Chain
@@ -28,7 +29,10 @@ class BuiltFunction:
     ops: int
     framing: str = "urdf"  # the internal frames traced: "urdf" (as the file lays them out) or "dh" (frames.reframe)
     compliance_columns: int | None = None  # bodies eq. 58 carried as columns (None: naive, or no Ω)
-    traced: ca.Function | None = None  # the SX function that split.py cut into stages (None: not cut)
+    # The same operations as one SX function's instruction list: the one split.py cut into
+    # stages, or the compact form's as its C runs them (compact.Flattened); None: ``function``.
+    traced: "ca.Function | Flattened | None" = None
+    compact: CompactFunction | None = None  # the compact form's plan (compact_c.py writes its C); None: straight
 
     @property
     def whole(self) -> ca.Function:
@@ -64,9 +68,14 @@ def build_functions(chain: Chain, options: GenerationOptions, prefix: str) -> tu
     # Each function in the frames where it costs least: they give the same numbers to rounding,
     # and one choice for the whole package left UR5's snapped `lambda` 20 operations dearer.
     cheapest = [min(versions, key=lambda built: built.ops) for versions in zip(*candidates)]
-    # Counted as traced; the long ones are then cut into stages for the compiler (split.py).
-    staged = [(b, split_function(b.function, options.stage_operations)) for b in cheapest]
-    return tuple(b if cut is b.function else replace(b, function=cut, traced=b.function) for b, cut in staged)
+    # The compact form where the rule picks it, traced again in the same frames.
+    wanted = [compact_form(b, options) for b in cheapest]
+    compact = {label: _build(framings[label], options, prefix, symbols, label, compact=True)
+               for label in sorted({b.framing for b, w in zip(cheapest, wanted) if w})}
+    chosen = [compact[b.framing][i] if w else b for i, (b, w) in enumerate(zip(cheapest, wanted))]
+    # Counted as traced; the long straight ones are then cut into stages for the compiler (split.py).
+    staged = [(b, b.function if b.compact else split_function(b.function, options.stage_operations)) for b in chosen]
+    return tuple(b if cut is b.function else replace(b, function=cut, traced=b.whole) for b, cut in staged)
 
 
 def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
@@ -92,12 +101,14 @@ def _check_task_dimensions(chain: Chain, options: GenerationOptions) -> None:
 
 
 def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[str, ca.SX],
-           framing: str = "urdf") -> tuple[BuiltFunction, ...]:
+           framing: str = "urdf", compact: bool = False) -> tuple[BuiltFunction, ...]:
     # The numerator of every reciprocal is an input that the C wrapper sets to 1. With the
     # number 1, CasADi rewrites each product x·(1/d) as x/d: Panda's `dynamics` had 119
     # divisions for its 13 pivots. In a float build it also keeps C from dividing in double
     # precision (CasADi prints `1./x`, a double literal).
-    traced = trace(chain, options, symbols, symbols["one"])
+    calls = Calls(casadi_name(prefix, "k" if framing == "urdf" else f"k{framing}")) if compact else None
+    with recording(calls):
+        traced = trace(chain, options, symbols, symbols["one"])
     built = []
     for spec in options.specs():
         results = traced.results[spec.damping]
@@ -108,14 +119,23 @@ def _build(chain: Chain, options: GenerationOptions, prefix: str, symbols: dict[
         outputs += [results[name] for name in spec.check_outputs]
         names += list(spec.check_outputs)
         inputs = [a.name for a in spec.inputs] + ["one"]
-        function = ca.Function(
-            casadi_name(prefix, spec.key),
-            [symbols[name] for name in inputs],
-            outputs,
-            inputs,
-            names,
-            {"cse": True},
-        )
-        built.append(BuiltFunction(spec, function, operations.count_operations(function), framing,
-                                   traced.columns if spec.uses_compliance else None))
+        arguments = [symbols[name] for name in inputs]
+        name = casadi_name(prefix, spec.key)
+        if calls is None:
+            function, code = ca.Function(name, arguments, outputs, inputs, names, {"cse": True}), None
+        else:
+            function, code = compose(name, arguments, outputs, inputs, names, calls)
+        # A compact function's operations as its C runs them (the twins replay them; counted here)
+        flat = Flattened(code, function) if code is not None else None
+        built.append(BuiltFunction(spec, function, operations.count_operations(flat or function), framing,
+                                   traced.columns if spec.uses_compliance else None, flat, code))
     return tuple(built)
+
+
+def compact_form(built: BuiltFunction, options: GenerationOptions) -> bool:
+    """Whether a function takes the compact form (compact.py): always with ``--form compact``,
+    never with ``--form straight``, and by default where its straight-line form has more
+    than COMPACT_OPERATIONS operations (docs/generated-c.md, "The compact form")."""
+    if options.form != "auto":
+        return options.form == "compact"
+    return built.ops > COMPACT_OPERATIONS

@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from .compact import column_kernel, kernel
 from .kinematics import (
     Kinematics,
     base_velocity,
@@ -47,6 +48,8 @@ from .spatial import (
     transform_force_back,
     transform_motion,
     transform_point_back,
+    unit_z_angular,
+    unit_z_linear,
     vec6,
     zero6,
 )
@@ -98,17 +101,17 @@ class ArticulatedBody:
     base: "FloatingBody | None" = None
 
 
-def tau_bar_row(link: Link, U: Vec6, D_inv) -> Vec6:
+def tau_bar_row(k: int, U: Vec6, D_inv, armature, rigid: bool) -> Vec6:
     """Row ``k`` of ``τ̄ = 1 − S uᵀ`` (``S = e_k``, ``u = U / D``, the paper's Kalman gain G):
-    ``g = e_k − u``, the only row of τ̄ that is not a unit row. Without armature
+    ``g = e_k − u``, the only row of τ̄ that is not a unit row. Without armature (``rigid``)
     ``D = U_k``, so ``g_k = 0`` exactly and is written so; with armature ``a``,
     ``g_k = 1 − U_k / (U_k + a) = a / D``. Eq. 58's projection, eq. 58 in columns and the
     accelerations of eq. 69–72 all use this row, ``(τ̄ x)_k = g·x``; off the axis,
     ``g = −U / D`` also gives eq. 37's ``I^a = I^A + g Uᵀ`` and the bias forces'
     ``U D⁻¹ = e_k − g``."""
-    k, scale, Uv = subspace_index(link), -D_inv, U.stacked()
+    scale, Uv = -D_inv, U.stacked()
     g = [Uv[j] * scale for j in range(6)]
-    g[k] = ca.SX(0) if link.armature == 0 else link.armature * D_inv
+    g[k] = ca.SX(0) if rigid else armature * D_inv
     return vec6(ca.vertcat(*g))
 
 
@@ -170,20 +173,37 @@ def articulated_inertias(chain: Chain, kin: Kinematics, one=1.0, payload: ca.SX 
     I_base = base_inertia(chain)
     IA_base = I_base
     for i in reversed(range(n)):
-        S = motion_subspace(chain.links[i])
-        U[i] = IA[i].apply(S)
-        D[i] = S.dot(U[i]) + chain.links[i].armature
-        D_inv[i] = one / D[i]
-        g[i] = tau_bar_row(chain.links[i], U[i], D_inv[i])
-        if chain.links[i].armature == 0:
-            # I^a_i = I^A_i + g_i U_iᵀ off the axis (g_i = −U_i / D_i there, shared with eq. 58);
-            # I^a_i S_i = U_i (1 − S_iᵀ U_i / D_i) is zero exactly: the axis row and column.
-            Ia[i] = IA[i].plus_outer(g[i], U[i], subspace_index(chain.links[i]))
-        else:
-            Ia[i] = IA[i].plus_outer(U[i].scaled(-D_inv[i]), U[i])
-        IA_base = add_to_parent(chain, IA, IA_base, i, inertia_congruence(kin.X[i], Ia[i]))
+        link = chain.links[i]
+        U[i], D[i], D_inv[i], g[i], Ia[i] = articulated_step(IA[i], subspace_index(link), link.prismatic,
+                                                            ca.SX(link.armature), link.armature == 0, one)
+        IA_base = add_to_parent(chain, IA, IA_base, i, seen_from_parent(kin.X[i], Ia[i]))
     base = None if IA_base is None else FloatingBody(I_base, IA_base, cholesky(IA_base.dense(), one=one))
     return ArticulatedBody(tuple(IA), tuple(U), tuple(D), tuple(D_inv), tuple(Ia), tuple(I), tuple(g), base)
+
+
+@kernel
+def articulated_step(IA: Sym6, k: int, prismatic: bool, armature: ca.SX, rigid: bool,
+                     one) -> tuple[Vec6, ca.SX, ca.SX, Vec6, Sym6]:
+    """Eq. 37 at one body, joint axis ``k`` (``rigid``: no armature): ``U``, ``D``, ``1/D``,
+    ``g`` (tau_bar_row) and ``I^a``."""
+    S = unit_z_linear() if prismatic else unit_z_angular()
+    U = IA.apply(S)
+    D = S.dot(U) + armature
+    D_inv = one / D
+    g = tau_bar_row(k, U, D_inv, armature, rigid)
+    if rigid:
+        # I^a_i = I^A_i + g_i U_iᵀ off the axis (g_i = −U_i / D_i there, shared with eq. 58);
+        # I^a_i S_i = U_i (1 − S_iᵀ U_i / D_i) is zero exactly: the axis row and column.
+        Ia = IA.plus_outer(g, U, k)
+    else:
+        Ia = IA.plus_outer(U.scaled(-D_inv), U)
+    return U, D, D_inv, g, Ia
+
+
+@kernel
+def seen_from_parent(X: AnyTransform, Ia: Sym6) -> Sym6:
+    """``X_iᵀ I^a_i X_i``: body i's articulated inertia in its parent's coordinates (eq. 37)."""
+    return inertia_congruence(X, Ia)
 
 
 # --- operational-space compliance, eqs. 57–58, 60–61 (base → tip) ---------------------
@@ -324,16 +344,18 @@ def task_map(kin: Kinematics, frame: str, rows: list[int], R_tip: ca.SX | None) 
 
 
 def propagate_task_map(chi: ca.SX, X: AnyTransform, link: Link, g: Vec6) -> ca.SX:
-    """``χ_{λ(j)} = χ_j τ̄_j X_j``: a task map from body j's motions to its parent's, each row a
-    covector (a force): ``ρ τ̄`` replaces entry ``k`` by ``ρ_k g`` (tau_bar_row), then ``ρ X =
-    (Xᵀ ρᵀ)ᵀ`` moves it as a force to the parent."""
-    k, gv = subspace_index(link), g.stacked()
-    rows = []
-    for r in range(chi.shape[0]):
-        rho = chi[r, :].T
-        projected = ca.vertcat(*[(rho[i] if i != k else 0) + rho[k] * gv[i] for i in range(6)])
-        rows.append(transform_force_back(X, vec6(projected)).stacked().T)
-    return ca.vertcat(*rows)
+    """``χ_{λ(j)} = χ_j τ̄_j X_j``: a task map from body j's motions to its parent's, row by row."""
+    return carry_row(chi.T, X, subspace_index(link), g).T
+
+
+@column_kernel()
+def carry_row(rho: ca.SX, X: AnyTransform, k: int, g: Vec6) -> ca.SX:
+    """One row ``ρ`` of :func:`propagate_task_map` (as a column) for joint axis ``k``: a
+    covector (a force), so ``ρ τ̄`` replaces entry ``k`` by ``ρ_k g`` (tau_bar_row), then
+    ``ρ X = (Xᵀ ρᵀ)ᵀ`` moves it as a force to the parent."""
+    gv = g.stacked()
+    projected = ca.vertcat(*[(rho[i] if i != k else 0) + rho[k] * gv[i] for i in range(6)])
+    return transform_force_back(X, vec6(projected)).stacked()
 
 
 #: The floating base as the common body of two paths, in the maps of task_maps.
@@ -387,14 +409,10 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
     union costs more on trees: docs/operation-counts.md). On a fixed base, paths that share no
     joint give an exact zero block."""
     maps = task_maps(chain, kin, art, tasks)
-    root: list[ca.SX] = []  # L⁻¹ χ_{a,0}ᵀ, 6 × r_a, with a floating base
-    root_scaled: list[ca.SX] = []  # D⁻¹ L⁻¹ χ_{a,0}ᵀ
+    root: list[tuple[ca.SX, ca.SX]] = []  # (L⁻¹ χ_{a,0}ᵀ, D⁻¹ L⁻¹ χ_{a,0}ᵀ), 6 × r_a, with a floating base
     if art.base is not None:
         factor = art.base.factor
-        for chi in maps:
-            Y = ca.horzcat(*[forward_substitution(factor, chi[BASE][r, :].T) for r in range(chi[BASE].shape[0])])
-            root.append(Y)
-            root_scaled.append(ca.vertcat(*[Y[i, :] * factor.inv_diag[i] for i in range(6)]))
+        root = [base_row(chi[BASE].T, factor.L, factor.inv_diag) for chi in maps]
     columns = {(a, j): joint_column(maps[a][j], chain.links[j]) for a, (path, _) in enumerate(tasks) for j in path}
     scaled = {key: column * art.D_inv[key[1]] for key, column in columns.items()}  # c_{a,j} D_j⁻¹
 
@@ -403,22 +421,51 @@ def stacked_compliance(chain: Chain, kin: Kinematics, art: ArticulatedBody,
         rows, cols = tasks[a][1].shape[0], tasks[b][1].shape[0]
         if not joints and art.base is None:
             return ca.SX.zeros(rows, cols)
-
-        def entry(r: int, c: int):
-            total = ca.SX(0)
-            if art.base is not None:
-                total = sum((root_scaled[a][i, r] * root[b][i, c] for i in range(6)), total)
-            for j in joints:
-                total = total + scaled[a, j][r] * columns[b, j][c]
-            return total
-
-        if a == b:  # symmetric exactly: the upper triangle mirrored
-            return symmetric(lambda r, c: entry(min(r, c), max(r, c)), rows)
-        return ca.vertcat(*[ca.horzcat(*[entry(r, c) for c in range(cols)]) for r in range(rows)])
+        # The base's rows and the shared joints', each as its own argument: the first are
+        # base_row's results as it leaves them.
+        left_base, right_base = (root[a][1], root[b][0]) if root else (ca.SX(0, rows), ca.SX(0, cols))
+        left_joints = ca.vertcat(ca.SX(0, rows), *[scaled[a, j].T for j in joints])
+        right_joints = ca.vertcat(ca.SX(0, cols), *[columns[b, j].T for j in joints])
+        if a == b:
+            return diagonal_block(left_base, left_joints, right_base, right_joints)
+        return compliance_column(right_base, right_joints, left_base, left_joints)
 
     blocks = {(a, b): block(a, b) for a in range(len(tasks)) for b in range(a, len(tasks))}
     return ca.vertcat(*[ca.horzcat(*[blocks[a, b] if a <= b else blocks[b, a].T for b in range(len(tasks))])
                         for a in range(len(tasks))])
+
+
+@column_kernel()
+def base_row(row: ca.SX, L: ca.SX, inv_diag: tuple[ca.SX, ...]) -> tuple[ca.SX, ca.SX]:
+    """``y = L⁻¹ ρᵀ`` and ``D⁻¹ y``, ``ρ`` a row of a task's map at the floating base and
+    ``L D Lᵀ`` the factor of ``I^A_0``: so ``χ_{a,0} Ω_0 χ_{b,0}ᵀ = (D⁻¹ Y_a)ᵀ Y_b``."""
+    y = forward_substitution(Cholesky(L, inv_diag, ca.SX(0, 1)), row)
+    return y, ca.vertcat(*[y[i] * inv_diag[i] for i in range(6)])
+
+
+def _compliance_entry(left_base: ca.SX, left_joints: ca.SX, r: int, right_base: ca.SX, right_joints: ca.SX,
+                      c: int) -> ca.SX:
+    """``Σ_i left[i, r] right[i, c]``, term by term: the base's six rows, then the shared
+    joints' in order."""
+    total = ca.SX(0)
+    for left, right in ((left_base, right_base), (left_joints, right_joints)):
+        for i in range(left.shape[0]):
+            total = total + left[i, r] * right[i, c]
+    return total
+
+
+@kernel
+def diagonal_block(left_base: ca.SX, left_joints: ca.SX, right_base: ca.SX, right_joints: ca.SX) -> ca.SX:
+    """``Ω_aa = leftᵀ right`` for a task with itself, the upper triangle mirrored."""
+    return symmetric(lambda r, c: _compliance_entry(left_base, left_joints, min(r, c), right_base, right_joints,
+                                                    max(r, c)), left_base.shape[1])
+
+
+@column_kernel(2)
+def compliance_column(right_base: ca.SX, right_joints: ca.SX, left_base: ca.SX, left_joints: ca.SX) -> ca.SX:
+    """Column ``c`` of ``Ω_ab = leftᵀ right`` from column ``c`` of ``right``."""
+    return ca.vertcat(*[_compliance_entry(left_base, left_joints, r, right_base, right_joints, 0)
+                        for r in range(left_base.shape[1])])
 
 
 # --- free tip acceleration, eqs. 62–68 and 69–72 --------------------------------------
@@ -433,10 +480,42 @@ class TipMotion:
     velocity: Vec6
 
 
+@dataclass(frozen=True)
+class BiasSweep:
+    """Eqs. 62–68 over the whole tree (tip → base): each body's velocity ``v`` and velocity
+    product ``c``, ``u = τ − S·p^A``, and the floating base's bias force ``p^A_0`` (``p_base``, None on
+    a fixed base). It is the same for every task frame of a tree, so several frames share
+    one."""
+
+    v: list[Vec6]
+    c: list[Vec6]
+    u: list[ca.SX]
+    p_base: Vec6 | None  # the floating base's p^A_0
+
+
+def bias_sweep(chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None,
+               tau: ca.SX | None = None) -> BiasSweep:
+    """The bias forces, leaves → root (the paper's z(k), eqs. 64–66), at generalized forces
+    ``tau`` (zero where None) and velocities ``qd`` (zero where None)."""
+    n = chain.n
+    v, c = link_velocities(chain, kin, qd)
+    pA = [art.I[i].bias_force(v[i]) for i in range(n)]
+    v_base = base_velocity(chain, qd)
+    pA_base = art.base.I.bias_force(v_base) if art.base is not None else None
+    u: list[ca.SX] = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        link = chain.links[i]
+        tau_i = tau[chain.v_offset + i] if tau is not None else ca.SX(0)
+        u[i], carried = bias_step(pA[i], art.Ia[i], c[i], art.g[i], tau_i, kin.X[i], subspace_index(link),
+                                  link.armature == 0)
+        pA_base = add_to_parent(chain, pA, pA_base, i, carried)
+    return BiasSweep(v, c, u, pA_base)
+
+
 def free_tip_acceleration(
     chain: Chain, kin: Kinematics, art: ArticulatedBody, qd: ca.SX | None, gravity: bool,
     tau: ca.SX | None = None, R_last: ca.SX | None = None,
-    ended: tuple[Kinematics, ArticulatedBody] | None = None,
+    ended: tuple[Kinematics, ArticulatedBody] | None = None, sweep: BiasSweep | None = None,
 ) -> TipMotion:
     """Articulated-body forward dynamics (eqs. 62–68 tip → base for the bias forces,
     eqs. 69–72 base → tip for the accelerations) at generalized forces ``tau`` (zero
@@ -449,28 +528,14 @@ def free_tip_acceleration(
     entry of g, instead of g turned through every body (fewer operations where g has zero
     entries). ``ended``, where given: the kinematics and articulated data of
     the accelerations' sweep, ending in other axes (before_last_turn; ``R_last`` is then its
-    ``R``); the bias forces stay in body axes."""
-    n = chain.n
+    ``R``); the bias forces stay in body axes. ``sweep``: the bias forces at the same
+    ``qd`` and ``tau``, where the caller has them (several frames share one)."""
     g = ca.SX(ca.DM(chain.gravity)) if gravity else ca.SX.zeros(3)
-    v, c = link_velocities(chain, kin, qd)
+    sweep = sweep if sweep is not None else bias_sweep(chain, kin, art, qd, tau)
+    v, c, u, pA_base = sweep.v, sweep.c, sweep.u, sweep.p_base
     path_kin, path_art = (kin, art) if ended is None else ended
     # The path's velocities in the sweep's axes (only the last body's differ; read on the path only).
     v_path, c_path = (v, c) if ended is None else link_velocities(chain, path_kin, qd)
-
-    # Bias forces, leaves → root (the paper's z(k), eq. 64-66).
-    pA = [art.I[i].bias_force(v[i]) for i in range(n)]
-    v_base = base_velocity(chain, qd)
-    pA_base = art.base.I.bias_force(v_base) if art.base is not None else None
-    u: list[ca.SX] = [ca.SX(0)] * n
-    for i in reversed(range(n)):
-        link, k = chain.links[i], subspace_index(chain.links[i])
-        tau_i = tau[chain.v_offset + i] if tau is not None else ca.SX(0)
-        u[i] = tau_i - pA[i].stacked()[k]
-        # p^a = p^A + I^a c + U D⁻¹ u, with U D⁻¹ = e_k − g (tau_bar_row): its axis entry is
-        # S·p^A + u = τ exactly without armature (I^a's axis row is zero).
-        pa = (pA[i] + art.Ia[i].apply(c[i])).stacked() - art.g[i].stacked() * u[i]
-        pa[k] = tau_i if link.armature == 0 else pa[k] + u[i]
-        pA_base = add_to_parent(chain, pA, pA_base, i, transform_force_back(kin.X[i], vec6(pa)))
 
     # Accelerations, root → tip along the path, from a_0 = −g; the true one adds X_{i,0} g back.
     if art.base is None:
@@ -478,18 +543,35 @@ def free_tip_acceleration(
     else:
         a, g_body = art.base.acceleration(base_force(tau) - pA_base), ca.mtimes(kin.base.E, g)
     for i in chain.path:
-        # a_i = a' + S q̈ with q̈ = D⁻¹ (u − U·a'): only the axis entry changes, to
-        # D⁻¹ u + g·a' (tau_bar_row), without the cancellation a'_k − a'_k.
-        a_prime = (transform_motion(path_kin.X[i], a) + c_path[i]).stacked()
-        k = subspace_index(chain.links[i])
-        a_prime[k] = art.D_inv[i] * u[i] + path_art.g[i].dot(vec6(a_prime))
-        a = vec6(a_prime)
+        a = acceleration_step(a, path_kin.X[i], c_path[i], art.D_inv[i], u[i], path_art.g[i],
+                              subspace_index(chain.links[i]))
         if R_last is None:
             g_body = ca.mtimes(path_kin.X[i].E, g_body)
     a_tip = transform_motion(path_kin.X_tip, a)
     g_tip = ca.mtimes(path_kin.X_tip.E, g_body if R_last is None else ca.mtimes(R_last.T, g))
     v_tip = transform_motion(path_kin.X_tip, end_velocity(chain, v_path, qd))
     return TipMotion(Vec6(a_tip.ang, a_tip.lin + g_tip), v_tip)
+
+
+@kernel
+def bias_step(pA: Vec6, Ia: Sym6, c: Vec6, g: Vec6, tau, X: AnyTransform, k: int, rigid: bool) -> tuple[ca.SX, Vec6]:
+    """Eqs. 64–66 at one body: ``u = τ − S·p^A`` and ``p^a = p^A + I^a c + U D⁻¹ u`` in the
+    parent's coordinates. With ``U D⁻¹ = e_k − g`` (tau_bar_row) the axis entry of ``p^a``
+    is ``S·p^A + u = τ`` exactly without armature (``rigid``: I^a's axis row is zero)."""
+    u = tau - pA.stacked()[k]
+    pa = (pA + Ia.apply(c)).stacked() - g.stacked() * u
+    pa[k] = tau if rigid else pa[k] + u
+    return u, transform_force_back(X, vec6(pa))
+
+
+@kernel
+def acceleration_step(a: Vec6, X: AnyTransform, c: Vec6, D_inv, u, g: Vec6, k: int) -> Vec6:
+    """Eqs. 69–72 at one body: ``a_i = a' + S q̈`` with ``a' = X a_{λ(i)} + c`` and ``q̈ = D⁻¹
+    (u − U·a')``: only the axis entry changes, to ``D⁻¹ u + g·a'`` (tau_bar_row), without the
+    cancellation ``a'_k − a'_k``."""
+    a_prime = (transform_motion(X, a) + c).stacked()
+    a_prime[k] = D_inv * u + g.dot(vec6(a_prime))
+    return vec6(a_prime)
 
 
 def bias_tip_acceleration(chain: Chain, kin: Kinematics, qd: ca.SX) -> TipMotion:

@@ -30,6 +30,7 @@ from .catalog import (
     lane_kernel_name,
     size_words,
 )
+from .compact_c import package_source, work_size
 from .errors import UsageError
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel, transpose_stages, vectors
@@ -302,8 +303,10 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "doub
          "casadi_int": "int", "static_aux": True},
     )
     for b in built:
-        generator.add(b.function)
-    return generator.dump()
+        if b.compact is None:
+            generator.add(b.function)
+    compact = [(b.function.name(), b.compact) for b in built if b.compact is not None]
+    return generator.dump() + (package_source(compact, real) if compact else "")
 
 
 def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
@@ -330,14 +333,14 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         "checks": checks,
         # The arrays the checks read, declared in pairs (pivots and diagonal) as the call fills them.
         "check_arrays": list(dict.fromkeys(tuple(c["arrays"]) for c in checks)),
-        "n_arg": max(1, int(f.sz_arg())),
-        "n_res": max(1, int(f.sz_res())),
+        "n_arg": max(1, int(f.sz_arg())) if b.compact is None else b.compact.n_in,
+        "n_res": max(1, int(f.sz_res())) if b.compact is None else b.compact.n_out,
         # CasADi's generated code for an SX function keeps its work in local variables
         # (its sz_w() is its interpreter's size, unused in C); a function cut into stages
         # (split.py) is an MX function whose work vector carries the values between them.
         # The sanitizer test would catch a write past these arrays.
         "n_iw": max(1, int(f.sz_iw())) if f.is_a("MXFunction") else 1,
-        "n_w": max(1, int(f.sz_w())) if f.is_a("MXFunction") else 1,
+        "n_w": (max(1, int(f.sz_w())) if f.is_a("MXFunction") else 1) if b.compact is None else work_size(b.compact),
         "batch": _batch_context(b, chain, name, options) if options.batch else None,
     }
 
@@ -404,6 +407,7 @@ def build_manifest(robot: LoadedRobot, built: tuple[BuiltFunction, ...], options
                 "equations": b.spec.equations,
                 "frames": b.framing,
                 "compliance_columns": b.compliance_columns,
+                **({"form": "compact"} if b.compact is not None else {}),
                 **({"error_at_generation": accuracy.errors[b.spec.key]} if accuracy is not None else {}),
             }
             for b in built

@@ -42,7 +42,7 @@ def split_function(function: ca.Function, limit: int = STAGE_OPERATIONS) -> ca.F
     if plan is None:
         return function
     ops, stage_of, stages = plan
-    sources = _sources(function, ops)
+    sources = instruction_sources(function, ops)
     _link(ops, sources, stage_of, stages)
     return _compose(function, ops, sources, stages)
 
@@ -73,7 +73,7 @@ def _per_stage(total: int, limit: int) -> int:
     return -(-total // -(-total // limit))
 
 
-def _sources(function: ca.Function, ops: list[int]) -> list[list[int]]:
+def instruction_sources(function: ca.Function, ops: list[int]) -> list[list[int]]:
     """For each instruction, the instructions whose values it reads (through the work slots)."""
     last_writer: dict[int, int] = {}
     sources = []

@@ -86,8 +86,9 @@ def _results(chain: Chain, kin: kinematics.Kinematics, parts: "TaskParts", pose_
     damping = symbols["damping"]
     traced = {}
     for damped in (False, True):
-        factor = linalg.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one) if damped \
-            else linalg.cholesky(parts.omega, one=one)
+        factor = linalg.cholesky(parts.omega + damping * ca.SX.eye(m), min_pivot=damping, one=one,
+                                 blocks=parts.blocks) if damped \
+            else linalg.cholesky(parts.omega, one=one, blocks=parts.blocks)
         traced["all" if damped else "none"] = {
             "lambda": ca.reshape(basis.inverse_to_task(factor), m * m, 1),
             "omega": ca.reshape(basis.matrix_to_task(parts.omega), m * m, 1),
@@ -126,6 +127,7 @@ class TaskParts:
     inertias: list[Sym6]
     basis: "TaskBasis | TipBasis"
     columns: int | None = None  # bodies eq. 58 carried as columns (recursions.Columns)
+    blocks: tuple[int, ...] = ()  # the rows of each task frame, Ω's blocks (factored by blocks); () one frame
 
 
 def task_torques(chain: Chain, kin: kinematics.Kinematics, rows: list[int], frame: str) -> Callable[[ca.SX], ca.SX]:
@@ -276,14 +278,18 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
     art = rec.articulated_inertias(chain, kin, one, symbols["payload"] if options.payload else None)
     tau0 = symbols["tau0"] if m < chain.nv else None
     views = [chain.for_tip(k) for k in range(len(chain.tips))]
+    # The bias forces of the three motions (velocity, gravity, the posture's τ₀): tree-wide,
+    # the same for every tip.
+    sweeps = (rec.bias_sweep(chain, kin, art, qd), rec.bias_sweep(chain, kin, art, None),
+              rec.bias_sweep(chain, kin, art, qd, tau0))
     pieces = []
     for view, rows in zip(views, options.rows_per_tip):
         view_kin = kinematics.tip_kinematics(view, kin)
         position, R_tip = kinematics.tip_pose(view, view_kin)
         R = R_tip if frame == "world" else None
-        motions = (rec.free_tip_acceleration(view, view_kin, art, qd, gravity=False),
-                   rec.free_tip_acceleration(view, view_kin, art, None, gravity=True),
-                   rec.free_tip_acceleration(view, view_kin, art, qd, gravity=True, tau=tau0))
+        motions = (rec.free_tip_acceleration(view, view_kin, art, qd, gravity=False, sweep=sweeps[0]),
+                   rec.free_tip_acceleration(view, view_kin, art, None, gravity=True, sweep=sweeps[1]),
+                   rec.free_tip_acceleration(view, view_kin, art, qd, gravity=True, tau=tau0, sweep=sweeps[2]))
         pieces.append({
             "path": tuple(view.path), "E": rec.task_map(view_kin, frame, rows, R),
             "accelerations": [rec.task_acceleration(motion, frame, R)[rows] for motion in motions],
@@ -308,7 +314,8 @@ def _stacked_trace(chain: Chain, options: GenerationOptions, symbols: dict[str, 
 
     omega = rec.stacked_compliance(chain, kin, art, [(piece["path"], piece["E"]) for piece in pieces])
     velocity, gravity, posture = (ca.vertcat(*[piece["accelerations"][k] for piece in pieces]) for k in range(3))
-    parts = TaskParts(omega, velocity, gravity, posture, torques, list(art.I), TaskBasis())
+    parts = TaskParts(omega, velocity, gravity, posture, torques, list(art.I), TaskBasis(),
+                      blocks=tuple(len(task) for task in options.tasks))
     jacobian = ca.vertcat(*[piece["J"] for piece in pieces])
     pose_outputs = {"tau": torques(symbols["f"]),
                     "pos": ca.vertcat(*[piece["pos"] for piece in pieces]),
@@ -330,7 +337,8 @@ def _task_damped(parts: "TaskParts", jacobian: ca.SX, options: GenerationOptions
     pivots stay Ω's (checked against the threshold); the task rows' are at least the damping."""
     m, m_c, damping = options.task_dim, options.contact_dim, symbols["damping"]
     P = ca.diag(ca.vertcat(ca.DM.zeros(m_c), ca.DM.ones(m - m_c)))
-    factor = linalg.cholesky(parts.omega + damping * P, min_pivot=damping, one=one, floor_from=m_c)
+    factor = linalg.cholesky(parts.omega + damping * P, min_pivot=damping, one=one, floor_from=m_c,
+                             blocks=parts.blocks)
     law = control_law(parts, factor, symbols["a_des"], tau0)
     return {"pivots": factor.pivots, "omega_diag": ca.diag(parts.omega),
             **whole_body(law, jacobian, options.contact_rows, symbols, one)}

@@ -242,12 +242,21 @@ def stack_usage(folder: Path, manifest: dict, build_dir: Path, compiler: str = "
     helpers = max((frames[f] for f in frames if f.endswith(("_factor_ok", "_fill_nan"))), default=0)
     usage = {}
     generated = [spec for spec in FUNCTIONS if spec.key in manifest["functions"]]
-    for index, spec in enumerate(generated):  # CasADi numbers its bodies f0, f1, ... in this order
-        chain = [f"{name}_{spec.key}", casadi_name(name, spec.key), f"{name}__f{index}"]
+    kernels = max((size for f, size in frames.items() if f.startswith(casadi_name(name, "k"))), default=0)
+    index = 0  # CasADi numbers its bodies f0, f1, ... in this order (the straight-line functions)
+    for spec in generated:
+        entry = casadi_name(name, spec.key)
+        if manifest["functions"][spec.key].get("form") == "compact":
+            # compact_c.py's function, the deeper of its parts, and the deepest kernel they call
+            parts = [size for f, size in frames.items() if f.startswith(f"{entry}_part")]
+            chain, deeper = [f"{name}_{spec.key}", entry], max(parts, default=0) + kernels
+        else:
+            chain, deeper = [f"{name}_{spec.key}", entry, f"{name}__f{index}"], 0
+            index += 1
         missing = [f for f in chain[1:] if f not in frames]
         if missing:
             raise RuntimeError(f"no stack frame for {', '.join(missing)} in {obj.with_suffix('.su')}")
-        usage[spec.key] = sum(frames.get(f, 0) for f in chain) + helpers
+        usage[spec.key] = sum(frames.get(f, 0) for f in chain) + deeper + helpers
         if manifest.get("batch"):
             twin, kernel = manifest["functions"][spec.key]["batch_symbol"], lane_kernel_name(name, spec.key)
             if twin not in frames or kernel not in frames:

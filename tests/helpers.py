@@ -24,6 +24,7 @@ from osc_codegen.verify import TOLERANCE as TOLERANCES
 REPO = Path(__file__).resolve().parent.parent
 ROBOTS = ("panda", "ur5")  # the first pair: every check runs on them
 STAGED = "panda_staged"  # Panda cut into stages of 1000 operations: the C checks run on it too
+COMPACT = "baxter_compact"  # Baxter's two grippers in the compact form (compact.py): the C checks run on it too
 FRAMES = ("world", "local")
 DATA = Path(__file__).resolve().parent / "data"
 #: MJCF files in MuJoCo's style that the twin and float tests build beside the examples: the
@@ -88,6 +89,10 @@ class Generator:
         if robot == STAGED:  # Panda with every long function cut into stages (split.py)
             return self.spec(EXAMPLES["panda"].spec(), frame, f"{robot}_{frame}", optimisation=optimisation,
                              stage_operations=1000)
+        if robot == COMPACT:  # Baxter's two grippers, every function in the compact form
+            options = EXAMPLES["baxter_two_hands"].options()
+            return self.spec(EXAMPLES["baxter_two_hands"].spec(), frame, f"{robot}_{frame}", options.task,
+                             optimisation, extra_tasks=options.extra_tasks, form="compact")
         example = EXAMPLES[robot]
         options = example.options()
         return self.spec(example.spec(), frame, f"{robot}_{frame}", options.task, optimisation,
@@ -97,9 +102,9 @@ class Generator:
     def spec(self, spec: RobotSpec, frame: str, label: str, task: tuple[str, ...] = TASK_AXES,
              optimisation: str = "-O1", payload: bool = False, algorithm: str = "recursive",
              framing: str = "auto", stage_operations: int = STAGE_OPERATIONS,
-             extra_tasks: tuple[tuple[str, ...], ...] = ()) -> Generated:
+             extra_tasks: tuple[tuple[str, ...], ...] = (), form: str = "auto") -> Generated:
         robot, options, package = self._generate(spec, frame, task, payload, algorithm, framing, stage_operations,
-                                                 extra_tasks)
+                                                 extra_tasks, form)
         folder = self.root / label
         library = self.root / f"{label}_build" / f"lib{package.name}.so"
         with self._holding(label):
@@ -114,12 +119,12 @@ class Generator:
     @functools.lru_cache(maxsize=None)
     def _generate(self, spec: RobotSpec, frame: str, task: tuple[str, ...] = TASK_AXES, payload: bool = False,
                   algorithm: str = "recursive", framing: str = "auto",
-                  stage_operations: int = STAGE_OPERATIONS, extra_tasks: tuple[tuple[str, ...], ...] = ()
-                  ) -> tuple[LoadedRobot, GenerationOptions, Package]:
+                  stage_operations: int = STAGE_OPERATIONS, extra_tasks: tuple[tuple[str, ...], ...] = (),
+                  form: str = "auto") -> tuple[LoadedRobot, GenerationOptions, Package]:
         robot = load_robot(spec)
         options = GenerationOptions(frame=frame, task=task, payload=payload, algorithm=algorithm, framing=framing,
                                     stage_operations=stage_operations, extra_tasks=extra_tasks,
-                                    contacts=len(spec.contacts))
+                                    contacts=len(spec.contacts), form=form)
         key = hashlib.sha256(repr((spec, options)).encode()).hexdigest()[:20]
         stored = self.root / f"package_{key}.pickle"
         with self._holding(stored.stem):

@@ -57,12 +57,17 @@ STAGED = "panda_staged"
 FLOAT_PAYLOAD = "ur5_float_payload"
 #: Baxter's two grippers (several task frames: a 12-row stack, its long functions in stages).
 SEVERAL = "baxter_two_hands"
+#: The same in the compact form (compact.py): its twins replay the operations the kernels' calls make.
+COMPACT = "baxter_compact"
 JOBS = ([(robot, compiler, build) for robot in ROBOTS for compiler in COMPILERS for build in ("native", "avx2", "portable")]
         + [("panda", "gcc", "sse2"), ("panda", "clang", "exact"), ("panda", "clang", "wide"),
            ("ur5", "clang", "exact"), (STAGED, "clang", "exact"), (STAGED, "clang", "avx2"),
            (FLOAT_PAYLOAD, "gcc", "avx2"), (FLOAT_PAYLOAD, "clang", "exact"), (SEVERAL, "clang", "native"),
-           ("mjcf_walker", "clang", "exact"), ("mjcf_ball_arm", "gcc", "avx2"), ("mjcf_ball_arm", "clang", "exact")])
-VARIANTS = {STAGED: {"stage_operations": 1000}, FLOAT_PAYLOAD: {"real": "float", "payload": True}}
+           ("mjcf_walker", "clang", "exact"), ("mjcf_ball_arm", "gcc", "avx2"), ("mjcf_ball_arm", "clang", "exact"),
+           (COMPACT, "clang", "exact")])
+VARIANTS = {STAGED: {"stage_operations": 1000}, FLOAT_PAYLOAD: {"real": "float", "payload": True},
+            COMPACT: {"form": "compact"}}
+BASES = {COMPACT: SEVERAL}  # the example a variant is made from, where its name does not start with it
 COUNT = 51  # odd: a partial last group at every lane width
 SINGULAR = 5  # the robot at a singular pose (q = 0 straightens Panda's and UR5's wrists)
 BAD_DAMPING = {9: 0.0, 10: -1e-3, 11: float("nan"), 12: float("inf")}  # refused by the damped twins
@@ -84,12 +89,13 @@ def batch(tmp_path_factory) -> dict[str, Built]:
     root = tmp_path_factory.mktemp("batch")
     packages = {}
     rests = {}
-    for robot in (*ROBOTS, STAGED, FLOAT_PAYLOAD, SEVERAL, *MJCF_BUILDS):
+    for robot in (*ROBOTS, STAGED, FLOAT_PAYLOAD, SEVERAL, COMPACT, *MJCF_BUILDS):
         variant = VARIANTS.get(robot, {})
         if robot in MJCF_BUILDS:  # MuJoCo-style files: a three-joint body, a ball joint
             loaded, options = mjcf_build(robot, batch=True)
         else:
-            example = EXAMPLES[robot] if robot in EXAMPLES else EXAMPLES[robot.split("_")[0]]
+            base = BASES.get(robot, robot)
+            example = EXAMPLES[base] if base in EXAMPLES else EXAMPLES[robot.split("_")[0]]
             loaded = load_robot(example.spec())
             options = example.options(batch=True, **variant)
         name = c_identifier(loaded.chain.name) + ("f" if variant.get("real") else "")
@@ -193,7 +199,7 @@ def test_every_twin_agrees_with_its_scalar_function(batch, robot, compiler, buil
                 assert error <= bound, f"{key}: {name} of robot {k} is {error:.3g} off, more than {bound:.3g}"
         assert codes.tolist() == expected_codes, key
         check = BY_KEY[key].check
-        if robot not in (SEVERAL, *MJCF_BUILDS):  # q = 0 is singular for Panda's and UR5's wrists
+        if robot not in (SEVERAL, COMPACT, *MJCF_BUILDS):  # q = 0 is singular for Panda's and UR5's wrists
             assert codes[SINGULAR] == (1 if check == "factor" else 0), key
         if check == "damped":
             assert all(codes[k] == 1 for k in BAD_DAMPING), key

@@ -12,10 +12,10 @@ import pytest
 from osc_codegen.catalog import FUNCTIONS
 from osc_codegen.runtime import STRICT_FLAGS, GeneratedLibrary, compile_shared
 
-from helpers import REPO, ROBOTS, STAGED
+from helpers import COMPACT, REPO, ROBOTS, STAGED
 
 COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
-C_ROBOTS = (*ROBOTS, STAGED)  # the C's own checks also run on functions cut into stages
+C_ROBOTS = (*ROBOTS, STAGED, COMPACT)  # the C's own checks also run on functions cut into stages, and compact
 LIBM = {"sin", "cos", "sqrt", "sincos"}
 
 
@@ -183,9 +183,11 @@ def test_harness_is_clean_under_address_and_undefined_behaviour_sanitizers(gener
                    check=True, capture_output=True, text=True)
     rng = np.random.default_rng(13)
     n = g.library.nq
-    calls = [{"q": g.reference.random_configuration(rng), "qd": rng.normal(size=n), "f": rng.normal(size=6),
-              "a_des": rng.normal(size=6), "tau0": rng.normal(size=n), "damping": 1e-3} for _ in range(20)]
-    ones = {"qd": np.ones(n), "f": np.ones(6), "a_des": np.ones(6), "tau0": np.ones(n)}
+    shapes = {a["name"]: a["shape"] for entry in manifest["functions"].values() for a in entry["arguments"]
+              if a["direction"] == "in" and a["name"] not in ("q", "damping")}
+    calls = [{"q": g.reference.random_configuration(rng), "damping": 1e-3,
+              **{name: rng.normal(size=shape) for name, shape in shapes.items()}} for _ in range(20)]
+    ones = {name: np.ones(shape) for name, shape in shapes.items()}
     calls.append({"q": np.zeros(n), "damping": 1e-3, **ones})  # UR5: singular
     calls.append({"q": np.full(n, np.nan), "damping": -1.0, **ones})
     run = subprocess.run([str(exe)], input=harness_input(manifest, calls), capture_output=True, text=True,
@@ -208,8 +210,9 @@ def test_stack_use_is_static_and_small(generator, robot, tmp_path):
     usage = stack_usage(g.folder, g.package.manifest, tmp_path)  # raises on a dynamic frame
     assert set(usage) == set(g.package.manifest["functions"])
     # the README's table: about 2 KiB at most in one block; cut into stages, the values carried
-    # between them sit in a work array on the stack too (Panda cut at 1000 operations: 10 KiB)
-    assert max(usage.values()) <= (16 if robot == STAGED else 8) * 1024, usage
+    # between them sit in a work array on the stack too (Panda cut at 1000 operations: 10 KiB),
+    # as do the compact form's calls' arguments and results (Baxter: 11 KiB)
+    assert max(usage.values()) <= (16 if robot in (STAGED, COMPACT) else 8) * 1024, usage
 
 
 #: What the generated C may import from the C library (README.md, "Why"): per folder kind.
