@@ -20,6 +20,7 @@ replay (lanes.py).
 
 from __future__ import annotations
 
+import bisect
 import functools
 import heapq
 from collections.abc import Callable, Hashable, Iterator
@@ -338,7 +339,7 @@ class CompactFunction:
     calls: tuple[Scheduled, ...]
     after: tuple[int, ...]
 
-    @property
+    @functools.cached_property
     def order(self) -> list[int]:
         """The instructions in the order they run."""
         return sorted(range(len(self.stage_of)), key=lambda k: (self.stage_of[k], k))
@@ -584,7 +585,10 @@ def _flatten_call(code: CompactFunction, call: Scheduled, rows: list, argument: 
 
 def call_positions(code: CompactFunction) -> list[int]:
     """Each call's place in the order: before the first instruction of the stages after its own."""
+    order = code.order
     first: dict[int, int] = {}  # a stage → the position of its first instruction
-    for p, k in enumerate(code.order):
+    for p, k in enumerate(order):
         first.setdefault(code.stage_of[k], p)
-    return [min((p for stage, p in first.items() if stage > after), default=len(code.order)) for after in code.after]
+    stages = sorted(first)  # in order, so their first positions rise too
+    positions = [first[stage] for stage in stages] + [len(order)]
+    return [positions[bisect.bisect_right(stages, after)] for after in code.after]

@@ -41,17 +41,19 @@ _MOVES = (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST)
 PART_STATEMENTS = 1000
 
 
-def package_source(functions: list[tuple[str, CompactFunction]], real: str) -> str:
-    """The C of every compact function of a package, each kernel once."""
+def package_source(functions: list[tuple[str, CompactFunction]], real: str) -> tuple[str, dict[str, int]]:
+    """The C of every compact function of a package, each kernel once, and the work array
+    each function needs (by name)."""
     written: set[str] = set()
-    parts = []
+    parts, work = [], {}
     for name, code in functions:
         for call in code.calls:
             if call.kernel.name() not in written:
                 written.add(call.kernel.name())
                 parts.append(kernel_source(call.kernel, real))
-        parts.append(function_source(name, code, real))
-    return "\n".join(parts)
+        text, work[name] = function_source(name, code, real)
+        parts.append(text)
+    return "\n".join(parts), work
 
 
 def kernel_source(kernel: ca.Function, real: str) -> str:
@@ -66,9 +68,10 @@ def kernel_source(kernel: ca.Function, real: str) -> str:
                       *_declarations(real, body.locals), *unused, *body.lines, "}", ""])
 
 
-def function_source(name: str, code: CompactFunction, real: str) -> str:
-    """The function with CasADi's signature: its stages' statements in order, each call
-    where its stage ends."""
+def function_source(name: str, code: CompactFunction, real: str) -> tuple[str, int]:
+    """The function with CasADi's signature (its stages' statements in order, each call
+    where its stage ends) and the work array it needs: its calls' arguments and results,
+    and the values that cross from one part of it to a later one."""
     layout = _layout(code)
 
     def read(i: int, nz: int) -> str:
@@ -83,15 +86,16 @@ def function_source(name: str, code: CompactFunction, real: str) -> str:
         calls_at.setdefault(at, []).append(_call(code, code.calls[c], layout.place))
     parts, spills = _statements(code.whole, order, read, write, calls_at, layout.aliased, PART_STATEMENTS, layout.size)
     head = f"static int {name}(const {real} **arg, {real} **res, int *iw, {real} *w, int mem)"
+    work = layout.size + spills
     if len(parts) == 1:
-        return "\n".join([head, "{", *_body(parts[0], real), "  (void)iw;", "  (void)mem;", "  return 0;", "}", ""])
+        return "\n".join([head, "{", *_body(parts[0], real), "  (void)iw;", "  (void)mem;", "  return 0;", "}", ""]), work
     lines = []
     for index, piece in enumerate(parts):
         lines += [f"static void {name}_part{index}(const {real} **arg, {real} **res, {real} *w)", "{",
                   *_body(piece, real), "  (void)arg;", "  (void)res;", "}", ""]
     lines += [head, "{", *[f"  {name}_part{index}(arg, res, w);" for index in range(len(parts))],
               "  (void)iw;", "  (void)mem;", "  return 0;", "}", ""]
-    return "\n".join(lines)
+    return "\n".join(lines), work
 
 
 def _body(piece: _Part, real: str) -> list[str]:
@@ -305,13 +309,3 @@ def _literal(f: ca.Function, value: float) -> str:
 def _declarations(real: str, count: int, per_line: int = 12) -> list[str]:
     names = [f"a{k}" for k in range(count)]
     return [f"  {real} {', '.join(names[k:k + per_line])};" for k in range(0, len(names), per_line)]
-
-
-def work_size(code: CompactFunction) -> int:
-    """The work array the function needs: its calls' arguments and results, and the values
-    that cross from one part of it to a later one."""
-    layout = _layout(code)
-    order = code.order
-    _, spills = _statements(code.whole, order, lambda i, nz: "", lambda o, nz: "", {}, layout.aliased,
-                            PART_STATEMENTS, layout.size)
-    return layout.size + spills

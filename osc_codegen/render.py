@@ -30,7 +30,7 @@ from .catalog import (
     lane_kernel_name,
     size_words,
 )
-from .compact_c import package_source, work_size
+from .compact_c import package_source
 from .errors import UsageError
 from .functions import BuiltFunction, build_functions
 from .lanes import declarations, lane_kernel, transpose_stages, vectors
@@ -83,6 +83,8 @@ def render_package(
     chain = robot.chain
     manifest = build_manifest(robot, built, options, name, accuracy)
     factoring = any(b.spec.factored for b in built)
+    compact_code, works = package_source([(b.function.name(), b.compact) for b in built if b.compact is not None],
+                                         options.real)
     context = {
         "name": name,
         "NAME": name.upper(),
@@ -103,8 +105,8 @@ def render_package(
         "ball": any(link.kind == "ball" for link in chain.links),
         "base": c_comment(chain.base.joint) if chain.base is not None else None,
         "gravity": " ".join(repr(g) for g in chain.gravity),
-        "functions": [_function_context(b, chain, name, options) for b in built],
-        "casadi_code": casadi_source(built, name, options.real),
+        "functions": [_function_context(b, chain, name, options, works) for b in built],
+        "casadi_code": casadi_source(built, name, options.real, compact_code),
         "real": options.real,
         "real_max": "FLT_MAX" if options.real == "float" else "DBL_MAX",
         "zero": c_literal(0.0, options.real),
@@ -295,8 +297,9 @@ def _constants_line(tolerance: float) -> str:
     return f"{residues}; constant rotations snapped to exact values within {tolerance!r} (`--snap-angles`)."
 
 
-def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "double") -> str:
-    """CasADi's C for every function, as CasADi writes it (never edited as text)."""
+def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "double", compact: str = "") -> str:
+    """CasADi's C for every straight-line function, as CasADi writes it (never edited as
+    text), then ``compact``: the compact functions' C (compact_c.py)."""
     generator = ca.CodeGenerator(
         casadi_name(name, "casadi") + ".c",
         {"prefix": f"{name}_", "with_header": False, "with_export": True, "casadi_real": real,
@@ -305,11 +308,10 @@ def casadi_source(built: tuple[BuiltFunction, ...], name: str, real: str = "doub
     for b in built:
         if b.compact is None:
             generator.add(b.function)
-    compact = [(b.function.name(), b.compact) for b in built if b.compact is not None]
-    return generator.dump() + (package_source(compact, real) if compact else "")
+    return generator.dump() + compact
 
 
-def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOptions) -> dict:
+def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOptions, works: dict[str, int]) -> dict:
     spec, f, real = b.spec, b.function, options.real
     NAME = name.upper()
     results = [a.name for a in spec.outputs] + list(spec.check_outputs)
@@ -340,7 +342,7 @@ def _function_context(b: BuiltFunction, chain, name: str, options: GenerationOpt
         # (split.py) is an MX function whose work vector carries the values between them.
         # The sanitizer test would catch a write past these arrays.
         "n_iw": max(1, int(f.sz_iw())) if f.is_a("MXFunction") else 1,
-        "n_w": (max(1, int(f.sz_w())) if f.is_a("MXFunction") else 1) if b.compact is None else work_size(b.compact),
+        "n_w": (max(1, int(f.sz_w())) if f.is_a("MXFunction") else 1) if b.compact is None else works[f.name()],
         "batch": _batch_context(b, chain, name, options) if options.batch else None,
     }
 

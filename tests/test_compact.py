@@ -5,6 +5,7 @@ test_c_code.py and the twins of test_batch.py run on it too (helpers.COMPACT).""
 from __future__ import annotations
 
 import ctypes
+import functools
 import subprocess
 
 import casadi as ca
@@ -40,6 +41,7 @@ def _inputs(library: GeneratedLibrary, key: str, reference, rng) -> list:
     return values
 
 
+@functools.lru_cache(maxsize=None)
 def _built(robot: str, **options):
     example = EXAMPLES[robot]
     loaded = load_robot(example.spec())
@@ -49,8 +51,10 @@ def _built(robot: str, **options):
 
 @pytest.mark.parametrize("robot", [SEVERAL, "b1_z1_feet_arm"])
 def test_the_rule_picks_the_compact_form_above_the_operation_count(robot):
-    _, _, straight = _built(robot, form="straight")
-    _, _, auto = _built(robot)
+    """b1-z1's `omega` (7,435 operations) stays straight-line, its `lambda` (13,284) does not."""
+    subset = ("omega", "lambda")
+    _, _, straight = _built(robot, form="straight", functions=subset)
+    _, _, auto = _built(robot, functions=subset)
     assert [b.spec.key for b in auto] == [b.spec.key for b in straight]
     for s, a in zip(straight, auto):
         assert (a.compact is not None) == (s.ops > COMPACT_OPERATIONS), (s.spec.key, s.ops)
