@@ -418,6 +418,8 @@ def _levels(function: ca.Function, calls: list[Scheduled], n_in: int, n_out: int
     and the stage after which each call runs (the last its arguments need)."""
     ops = [function.instruction_id(k) for k in range(function.n_instructions())]
     reads = [[] if op == ca.OP_INPUT else function.instruction_input(k) for k, op in enumerate(ops)]
+    read_from = [function.instruction_input(k)[0] if op == ca.OP_INPUT else -1 for k, op in enumerate(ops)]
+    written = [function.instruction_output(k)[0] for k in range(len(ops))]  # a slot, or an output's index
     reader = {i: c for c, call in enumerate(calls) for i in call.results}  # an input → the call it is a result of
     writer = {o: c for c, call in enumerate(calls) for o in call.arguments}  # an output → the call it is an argument of
     after = [0] * len(calls)
@@ -425,22 +427,21 @@ def _levels(function: ca.Function, calls: list[Scheduled], n_in: int, n_out: int
         level, slot_level, needs = [0] * len(ops), {}, [0] * len(calls)
         for k, op in enumerate(ops):
             if op == ca.OP_INPUT:
-                i = function.instruction_input(k)[0]
+                i = read_from[k]
                 level[k] = after[reader[i]] + 1 if i >= n_in else 0
             elif op != ca.OP_CONST:
                 level[k] = max((slot_level[s] for s in reads[k]), default=0)
             if op == ca.OP_OUTPUT:
-                o = function.instruction_output(k)[0]
+                o = written[k]
                 if o >= n_out:
                     needs[writer[o]] = max(needs[writer[o]], level[k])
             else:
-                slot_level[function.instruction_output(k)[0]] = level[k]
+                slot_level[written[k]] = level[k]
         if needs == after:
             break
         after = needs
     last = max(level, default=0)
-    return [last if op == ca.OP_OUTPUT and function.instruction_output(k)[0] < n_out else level[k]
-            for k, op in enumerate(ops)], after
+    return [last if op == ca.OP_OUTPUT and written[k] < n_out else level[k] for k, op in enumerate(ops)], after
 
 
 class Flattened:
@@ -557,25 +558,34 @@ def _flattened_values(code: CompactFunction) -> list[tuple[int, tuple, tuple, fl
     return rows
 
 
+@functools.lru_cache(maxsize=None)
+def _instructions(kernel: ca.Function) -> tuple[list[int], list[list[int]], list, list, list]:
+    """A kernel's opcodes, sources, inputs, outputs and constants, read once."""
+    n = kernel.n_instructions()
+    ops = [kernel.instruction_id(k) for k in range(n)]
+    inputs = [kernel.instruction_input(k) if op == ca.OP_INPUT else None for k, op in enumerate(ops)]
+    outputs = [kernel.instruction_output(k) if op == ca.OP_OUTPUT else None for k, op in enumerate(ops)]
+    constants = [kernel.instruction_constant(k) if op == ca.OP_CONST else None for k, op in enumerate(ops)]
+    return ops, instruction_sources(kernel, ops), inputs, outputs, constants
+
+
 def _flatten_call(code: CompactFunction, call: Scheduled, rows: list, argument: dict, result: dict) -> None:
     """A call's kernel instructions, once per column, reading its arguments' rows."""
-    kernel = call.kernel
-    ops = [kernel.instruction_id(k) for k in range(kernel.n_instructions())]
-    sources = instruction_sources(kernel, ops)
+    ops, sources, inputs, outputs, constants = _instructions(call.kernel)
     f = code.whole
     for j in range(max(1, call.columns)):
         value: dict[int, int] = {}
         for k, op in enumerate(ops):
             if op == ca.OP_INPUT:
-                g, nz = kernel.instruction_input(k)
+                g, nz = inputs[k]
                 o = call.arguments[g]
                 offset = j * f.size_out(o)[0] if call.mapped[g] else 0
                 value[k] = argument[(o, offset + nz)]
             elif op == ca.OP_CONST:
-                rows.append((op, (), (), kernel.instruction_constant(k)))
+                rows.append((op, (), (), constants[k]))
                 value[k] = len(rows) - 1
             elif op == ca.OP_OUTPUT:
-                r, nz = kernel.instruction_output(k)
+                r, nz = outputs[k]
                 i = call.results[r]
                 result[(i, j * f.size_in(i)[0] + nz)] = value[sources[k][0]]
             else:
